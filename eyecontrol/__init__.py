@@ -1,0 +1,59 @@
+"""eyecontrol: the human oculomotor plant in CasADi.
+
+The eyeball and the four recti, routed through pulleys, with Listing's law
+and the half-angle rule built into the geometry (EYESHOTS deliverable D1.4a).
+Inverse and direct static problems, dynamics, and optimal saccades.
+"""
+
+from ._version import __version__
+from .errors import EyeControlError, Infeasible, InvalidInput, NotConverged, SolverNotFound
+from .params import HillMuscleParams, LinearMuscleParams, PlantParams, preset
+from .results import SolveResult
+from .geometry import (
+    MUSCLES,
+    casadi_geometry,
+    gaze_direction,
+    listing_from_gaze,
+    listing_from_rotvec,
+    listing_rotvec,
+    n_omega,
+    n_omega_R,
+    torque_directions,
+    torque_directions_half_angle,
+)
+
+# --- plant and muscles
+# --- inverse
+# --- direct
+# --- saccade
+
+__all__ = [
+    "__version__",
+    # errors
+    "EyeControlError",
+    "InvalidInput",
+    "SolverNotFound",
+    "Infeasible",
+    "NotConverged",
+    # parameters and results
+    "PlantParams",
+    "LinearMuscleParams",
+    "HillMuscleParams",
+    "preset",
+    "SolveResult",
+    # geometry
+    "MUSCLES",
+    "casadi_geometry",
+    "gaze_direction",
+    "listing_from_gaze",
+    "listing_from_rotvec",
+    "listing_rotvec",
+    "n_omega",
+    "n_omega_R",
+    "torque_directions",
+    "torque_directions_half_angle",
+    # --- plant and muscles
+    # --- inverse
+    # --- direct
+    # --- saccade
+]

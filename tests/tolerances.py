@@ -1,0 +1,32 @@
+"""Every tolerance of the test suite, with its reason.  Change them here only."""
+
+import math
+
+# Round-off of double precision geometry: a few ulps of unit-length vectors.
+GEOMETRY_ATOL = 1e-12
+
+# Figure 11 and Figure 14 print four decimals: half a unit of the last place.
+PRINTED_4DP = 0.5e-4
+
+# Figure 14's trace is matched to 0.01 degrees: the paper's forces are
+# themselves rounded to four decimals, which moves theta by about 0.006 deg.
+FIG14_THETA_DEG = 0.01
+FIG14_AXIS = 1e-3
+
+# Figure 13: settled orientation within 0.01 deg, torsion below 1e-6 deg.
+FIG13_THETA_DEG = 0.01
+FIG13_TORSION_DEG = 1e-6
+
+# Equilibrium torque residuals: the torques are ~1e-4 N m, so 1e-12 N m is
+# eight orders below the signal, above double round-off.
+TORQUE_RESIDUAL_NM = 1e-12
+
+# QP forces: qpsolvers backends and the exact batched solver agree to 1e-8 N.
+QP_FORCE_ATOL = 1e-8
+
+# Direct problem round trips and method agreement, in degrees.
+ROUND_TRIP_DEG = 1e-8
+DIRECT_AGREE_DEG = 1e-10
+PULLEY_TORSION_DEG = 1e-9
+
+DEG = math.pi / 180.0
