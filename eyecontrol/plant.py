@@ -1,0 +1,151 @@
+"""The eye plant as one CasADi ODE (eq. 10 with quaternion kinematics).
+
+State ``x = [q (4), omega (3)]`` driven by muscle tensions ``f`` [N], or
+``x = [q (4), omega (3), F (4)]`` driven by neural drives ``N`` [N] through a
+muscle model (:mod:`eyecontrol.muscles`).  ``q`` is the unit quaternion of the
+orientation (scalar first), ``omega`` the angular velocity in the head frame.
+
+Eq. (10) is ``J domega/dt + B omega + K theta = sum_i f_i r m_i``.  Eq. (3)
+writes the elastic term as ``K int omega dt``, which holds only for small
+rotations; here it is ``K u(q)`` with ``u`` the rotation vector of ``q``
+(SEED-NOTES).  The torque directions ``m_i(q)`` come from the pulley geometry,
+eq. (5), so nothing here assumes Listing's law: it comes out of the mechanics.
+The globe is an isotropic sphere, so the gyroscopic term ``omega x J omega``
+vanishes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from .errors import InvalidInput
+from .geometry import casadi_geometry, insertion_points, pulley_points
+from .muscles import (
+    MUSCLE_MODELS,
+    activation_rate,
+    hill_holding_drive,
+    hill_tension,
+    linear_holding_drive,
+    linear_tension,
+)
+from .params import PlantParams
+
+__all__ = ["Plant", "build_plant", "quat_rate"]
+
+
+def quat_rate(q: ca.SX, omega: ca.SX) -> ca.SX:
+    """Quaternion kinematics ``dq/dt = 1/2 [0, omega] q`` (head-frame omega)."""
+    w, v = q[0], q[1:4]
+    return 0.5 * ca.vertcat(-ca.dot(omega, v), w * omega + ca.cross(omega, v))
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The plant's CasADi Functions for one :class:`PlantParams` and muscle model.
+
+    Attributes
+    ----------
+    params : the plant parameters.
+    muscle : ``None`` (inputs are tensions) or ``"linear"`` / ``"hill"``
+        (inputs are neural drives).
+    nx, nu : state and input sizes (7 or 11, and 4).
+    ode : ``(x, u) -> dx/dt``, eq. (10) plus quaternion kinematics and, with a
+        muscle model, eq. (15).
+    tension : ``(x, u) -> f`` [N], the four muscle tensions.
+    shortening : ``q -> s`` [m], each muscle's shortening from primary position.
+    holding_drive : ``(q, f) -> N`` [N], the drive that holds tensions ``f``
+        at rest at ``q`` (muscle models only, else ``None``).
+    """
+
+    params: PlantParams
+    muscle: str | None
+    nx: int
+    nu: int
+    ode: ca.Function
+    tension: ca.Function
+    shortening: ca.Function
+    holding_drive: ca.Function | None
+
+    def rest_state(self, quaternion: np.ndarray, active_state: np.ndarray | None = None) -> np.ndarray:
+        """State vector at rest (omega = 0) at ``quaternion``, with ``active_state`` [N]."""
+        q = np.asarray(quaternion, dtype=float)
+        x = np.concatenate([q, np.zeros(3)])
+        if self.muscle is not None:
+            F = np.zeros(4) if active_state is None else np.asarray(active_state, dtype=float)
+            x = np.concatenate([x, F])
+        return x
+
+
+@lru_cache(maxsize=16)
+def build_plant(params: PlantParams | None = None, muscle: str | None = None) -> Plant:
+    """Build (once, then cached) the plant ODE for ``params`` and ``muscle``.
+
+    Parameters
+    ----------
+    params : plant parameters; the paper's preset by default.
+    muscle : ``None`` for tension inputs, ``"linear"`` (Section 3.4) or
+        ``"hill"`` (Section 3.3) for neural-drive inputs.
+    """
+    params = params or PlantParams.paper()
+    if muscle is not None and muscle not in MUSCLE_MODELS:
+        raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {list(MUSCLE_MODELS)} or None")
+    geo = casadi_geometry(params)
+    r = params.radius
+
+    q, omega = ca.SX.sym("q", 4), ca.SX.sym("omega", 3)
+    u = ca.SX.sym("u", 4)
+    qn = q / ca.norm_2(q)  # integrators drift off |q| = 1 by round-off; normalise where it matters
+    M = geo.torque_directions(qn)  # 3 x 4, eq. (5)
+    rotvec = geo.quat_to_rotvec(qn)
+
+    # Great-circle wrap: phi_i = angle(R c_i, p_i), s_i = r (phi_i(0) - phi_i(q)), sdot_i = r m_i . omega
+    C, P = ca.DM(insertion_points(params).T), pulley_points(params)
+    P_hat = ca.DM((P / np.linalg.norm(P, axis=1, keepdims=True)).T)
+    Rc = geo.quat_to_matrix(qn) @ C
+
+    def wrap(Rc_: ca.SX) -> ca.SX:
+        return ca.vertcat(*[
+            ca.atan2(ca.norm_2(ca.cross(Rc_[:, i], P_hat[:, i])), ca.dot(Rc_[:, i], P_hat[:, i])) for i in range(4)
+        ])
+
+    phi0 = np.array(ca.evalf(wrap(C))).ravel()
+    s = r * (ca.DM(phi0) - wrap(Rc))
+    sdot = r * (M.T @ omega)
+
+    if muscle is None:
+        x, f = ca.vertcat(q, omega), u
+        F_dot = None
+    else:
+        F = ca.SX.sym("F", 4)
+        x = ca.vertcat(q, omega, F)
+        mp = params.linear if muscle == "linear" else params.hill
+        tension_fn = linear_tension if muscle == "linear" else hill_tension
+        f = tension_fn(F, s, sdot, mp)
+        F_dot = activation_rate(u, F, mp.tau_act, mp.tau_deact)
+
+    omega_dot = (r * (M @ f) - params.B * omega - params.K * rotvec) / params.J  # eq. (10)
+    xdot = ca.vertcat(quat_rate(q, omega), omega_dot)
+    if F_dot is not None:
+        xdot = ca.vertcat(xdot, F_dot)
+
+    holding = None
+    if muscle is not None:
+        ft = ca.SX.sym("f", 4)
+        holding_fn = linear_holding_drive if muscle == "linear" else hill_holding_drive
+        hold = holding_fn(ft, s, mp)
+        holding = ca.Function("holding_drive", [q, ft], [hold], ["q", "f"], ["N"])
+
+    return Plant(
+        params=params,
+        muscle=muscle,
+        nx=int(x.numel()),
+        nu=4,
+        ode=ca.Function("plant_ode", [x, u], [xdot], ["x", "u"], ["xdot"]),
+        tension=ca.Function("tension", [x, u], [f], ["x", "u"], ["f"]),
+        shortening=ca.Function("shortening", [q], [s], ["q"], ["s"]),
+        holding_drive=holding,
+    )
