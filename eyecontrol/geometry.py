@@ -62,6 +62,7 @@ __all__ = [
 
 MUSCLES = ("lateral", "superior", "medial", "inferior")
 H3 = np.array([0.0, 0.0, 1.0])
+_TINY = 1e-30  # [m^2]
 _SMALL = 1e-7  # below this rotation angle [rad] the series expansions are exact to 1e-21
 
 
@@ -368,7 +369,9 @@ def casadi_geometry(params: PlantParams) -> CasadiGeometry:
     Rq = _ca_quat_to_matrix(q)
     r_q = Rq @ C
     m5 = ca.horzcat(*[ca.cross(r_q[:, i], P[:, i]) for i in range(4)])
-    m5 = m5 / ca.repmat(ca.sqrt(ca.sum1(m5**2)), 3, 1)
+    # _TINY keeps eq. (5) finite (not NaN) where an insertion meets its pulley's direction,
+    # so integrators fail cleanly; its relative effect elsewhere is below 1e-25.
+    m5 = m5 / ca.repmat(ca.sqrt(ca.sum1(m5**2) + _TINY), 3, 1)
 
     R_lst = _ca_quat_to_matrix(_ca_rotvec_to_quat(_ca_listing_axis(alpha) * theta))
     nw = _ca_n_omega(alpha, theta, -1.0)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .errors import InvalidInput, NotConverged
+from .errors import Infeasible, InvalidInput, NotConverged
 from .geometry import quat_to_rotvec, rotvec_to_quat
 from .params import PlantParams
 from .plant import build_plant
@@ -17,6 +17,7 @@ from .results import SolveResult
 __all__ = ["SimulationResult", "simulate", "MAX_DURATION_S"]
 
 MAX_DURATION_S = 60.0
+MAX_THETA = np.deg2rad(80.0)  # past this an insertion nears its pulley and eq. (5) degenerates
 
 
 @dataclass(kw_only=True)
@@ -98,6 +99,8 @@ def simulate(
         Negative, non-finite or wrongly sized inputs; a bad duration.
     NotConverged
         The integrator failed.
+    Infeasible
+        The eye left the range of the geometry (80 deg).
     """
     if (forces is None) == (drives is None):
         raise InvalidInput("give exactly one of forces (tensions) or drives (neural drives)")
@@ -125,15 +128,19 @@ def simulate(
     x, p = ca.MX.sym("x", plant.nx), ca.MX.sym("p", 4)
     dae = {"x": x, "p": p, "ode": plant.ode(x, p)}
     t0 = time.perf_counter()
-    integ = ca.integrator("plant", "cvodes", dae, 0.0, t[1:], {"abstol": atol, "reltol": rtol,
-                                                               "max_num_steps": 100000})
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000, "disable_internal_warnings": True}
+    integ = ca.integrator("plant", "cvodes", dae, 0.0, t[1:], opts)
     mapped = integ.map(n) if n > 1 else integ
     build = time.perf_counter() - t0
     t0 = time.perf_counter()
     try:
         out = mapped(x0=X0.T, p=U.T)
     except RuntimeError as exc:
-        raise NotConverged(f"the integrator failed: {exc}".splitlines()[0], status="integrator_failed") from exc
+        raise NotConverged(
+            "the integrator (CVODES) failed: inputs this large drive the eye beyond the 80 deg where the "
+            "pulley geometry holds; reduce the forces",
+            status="integrator_failed",
+        ) from exc
     solve = time.perf_counter() - t0
     # xf: nx x ((T-1) n), case-major
     xf = np.array(out["xf"]).T.reshape(n, len(t) - 1, plant.nx)
@@ -143,6 +150,13 @@ def simulate(
 
     quat = X[..., :4] / np.linalg.norm(X[..., :4], axis=-1, keepdims=True)
     rv = quat_to_rotvec(quat)
+    theta_max = float(np.max(np.linalg.norm(rv, axis=-1)))
+    if theta_max > MAX_THETA:
+        raise Infeasible(
+            f"the eye rotated {np.rad2deg(theta_max):.1f} deg, beyond the {np.rad2deg(MAX_THETA):.0f} deg "
+            "where the pulley geometry holds; reduce the forces",
+            status="out_of_range",
+        )
     tension = np.array(plant.tension.map(n * len(t))(X.reshape(-1, plant.nx).T,
                                                        np.repeat(U, len(t), axis=0).T)).T.reshape(n, len(t), 4)
     shape = batch + (len(t),)

@@ -1,0 +1,91 @@
+"""``eyecontrol simulate``: dynamic response to constant forces or drives."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..geometry import MUSCLES, listing_from_rotvec, listing_rotvec
+from ..muscles import MUSCLE_MODELS
+from ..simulate import MAX_DURATION_S, simulate
+from ._common import (
+    CliError,
+    add_common,
+    check_forces,
+    check_writable,
+    emit,
+    finite_float,
+    format_table,
+    plant_from_args,
+    positive_float,
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="dynamic response to constant forces or neural drives",
+                       description="Integrate the plant (eq. 10) from rest under constant muscle tensions "
+                       "(--forces) or constant neural drives through a muscle model (--drives).")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--forces", nargs="+", type=finite_float, metavar="F",
+                     help="4 tensions [N]: lateral superior medial inferior")
+    src.add_argument("--drives", nargs="+", type=finite_float, metavar="N",
+                     help="4 neural drives [N] through --muscle")
+    p.add_argument("--muscle", default="linear", choices=MUSCLE_MODELS, help="muscle model for --drives")
+    p.add_argument("--duration", type=positive_float, default=3.0, help="simulated time [s] (default 3)")
+    p.add_argument("--points", type=int, default=301, help="output samples (default 301)")
+    p.add_argument("--from-alpha", type=finite_float, default=0.0, help="start orientation alpha [deg]")
+    p.add_argument("--from-theta", type=finite_float, default=0.0, help="start orientation theta [deg]")
+    p.add_argument("--plot", metavar="PATH", help="write a Figure 13-like plot")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    values = check_forces(args.forces if args.forces is not None else args.drives,
+                          "--forces" if args.forces is not None else "--drives")
+    if args.duration > MAX_DURATION_S:
+        raise CliError(f"--duration must be at most {MAX_DURATION_S:g} s, got {args.duration:g}")
+    if not 2 <= args.points <= 100_000:
+        raise CliError(f"--points must be between 2 and 100000, got {args.points}")
+    if not 0 <= args.from_theta <= 90:
+        raise CliError(f"--from-theta must be in [0, 90] deg, got {args.from_theta:g}")
+    check_writable(args.plot)
+    u0 = listing_rotvec(np.deg2rad(args.from_alpha), np.deg2rad(args.from_theta))
+    kw = {"forces": values} if args.forces is not None else {"drives": values, "muscle": args.muscle}
+    res = simulate(**kw, duration=args.duration, params=plant_from_args(args),
+                   initial_rotation_vector=u0, n_points=args.points)
+    alpha, theta, _ = listing_from_rotvec(res.final_rotation_vector)
+    final = np.rad2deg(res.final_rotation_vector)
+    payload = {
+        "inputs": "forces" if args.forces is not None else f"drives ({args.muscle})",
+        "inputs_N": values,
+        "duration_s": args.duration,
+        "final_rotation_vector_deg": final,
+        "final_theta_deg": np.rad2deg(theta),
+        "final_alpha_deg": np.rad2deg(alpha),
+        "max_torsion_deg": np.rad2deg(res.max_torsion),
+        "final_speed_deg_s": np.rad2deg(np.linalg.norm(res.angular_velocity[-1])),
+        "status": res.status,
+        "converged": res.converged,
+        "solver": res.solver,
+        "build_time_s": res.build_time_s,
+        "solve_time_s": res.solve_time_s,
+        "t": res.t,
+        "rotation_vector_deg": np.rad2deg(res.rotation_vector),
+        "angular_velocity_deg_s": np.rad2deg(res.angular_velocity),
+        "forces_N": res.tension,
+    }
+    if res.active_state is not None:
+        payload["active_state_N"] = res.active_state
+    if args.plot:
+        from ..plots.simulate import plot_simulation
+
+        plot_simulation(res, args.plot)
+    rows = [["final rotation vector [deg]", " ".join(f"{x:.6f}" for x in final)],
+            ["final theta [deg]", f"{np.rad2deg(theta):.6f}"],
+            ["final alpha [deg]", f"{np.rad2deg(alpha):.6f}"],
+            ["max torsion [deg]", f"{np.rad2deg(res.max_torsion):.3e}"],
+            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.tension[-1])]]
+    emit(args, payload, format_table(["quantity", "value"], rows))
+    return 0
