@@ -3,27 +3,53 @@
 Method (after qpbenchmark, without its shifted geometric mean, which hides
 microsecond solves): time in-process with ``time.perf_counter``, warm up
 first, repeat until a time budget is used, report the median and the 95th
-percentile.  Each timed result is checked against a reference by the
-suite; failures are counted in ``found`` and never averaged in.
+percentile per call and the total.  Build (set-up) time is kept apart from
+solve time.  Each timed result is checked against a reference by the
+suite; the number of answers that matched goes in ``found`` and the largest
+deviation in ``max_error``.  A row with ``found < n`` is a failure: it is
+shown, and ratios built on it are not claimed (:meth:`Ratio.between`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
+import math
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
 import numpy as np
 
-__all__ = ["BenchRow", "Ratio", "Suite", "time_call", "machine_info", "ROW_FIELDS"]
+__all__ = [
+    "BenchRow",
+    "Ratio",
+    "Suite",
+    "time_call",
+    "summarize",
+    "machine_info",
+    "progress_hook",
+    "ROW_FIELDS",
+    "BACKEND_PACKAGES",
+]
 
 ROW_FIELDS = ("suite", "case", "solver", "settings", "n", "median_s", "p95_s",
               "total_s", "build_s", "found", "max_error")
+
+# Distribution names of the QP backends the bench extra installs, by the
+# solver name qpsolvers gives them; their versions go into machine_info().
+BACKEND_PACKAGES = {
+    "osqp": "osqp",
+    "daqp": "daqp",
+    "proxqp": "proxsuite",
+    "quadprog": "quadprog",
+    "clarabel": "clarabel",
+    "highs": "highspy",
+}
 
 
 @dataclass
@@ -32,9 +58,11 @@ class BenchRow:
 
     ``n`` is the number of problems in one timed call (1 for single solves,
     the batch size for batches); ``median_s`` and ``p95_s`` are per call;
-    ``total_s`` is the whole timed span; ``build_s`` the one-off set-up.
-    ``found`` is the number of the ``n`` answers that matched the reference
-    within tolerance, ``max_error`` the largest deviation seen.
+    ``total_s`` is the whole timed span; ``build_s`` the one-off set-up
+    (0 where there is none).  ``found`` is the number of the ``n`` answers
+    that matched the reference within tolerance, ``max_error`` the largest
+    deviation seen, in the suite's unit (named in ``settings`` or the
+    suite's notes).
     """
 
     suite: str
@@ -49,13 +77,45 @@ class BenchRow:
     found: int
     max_error: float
 
+    @classmethod
+    def timed(cls, suite: str, case: str, solver: str, settings: str, n: int,
+              times: np.ndarray, *, found: int, max_error: float,
+              build_s: float = 0.0) -> "BenchRow":
+        """A row from the per-call ``times`` that :func:`time_call` returned."""
+        median, p95, total = summarize(times)
+        return cls(suite=suite, case=case, solver=solver, settings=settings, n=int(n),
+                   median_s=median, p95_s=p95, total_s=total, build_s=float(build_s),
+                   found=int(found), max_error=float(max_error))
+
+    @property
+    def ok(self) -> bool:
+        """Every answer matched the reference (and the error is a number)."""
+        return self.found == self.n and math.isfinite(self.max_error)
+
+    @property
+    def per_solve_s(self) -> float:
+        """Median seconds per problem: ``median_s / n``."""
+        return self.median_s / self.n if self.n else math.nan
+
+    @property
+    def label(self) -> str:
+        """``"case / solver"``, the name ratios and plots use."""
+        return f"{self.case} / {self.solver}"
+
     def as_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in ROW_FIELDS}
 
 
 @dataclass
 class Ratio:
-    """A speed ratio measured side by side in one run: ``slow / fast``."""
+    """A speed ratio measured side by side in one run: ``slow / fast``.
+
+    ``numerator`` names the slow side, ``denominator`` the fast side, and
+    ``value`` is how many times faster the fast side is (per solve).
+    ``value`` is NaN when a side failed its correctness check: a speed-up
+    is not claimed for wrong answers.  ``goal``, where the issue sets one,
+    is the value to reach.
+    """
 
     name: str
     numerator: str
@@ -63,10 +123,23 @@ class Ratio:
     value: float
     goal: float | None = None
 
+    @classmethod
+    def between(cls, name: str, slow: BenchRow, fast: BenchRow,
+                goal: float | None = None) -> "Ratio":
+        """The per-solve ratio of two rows; NaN when either row failed."""
+        value = slow.per_solve_s / fast.per_solve_s if slow.ok and fast.ok else math.nan
+        return cls(name, slow.label, fast.label, float(value), goal)
+
+    @property
+    def met(self) -> bool | None:
+        if self.goal is None or not math.isfinite(self.value):
+            return None
+        return bool(self.value >= self.goal)
+
     def as_dict(self) -> dict[str, Any]:
+        value = self.value if math.isfinite(self.value) else None
         return {"name": self.name, "slow": self.numerator, "fast": self.denominator,
-                "ratio": self.value, "goal": self.goal,
-                "met": None if self.goal is None else bool(self.value >= self.goal)}
+                "ratio": value, "goal": self.goal, "met": self.met}
 
 
 @dataclass
@@ -84,6 +157,26 @@ class Suite:
                 return r
         raise KeyError((case, solver))
 
+    @property
+    def failures(self) -> list[BenchRow]:
+        """Rows where some answer missed the reference."""
+        return [r for r in self.rows if not r.ok]
+
+
+# Called after every timed case while a runner shows progress (see runner.py).
+_PROGRESS: Callable[[], None] | None = None
+
+
+@contextlib.contextmanager
+def progress_hook(callback: Callable[[], None] | None) -> Iterator[None]:
+    """Call ``callback()`` after each :func:`time_call` inside the block."""
+    global _PROGRESS
+    previous, _PROGRESS = _PROGRESS, callback
+    try:
+        yield
+    finally:
+        _PROGRESS = previous
+
 
 def time_call(fn: Callable[[], Any], *, budget_s: float = 0.5, warmup: int = 1,
               min_reps: int = 3, max_reps: int = 10_000) -> tuple[np.ndarray, Any]:
@@ -92,6 +185,9 @@ def time_call(fn: Callable[[], Any], *, budget_s: float = 0.5, warmup: int = 1,
     Runs ``warmup`` untimed calls, then at least ``min_reps`` timed calls
     and more until ``budget_s`` is used or ``max_reps`` is reached.
     """
+    if min_reps < 1 or max_reps < min_reps:
+        raise ValueError(f"need 1 <= min_reps <= max_reps, got min_reps={min_reps}, "
+                         f"max_reps={max_reps}")
     out = None
     for _ in range(warmup):
         out = fn()
@@ -103,11 +199,16 @@ def time_call(fn: Callable[[], Any], *, budget_s: float = 0.5, warmup: int = 1,
         times.append(time.perf_counter() - t0)
         if len(times) >= min_reps and time.perf_counter() - start >= budget_s:
             break
+    if _PROGRESS is not None:
+        _PROGRESS()
     return np.array(times), out
 
 
 def summarize(times: np.ndarray) -> tuple[float, float, float]:
     """(median, p95, total) of per-call times."""
+    times = np.asarray(times, dtype=float)
+    if times.size == 0:
+        raise ValueError("summarize needs at least one timing, got none")
     return float(np.median(times)), float(np.percentile(times, 95)), float(np.sum(times))
 
 
@@ -129,11 +230,18 @@ def _cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
+def _usable_cores() -> int | None:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count()
+
+
 def machine_info() -> dict[str, Any]:
     """The machine and library versions, recorded with every report."""
     return {
         "cpu": _cpu_name(),
-        "cores": os.cpu_count(),
+        "cores": _usable_cores(),
         "platform": platform.platform(),
         "python": platform.python_version(),
         "numpy": _version("numpy"),
@@ -141,5 +249,6 @@ def machine_info() -> dict[str, Any]:
         "osqp": _version("osqp"),
         "qpsolvers": _version("qpsolvers"),
         "eyecontrol": _version("eyecontrol"),
+        "backends": {name: _version(pkg) for name, pkg in BACKEND_PACKAGES.items()},
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
     }
