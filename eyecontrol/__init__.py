@@ -23,6 +23,8 @@ from .geometry import (
 )
 
 # --- plant and muscles
+from .plant import Plant, build_plant
+from .simulate import SimulationResult, simulate
 # --- inverse
 # --- direct
 # --- saccade
@@ -53,6 +55,10 @@ __all__ = [
     "torque_directions",
     "torque_directions_half_angle",
     # --- plant and muscles
+    "Plant",
+    "build_plant",
+    "SimulationResult",
+    "simulate",
     # --- inverse
     # --- direct
     # --- saccade
