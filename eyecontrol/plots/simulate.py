@@ -26,7 +26,7 @@ def plot_simulation(result: SimulationResult, path: str | None = None) -> "matpl
     ax.set_ylabel("rotation vector [deg]")
     ax.set_title("Eye orientation under constant muscle forces")
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(loc="center right")
     if path:
         fig.savefig(path, dpi=120)
     return fig
