@@ -27,6 +27,14 @@ from .plant import Plant, build_plant
 from .simulate import SimulationResult, simulate
 # --- inverse
 # --- direct
+from .direct import (
+    DirectResult,
+    PulleySweep,
+    direct,
+    direct_newton,
+    direct_recursive,
+    pulley_displacement_sweep,
+)
 # --- saccade
 
 __all__ = [
@@ -61,5 +69,11 @@ __all__ = [
     "simulate",
     # --- inverse
     # --- direct
+    "DirectResult",
+    "PulleySweep",
+    "direct",
+    "direct_newton",
+    "direct_recursive",
+    "pulley_displacement_sweep",
     # --- saccade
 ]
