@@ -1,0 +1,38 @@
+"""The static inverse problem: muscle forces that hold a Listing orientation (Section 4.2).
+
+- :func:`closed_form_forces`: the paper's closed form (eqs. 26-40), vectorised.
+- :func:`qp_forces`: least effort about a tonic level within force bounds,
+  through any installed qpsolvers backend (OSQP by default).
+- :func:`qp_forces_exact`: the same QP solved exactly for whole batches by
+  active-set enumeration.
+- :func:`equilibrium_matrix`, :func:`torque`, :func:`equilibrium_residual`:
+  the torque balance of eq. (24) in the half-angle plane.
+- :func:`compare_methods`, :func:`co_contraction_index`: closed form against QP on a grid.
+- :func:`validate_listing_angles`: the shared check of ``(alpha, theta)``.
+"""
+
+from .closed_form import HOMOGENEOUS_WEIGHT, closed_form_forces
+from .equilibrium import equilibrium_matrix, equilibrium_residual, torque
+from .exact import qp_forces_exact, solve_box_qp
+from .qp import EXACT, OSQPSession, available_qp_solvers, qp_forces, resolve_qp_solver
+from .result import InverseResult
+from .validation import THETA_MAX_DEG, validate_listing_angles, validate_theta_max
+
+__all__ = [
+    "InverseResult",
+    "closed_form_forces",
+    "HOMOGENEOUS_WEIGHT",
+    "qp_forces",
+    "qp_forces_exact",
+    "solve_box_qp",
+    "OSQPSession",
+    "EXACT",
+    "available_qp_solvers",
+    "resolve_qp_solver",
+    "equilibrium_matrix",
+    "equilibrium_residual",
+    "torque",
+    "validate_listing_angles",
+    "validate_theta_max",
+    "THETA_MAX_DEG",
+]

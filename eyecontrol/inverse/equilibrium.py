@@ -1,0 +1,129 @@
+"""Torque equilibrium of a Listing orientation in the half-angle plane (eqs. 22-26).
+
+At rest, ``K theta v = sum_i f_i r m_i`` (eq. 24), with the torque directions
+``m_i = (n_omega x r_i) / |n_omega x r_i|`` of eq. (7).  Every ``m_i`` and ``v``
+lie in the half-angle plane, orthogonal to ``n_omega`` (eq. 1), so the vector
+equation has two independent rows.  They are written in the orthonormal basis
+``e1 = v``, ``e2 = n_omega x v`` of that plane::
+
+    A f = b,   A = r [e1 . m_i ; e2 . m_i]   (2 x 4, [m]),   b = [K theta, 0]  [N m].
+
+The QP matrices are built from the CasADi geometry
+(:func:`eyecontrol.geometry.casadi_geometry`); the residual helpers use the
+numpy geometry, an independent path.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InvalidInput
+from ..geometry import (
+    casadi_geometry,
+    insertion_points,
+    listing_axis,
+    n_omega_R,
+    torque_directions_half_angle,
+)
+from ..params import PlantParams
+
+__all__ = ["equilibrium_matrix", "torque", "equilibrium_residual", "check_forces_array"]
+
+
+@lru_cache(maxsize=16)
+def _equilibrium_function(params: PlantParams) -> ca.Function:
+    """CasADi Function (alpha, theta) -> (A 2x4, b 2) from the cached geometry."""
+    geo = casadi_geometry(params)
+    alpha, theta = ca.SX.sym("alpha"), ca.SX.sym("theta")
+    m = geo.torque_directions_half_angle(alpha, theta)  # 3 x 4, eq. (7)
+    v = ca.vertcat(ca.cos(alpha), ca.sin(alpha), 0)
+    e2 = ca.cross(geo.n_omega(alpha, theta), v)
+    A = params.radius * ca.vertcat(v.T @ m, e2.T @ m)
+    b = ca.vertcat(params.K * theta, 0)
+    return ca.Function("equilibrium_matrix", [alpha, theta], [A, b], ["alpha", "theta"], ["A", "b"])
+
+
+@lru_cache(maxsize=16)
+def _mapped(params: PlantParams, n: int) -> ca.Function:
+    """The equilibrium Function mapped over n cases (building a map costs about 0.5 us per case)."""
+    fn = _equilibrium_function(params)
+    return fn.map(n) if n > 1 else fn
+
+
+def equilibrium_matrix(
+    alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two independent rows of eq. (24), ``A f = b``, for one or many orientations.
+
+    Parameters
+    ----------
+    alpha, theta : Listing orientation(s) [rad] (eq. 41), broadcast together, shape (...).
+    params : plant parameters; the paper's by default.
+
+    Returns
+    -------
+    A : (..., 2, 4) [m], rows ``r v . m_i`` and ``r (n_omega x v) . m_i``.
+    b : (..., 2) [N m], ``(K theta, 0)``.
+
+    Notes
+    -----
+    Evaluated by a CasADi Function mapped over the batch, built once per ``params``.
+    """
+    params = params or PlantParams()
+    a, t = np.broadcast_arrays(np.asarray(alpha, dtype=float), np.asarray(theta, dtype=float))
+    shape = a.shape
+    n = int(a.size)
+    if n == 0:
+        return np.zeros(shape + (2, 4)), np.zeros(shape + (2,))
+    fn = _mapped(params, n)
+    A, b = fn(a.reshape(1, n), t.reshape(1, n))
+    A = np.asarray(A).reshape(2, n, 4).transpose(1, 0, 2)
+    b = np.asarray(b).T
+    return A.reshape(shape + (2, 4)), b.reshape(shape + (2,))
+
+
+def check_forces_array(forces: ArrayLike) -> np.ndarray:
+    """Forces as a float array (..., 4), finite; an InvalidInput otherwise."""
+    try:
+        f = np.asarray(forces, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"forces must be numbers [N], got {forces!r}") from None
+    if f.ndim == 0 or f.shape[-1] != 4:
+        raise InvalidInput(
+            f"forces must have shape (..., 4) (lateral, superior, medial, inferior) [N], got shape {f.shape}"
+        )
+    if not np.all(np.isfinite(f)):
+        raise InvalidInput("forces must be finite numbers [N]; got NaN or infinity")
+    return f
+
+
+def torque(forces: ArrayLike, alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None) -> np.ndarray:
+    """Muscle torque ``sum_i f_i r m_i`` in the head frame, eqs. (23)-(24) with eq. (7) [N m], (..., 3)."""
+    params = params or PlantParams()
+    f = check_forces_array(forces)
+    m = torque_directions_half_angle(np.asarray(alpha, float), np.asarray(theta, float), params)
+    return params.radius * np.einsum("...i,...ij->...j", f, m)
+
+
+def equilibrium_residual(
+    forces: ArrayLike, alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None
+) -> np.ndarray:
+    """``|sum_i f_i r m_i - K theta v|`` [N m], (...): how far the forces are from holding (alpha, theta).
+
+    Computed in the frame rotated back to primary position, eq. (26):
+    ``n^R x c_i / |n^R x c_i|`` is ``R^T m_i``, and ``R^T v = v``.
+    """
+    params = params or PlantParams()
+    f = check_forces_array(forces)
+    alpha, theta = np.asarray(alpha, float), np.asarray(theta, float)
+    C = insertion_points(params)
+    nr = n_omega_R(alpha, theta)
+    # |n^R x c_i| for unit vectors; a muscle along n^R has no lever arm and no torque
+    w = np.sqrt(np.maximum(1.0 - (nr @ C.T) ** 2, 0.0))
+    g = np.divide(f, w, out=np.zeros(np.broadcast_shapes(f.shape, w.shape)), where=w > 0)
+    tau = params.radius * np.cross(nr, g @ C)
+    return np.linalg.norm(tau - params.K * theta[..., None] * listing_axis(alpha), axis=-1)

@@ -1,0 +1,249 @@
+"""Exact batched least-effort QP by active-set enumeration.
+
+The QP of :func:`eyecontrol.inverse.qp_forces` has four variables, two
+equality rows (:func:`equilibrium_matrix`) and box bounds.  Its optimum lies
+in the relative interior of one face of the box: each force is free, at
+``fmin`` or at ``fmax`` (3^4 = 81 faces, 2^4 = 16 without an upper bound).  On
+a face the problem is an equality-constrained least-distance problem with the
+closed-form solution ``f_F = t_F + A_F^T (A_F A_F^T)^+ (b' - A_F t_F)``.  The
+objective is strictly convex, so the feasible face candidate with the least
+objective is the unique optimum: the enumeration is exact, in a few vectorised
+numpy operations over the whole batch, with no iterations and no tolerances
+beyond round-off.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import Infeasible, InvalidInput
+from ..geometry import MUSCLES
+from ..params import PlantParams
+from .equilibrium import equilibrium_matrix, equilibrium_residual
+from .result import InverseResult
+from .validation import THETA_MAX_DEG, validate_listing_angles
+
+__all__ = ["qp_forces_exact", "solve_box_qp", "check_qp_settings", "BoxQPSolution", "binding_bound_message"]
+
+_CHUNK = 2048  # cases per vectorised block: keeps the (faces x cases x 2 x 4) arrays near 10 MB
+_RANK_TOL = 1e-14  # det / trace^2 below this: the 2 x 2 Gram matrix is treated as rank one
+
+
+def check_qp_settings(tone: float, fmin: float, fmax: float) -> tuple[float, float, float]:
+    """Validate the tonic level and the bounds [N]: finite, non-negative, ``fmin <= fmax``."""
+    try:
+        tone, fmin, fmax = float(tone), float(fmin), float(fmax)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"tone, fmin and fmax must be numbers [N], got {tone!r}, {fmin!r}, {fmax!r}") from None
+    for name, value in (("tone", tone), ("fmin", fmin)):
+        if not math.isfinite(value) or value < 0:
+            raise InvalidInput(f"{name} must be a finite force >= 0 N (muscles only pull), got {value!r}")
+    if math.isnan(fmax) or fmax < 0 or fmax == -math.inf:
+        raise InvalidInput(f"fmax must be a force >= 0 N or inf, got {fmax!r}")
+    if fmin > fmax:
+        raise InvalidInput(f"fmin = {fmin:g} N is larger than fmax = {fmax:g} N; expected fmin <= fmax")
+    return tone, fmin, fmax
+
+
+@lru_cache(maxsize=4)
+def _faces(has_upper: bool, generic: bool) -> np.ndarray:
+    """Faces of the box: 0 free, 1 at fmin, 2 at fmax; shape (faces, 4).
+
+    ``generic`` keeps only faces with at least two free forces, where the
+    optimum of a non-degenerate orientation lies (two equality rows); the
+    others (e.g. every force at fmin at theta = 0) are searched only where the
+    generic faces give no KKT point.
+    """
+    faces = np.array(list(itertools.product((0, 1, 2) if has_upper else (0, 1), repeat=4)), dtype=np.int8)
+    return faces[np.sum(faces == 0, axis=1) >= 2] if generic else faces
+
+
+@dataclass
+class BoxQPSolution:
+    """Batched solution of ``min 1/2 |f - t|^2 s.t. A f = b, lo <= f <= hi``.
+
+    ``feasible`` (...) is False where no face candidate is feasible; ``f`` is NaN there.
+    ``y`` (..., 2) and ``z`` (..., 4) are the multipliers, ``f - t + A^T y + z = 0``.
+    """
+
+    f: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    feasible: np.ndarray
+
+
+def _solve_chunk(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float,
+                 generic: bool) -> tuple[np.ndarray, ...]:
+    """All face candidates of N problems at once; arrays are (N, faces) or (N, 4, faces).
+
+    Returns forces, multipliers y and z, feasibility, and whether the chosen
+    candidate passes the dual (sign) part of the KKT conditions.
+    """
+    faces = _faces(math.isfinite(hi), generic)
+    F = (faces == 0).T.astype(float)  # (4, P): 1 where the force is free
+    fixed = np.where(faces == 1, lo, np.where(faces == 2, hi if math.isfinite(hi) else 0.0, 0.0)).T
+    base = fixed + t * F  # (4, P): value of fixed forces, and the tone of free ones
+    a0, a1 = A[:, 0, :], A[:, 1, :]  # (N, 4)
+    # Gram matrix of the free columns, G = A_F A_F^T, one per case and face
+    g00, g01, g11 = (a0 * a0) @ F, (a0 * a1) @ F, (a1 * a1) @ F
+    rhs = b[:, :, None] - A @ base  # (N, 2, P): b' - A_F t_F
+    r0, r1 = rhs[:, 0], rhs[:, 1]
+    tr = g00 + g11
+    det = g00 * g11 - g01 * g01
+    full = det > _RANK_TOL * tr * tr
+    inv_det = 1.0 / np.where(full, det, 1.0)
+    # Moore-Penrose inverse of G: full rank, rank one (G / tr^2), or zero
+    inv_tr2 = np.where(tr > 0, 1.0 / np.where(tr > 0, tr * tr, 1.0), 0.0)
+    lam0 = np.where(full, (g11 * r0 - g01 * r1) * inv_det, (g00 * r0 + g01 * r1) * inv_tr2)
+    lam1 = np.where(full, (g00 * r1 - g01 * r0) * inv_det, (g01 * r0 + g11 * r1) * inv_tr2)
+    f = base[None] + F[None] * (a0[:, :, None] * lam0[:, None, :] + a1[:, :, None] * lam1[:, None, :])
+    res = A @ f - b[:, :, None]  # (N, 2, P)
+    eq_res = np.sqrt(res[:, 0] ** 2 + res[:, 1] ** 2)
+    scale = 1.0 + np.abs(b).sum(-1)[:, None] + np.abs(f).sum(1)
+    tol_b = 1e-12 * (1.0 + max(abs(lo), abs(hi) if math.isfinite(hi) else 0.0, t))
+    ok = (eq_res <= 1e-11 * scale) & np.all(f >= lo - tol_b, 1) & np.all(f <= hi + tol_b, 1)
+    obj = np.where(ok, np.sum((f - t) ** 2, 1), np.inf)
+    best = np.argmin(obj, axis=1)  # (N,)
+    n = np.arange(A.shape[0])
+    fb = np.clip(f[n, :, best], lo, hi)
+    y = -np.stack([lam0[n, best], lam1[n, best]], -1)
+    z = -(fb - t + np.einsum("nij,ni->nj", A, y)) * (1.0 - F.T[best])
+    feasible = np.isfinite(obj[n, best])
+    # KKT signs: z <= 0 at fmin, z >= 0 at fmax (free entries are zero by construction)
+    tol_z = 1e-10 * (1.0 + t + np.abs(fb).sum(-1))[:, None]
+    state = faces[best]
+    dual_ok = np.all(((state != 1) | (z <= tol_z)) & ((state != 2) | (z >= -tol_z)), axis=-1)
+    fb[~feasible] = np.nan
+    return fb, y, z, feasible, feasible & dual_ok
+
+
+def solve_box_qp(A: ArrayLike, b: ArrayLike, tone: float = 0.0, fmin: float = 0.0,
+                 fmax: float = math.inf) -> BoxQPSolution:
+    """Exact solution of ``min 1/2 sum (f_i - tone)^2 s.t. A f = b, fmin <= f_i <= fmax``.
+
+    Parameters
+    ----------
+    A : (..., 2, 4) equality rows; b : (..., 2).  Best conditioned when the rows are O(1).
+    tone, fmin, fmax : scalars (``fmax`` may be inf).
+    """
+    A = np.asarray(A, dtype=float)
+    b = np.asarray(b, dtype=float)
+    shape = A.shape[:-2]
+    A2, b2 = A.reshape(-1, 2, 4), b.reshape(-1, 2)
+    n = A2.shape[0]
+    f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
+    feasible = np.empty(n, dtype=bool)
+    for start in range(0, n, _CHUNK):
+        sl = slice(start, start + _CHUNK)
+        fc, yc, zc, okc, kkt = _solve_chunk(A2[sl], b2[sl], tone, fmin, fmax, generic=True)
+        redo = ~kkt
+        if np.any(redo):  # degenerate cases: every face; the least feasible objective is the optimum
+            fc[redo], yc[redo], zc[redo], okc[redo], _ = _solve_chunk(
+                A2[sl][redo], b2[sl][redo], tone, fmin, fmax, generic=False)
+        f[sl], y[sl], z[sl], feasible[sl] = fc, yc, zc, okc
+    return BoxQPSolution(f.reshape(shape + (4,)), y.reshape(shape + (2,)), z.reshape(shape + (4,)),
+                         feasible.reshape(shape))
+
+
+def _describe(alpha: float, theta: float) -> str:
+    return f"alpha = {math.degrees(alpha):g} deg, theta = {math.degrees(theta):g} deg"
+
+
+def binding_bound_message(A: np.ndarray, b: np.ndarray, alpha: float, theta: float,
+                          tone: float, fmin: float, fmax: float) -> str:
+    """Say which bound makes the QP of one orientation infeasible (scaled rows ``A``, ``b``)."""
+    where = _describe(alpha, theta)
+    relaxed_hi = solve_box_qp(A, b, tone, fmin, math.inf)
+    relaxed_lo = solve_box_qp(A, b, tone, 0.0, fmax)
+    if relaxed_hi.feasible and not relaxed_lo.feasible:
+        f = relaxed_hi.f
+        i = int(np.argmax(f))
+        return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: the upper bound "
+                f"fmax = {fmax:g} N is binding (without it the least-effort forces reach {f[i]:.4g} N "
+                f"in the {MUSCLES[i]} rectus); raise fmax or lower theta")
+    if relaxed_lo.feasible and not relaxed_hi.feasible:
+        f = relaxed_lo.f
+        i = int(np.argmin(f))
+        return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: the lower bound "
+                f"fmin = {fmin:g} N is binding (without it the {MUSCLES[i]} rectus drops to {f[i]:.4g} N); "
+                "lower fmin")
+    return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: both bounds are binding "
+            f"(the band is too narrow); widen it")
+
+
+def qp_forces_exact(
+    alpha: ArrayLike,
+    theta: ArrayLike,
+    params: PlantParams | None = None,
+    *,
+    tone: float = 0.0,
+    fmin: float = 0.0,
+    fmax: float = math.inf,
+    theta_max: float = math.radians(THETA_MAX_DEG),
+) -> InverseResult:
+    """Least-effort forces about a tone, exactly, for a whole batch of orientations.
+
+    Solves ``min 1/2 sum_i (f_i - tone)^2`` subject to the two equilibrium rows of
+    eq. (24) (:func:`equilibrium_matrix`) and ``fmin <= f_i <= fmax`` by
+    enumerating the faces of the box (module docstring).  It agrees with
+    :func:`qp_forces` (qpsolvers) to 1e-8 N and is vectorised over any batch.
+
+    Parameters
+    ----------
+    alpha, theta : Listing orientation(s) [rad] (eq. 41).
+    params : plant parameters; the paper's by default.
+    tone : tonic level [N]; 0 is pure least effort (antagonists fall silent).
+    fmin, fmax : force bounds [N].
+    theta_max : largest accepted ``theta`` [rad].
+
+    Raises
+    ------
+    Infeasible
+        When some orientation cannot be held within the bounds; the message names
+        the first such orientation and the binding bound.
+    """
+    params = params or PlantParams()
+    tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
+    a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
+    t0 = time.perf_counter()
+    A, b = equilibrium_matrix(a, t, params)
+    t1 = time.perf_counter()
+    # rows divided by r: O(1) entries in N, so that the absolute tolerances mean the same for every plant
+    sol = solve_box_qp(A / params.radius, b / params.radius, tone, fmin, fmax)
+    t2 = time.perf_counter()
+    y = sol.y / params.radius
+    if not np.all(sol.feasible):
+        k = np.unravel_index(int(np.argmin(sol.feasible.ravel())), sol.feasible.shape) if sol.feasible.ndim else ()
+        message = binding_bound_message(A[k] / params.radius, b[k] / params.radius, float(a[k]), float(t[k]),
+                                        tone, fmin, fmax)
+        count = int(np.sum(~sol.feasible))
+        if sol.feasible.ndim:
+            message = f"{count} of {sol.feasible.size} orientations infeasible; first at index {k}: {message}"
+        raise Infeasible(message, status="infeasible")
+    residual = equilibrium_residual(sol.f, a, t, params)
+    return InverseResult(
+        forces=sol.f,
+        alpha=a,
+        theta=t,
+        method="qp",
+        solver="exact",
+        status="optimal",
+        converged=True,
+        residual_torque_Nm=residual,
+        residual=float(np.max(residual)) if residual.size else 0.0,
+        effort=np.sum(sol.f**2, axis=-1),
+        tone=tone,
+        fmin=fmin,
+        fmax=fmax,
+        lagrange_eq=y,
+        lagrange_box=sol.z,
+        build_time_s=t1 - t0,
+        solve_time_s=t2 - t1,
+    )
