@@ -26,6 +26,16 @@ from .geometry import (
 from .plant import Plant, build_plant
 from .simulate import SimulationResult, simulate
 # --- inverse
+from .inverse import (
+    InverseResult,
+    closed_form_forces,
+    equilibrium_matrix,
+    equilibrium_residual,
+    qp_forces,
+    qp_forces_exact,
+    torque,
+    validate_listing_angles,
+)
 # --- direct
 from .direct import (
     DirectResult,
@@ -68,6 +78,14 @@ __all__ = [
     "SimulationResult",
     "simulate",
     # --- inverse
+    "InverseResult",
+    "closed_form_forces",
+    "qp_forces",
+    "qp_forces_exact",
+    "equilibrium_matrix",
+    "equilibrium_residual",
+    "torque",
+    "validate_listing_angles",
     # --- direct
     "DirectResult",
     "PulleySweep",

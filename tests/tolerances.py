@@ -30,3 +30,17 @@ DIRECT_AGREE_DEG = 1e-10
 PULLEY_TORSION_DEG = 1e-9
 
 DEG = math.pi / 180.0
+
+# --- inverse (static inverse problem)
+# Mirror and rotation symmetries of the inverse forces: both methods are
+# exact up to round-off of O(1) N forces, a few ulps.
+INVERSE_SYMMETRY_N = 1e-12
+# KKT stationarity f - tone + A^T y + z = 0 of the exact solver [N]: round-off
+# of forces near 1 N through 2 x 2 solves.
+QP_KKT_N = 1e-10
+# Sign of the bound multipliers: a multiplier of an active bound may be this far
+# on the wrong side of zero [N] (degenerate, weakly active bounds).
+QP_KKT_SIGN_N = 1e-10
+# Equilibrium rows from the CasADi geometry against the numpy geometry [m]:
+# radius (1.1e-2 m) times unit vectors that agree to GEOMETRY_ATOL.
+INVERSE_MATRIX_M = 1e-13
