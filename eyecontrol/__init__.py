@@ -40,7 +40,7 @@ from .inverse import (
 from .direct import (
     DirectResult,
     PulleySweep,
-    direct,
+    solve_direct,
     direct_newton,
     direct_recursive,
     pulley_displacement_sweep,
@@ -89,7 +89,7 @@ __all__ = [
     # --- direct
     "DirectResult",
     "PulleySweep",
-    "direct",
+    "solve_direct",
     "direct_newton",
     "direct_recursive",
     "pulley_displacement_sweep",

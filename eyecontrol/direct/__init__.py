@@ -3,7 +3,7 @@
 - :func:`direct_recursive`: the paper's recursive algorithm, eqs. (17)-(21).
 - :func:`direct_newton`: CasADi Newton rootfinds of eq. (16) (``model="listing"``)
   or of the full 3-D pulley equilibrium with eq. (5) (``model="pulley"``).
-- :func:`direct`: either, by name.
+- :func:`solve_direct`: either, by name.
 - :func:`pulley_displacement_sweep`: torsion of the pulley model as the pulleys move.
 """
 
@@ -18,7 +18,7 @@ from ..errors import InvalidInput
 
 __all__ = [
     "DirectResult",
-    "direct",
+    "solve_direct",
     "direct_recursive",
     "direct_newton",
     "newton_iterates",
@@ -33,7 +33,7 @@ __all__ = [
 METHODS = ("recursive", "newton")
 
 
-def direct(forces: object, params: PlantParams | None = None, *, method: str = "newton",
+def solve_direct(forces: object, params: PlantParams | None = None, *, method: str = "newton",
            model: str = "listing", **options: object) -> DirectResult:
     """Dispatch to :func:`direct_recursive` or :func:`direct_newton` by name.
 

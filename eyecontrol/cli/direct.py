@@ -1,0 +1,154 @@
+"""``eyecontrol direct``: the orientation that four forces hold (Section 4.1)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..direct import METHODS, MODELS, SOLVERS, DirectResult, solve_direct
+from ..errors import Infeasible, NotConverged
+from ..geometry import MUSCLES
+from ._common import (
+    CliError,
+    add_common,
+    check_forces,
+    check_writable,
+    emit,
+    fail,
+    finite_float,
+    format_table,
+    plant_from_args,
+    positive_float,
+    read_csv,
+    write_csv,
+)
+
+FORCE_COLUMNS = tuple(f"{m}_N" for m in MUSCLES)
+RESULT_COLUMNS = ("theta_deg", "alpha_deg", "axis_x", "axis_y", "axis_z", "rotation_vector_x_deg",
+                  "rotation_vector_y_deg", "rotation_vector_z_deg", "torsion_deg", "iterations",
+                  "residual_torque_Nm", "status")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "direct", help="orientation that four muscle forces hold",
+        description="Static direct problem: the eye orientation held by four muscle forces [N] "
+        "(lateral superior medial inferior), by the paper's recursive algorithm (eqs. 17-21) or a "
+        "Newton rootfind of the Listing model (eq. 16) or of the 3-D pulley model (eq. 5).")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--forces", nargs="+", type=finite_float, metavar="F",
+                     help="four forces in N: lateral superior medial inferior")
+    src.add_argument("--input", metavar="CSV", help=f"batch input with columns {','.join(FORCE_COLUMNS)}")
+    p.add_argument("--output", metavar="CSV", help="batch output: the input columns plus the orientation")
+    p.add_argument("--method", default="newton", choices=METHODS, help="solver (default newton)")
+    p.add_argument("--model", default="listing", choices=MODELS,
+                   help="listing: eq. (16), 2 unknowns; pulley: 3-D equilibrium with eq. (5), "
+                   "no Listing assumption (newton only). Default listing")
+    p.add_argument("--solver", default="newton", choices=SOLVERS, help="CasADi rootfinder for --method newton")
+    p.add_argument("--tol", type=positive_float, default=1e-12, help="stopping tolerance (default 1e-12)")
+    p.add_argument("--max-iter", type=int, default=None, help="iteration limit (default 200 recursive, 50 newton)")
+    p.add_argument("--theta-max", type=positive_float, default=50.0, metavar="DEG",
+                   help="largest supported equilibrium angle in degrees (default 50)")
+    add_common(p)
+    p.set_defaults(func=handler)
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    if args.method == "recursive" and args.model != "listing":
+        raise CliError("--method recursive solves the listing model only (eqs. 17-21); "
+                       "use --method newton for --model pulley")
+    if args.max_iter is not None and args.max_iter < 1:
+        raise CliError(f"--max-iter must be a positive integer, got {args.max_iter}")
+    if args.theta_max >= 180.0:
+        raise CliError(f"--theta-max must be below 180 degrees, got {args.theta_max}")
+    opts: dict[str, Any] = {"tol": args.tol, "theta_max": math.radians(args.theta_max)}
+    if args.max_iter is not None:
+        opts["max_iter"] = args.max_iter
+    if args.method == "newton":
+        opts["solver"] = args.solver
+    return opts
+
+
+def _payload(r: DirectResult) -> dict[str, Any]:
+    """The JSON object of one solve, in degrees."""
+    out: dict[str, Any] = {
+        "forces_N": r.forces, "method": r.method, "model": r.model, "solver": r.solver,
+        "theta_deg": np.degrees(r.theta), "axis": r.axis, "alpha_deg": np.degrees(r.alpha),
+        "rotation_vector_deg": np.degrees(r.rotation_vector), "torsion_deg": np.degrees(r.torsion),
+        "iterations": r.iterations, "converged": r.converged, "status": r.status,
+        "residual": r.residual, "residual_torque_Nm": r.residual,
+    }
+    if r.trace_theta is not None:
+        out["trace_theta_deg"] = np.degrees(r.trace_theta)
+    return out
+
+
+def _rows(r: DirectResult) -> list[list[Any]]:
+    deg = np.degrees
+    its = r.iterations if r.iterations is not None else np.full(r.batch_shape, "")
+    cols = [deg(r.theta), deg(r.alpha), *r.axis.T, *deg(r.rotation_vector).T, deg(r.torsion),
+            np.broadcast_to(its, r.batch_shape), r.residuals, r.case_status]
+    return [list(row) for row in zip(*cols)]
+
+
+def _single(args: argparse.Namespace) -> int:
+    forces = check_forces(args.forces)
+    try:
+        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model,
+                         **_options(args))
+    except (NotConverged, Infeasible) as exc:
+        return fail(str(exc), exc.exit_code, args, status=exc.status,
+                    result=_payload(exc.result) if exc.result is not None else None)
+    deg = np.degrees
+    table = format_table(
+        ["quantity", "value"],
+        [["theta_deg", float(deg(r.theta))], ["alpha_deg", float(deg(r.alpha))],
+         ["axis", " ".join(f"{a:.6f}" for a in r.axis)],
+         ["rotation_vector_deg", " ".join(f"{a:.6g}" for a in deg(r.rotation_vector))],
+         ["torsion_deg", float(deg(r.torsion))], ["iterations", r.iterations],
+         ["residual_torque_Nm", r.residual], ["status", r.status], ["method", f"{r.method} / {r.model}"]])
+    emit(args, _payload(r), table)
+    return 0
+
+
+def _batch(args: argparse.Namespace) -> int:
+    check_writable(args.output)
+    forces = read_csv(args.input, FORCE_COLUMNS)
+    for line, row in enumerate(forces, start=2):
+        if np.any(row < 0):
+            raise CliError(f"{args.input}: line {line}: forces must be non-negative (muscles only pull), "
+                           f"got {row.tolist()}")
+    failure = None
+    try:
+        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model,
+                         **_options(args))
+    except (NotConverged, Infeasible) as exc:
+        if exc.result is None:
+            raise
+        failure, r = exc, exc.result
+    rows = [list(f) + row for f, row in zip(forces.tolist(), _rows(r))]
+    header = list(FORCE_COLUMNS) + list(RESULT_COLUMNS)
+    if args.output:
+        write_csv(args.output, header, rows)
+    payload = {"method": r.method, "model": r.model, "solver": r.solver, "n": len(rows),
+               "converged": r.converged, "status": r.status, "residual": r.residual,
+               "rows": [dict(zip(header, row)) for row in rows]}
+    if failure is not None:
+        bad = [str(i + 2) for i in np.flatnonzero(~r.converged_mask)]
+        return fail(f"{failure} - input line(s) {', '.join(bad[:10])}{' ...' if len(bad) > 10 else ''}"
+                    f"{'; all rows written to ' + args.output + ' with their status' if args.output else ''}",
+                    failure.exit_code, args, status=failure.status, result=payload)
+    if args.output and not args.json:
+        print(f"wrote {len(rows)} rows to {args.output}")
+    else:
+        emit(args, payload, format_table(header, rows))
+    return 0
+
+
+def handler(args: argparse.Namespace) -> int:
+    if args.output and not args.input:
+        raise CliError("--output needs --input CSV (batch mode)")
+    return _batch(args) if args.input else _single(args)
