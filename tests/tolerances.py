@@ -44,3 +44,17 @@ QP_KKT_SIGN_N = 1e-10
 # Equilibrium rows from the CasADi geometry against the numpy geometry [m]:
 # radius (1.1e-2 m) times unit vectors that agree to GEOMETRY_ATOL.
 INVERSE_MATRIX_M = 1e-13
+
+# --- direct (issue 4)
+# Newton runs to 1e-12 in the scaled residual [rad] take at most this many
+# steps for forces holding up to 45 deg (the issue's requirement, not a fudge).
+NEWTON_MAX_STEPS = 8
+# Method agreement to DIRECT_AGREE_DEG needs every method run below it: at
+# tol = 1e-12 the linear recursion stops ~1e-9 deg short and Newton's last
+# residual leaves ~2e-10 deg; at 1e-14 both are below 1e-11 deg.
+DIRECT_AGREE_SOLVER_TOL = 1e-14
+# A batch and the same cases solved one by one run the same code: round-off only.
+DIRECT_BATCH_DEG = 1e-12
+# Torsion of the pulley model with mirror pulleys, converged one step further
+# (tol 1e-15): double round-off on ~0.3 rad rotation vectors (the "~1e-17" claim).
+PULLEY_TORSION_ROUNDOFF_RAD = 1e-15

@@ -49,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "no Listing assumption (newton only). Default listing")
     p.add_argument("--solver", default="newton", choices=SOLVERS, help="CasADi rootfinder for --method newton")
     p.add_argument("--tol", type=positive_float, default=1e-12, help="stopping tolerance (default 1e-12)")
-    p.add_argument("--max-iter", type=int, default=None, help="iteration limit (default 200 recursive, 50 newton)")
+    p.add_argument("--max-iter", type=int, default=None, help="iteration limit (default 500 recursive, 50 newton)")
     p.add_argument("--theta-max", type=positive_float, default=50.0, metavar="DEG",
                    help="largest supported equilibrium angle in degrees (default 50)")
     add_common(p)

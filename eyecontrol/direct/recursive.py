@@ -39,7 +39,7 @@ def _check_settings(tol: float, max_iter: int, theta_max: float) -> None:
 
 
 def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: float = 1e-12,
-                     max_iter: int = 200, theta_max: float = THETA_MAX_DEFAULT) -> DirectResult:
+                     max_iter: int = 500, theta_max: float = THETA_MAX_DEFAULT) -> DirectResult:
     """Orientation held by the forces, by the paper's recursive algorithm, eqs. (17)-(21).
 
     Parameters
