@@ -158,24 +158,22 @@ def _describe(alpha: float, theta: float) -> str:
 
 def binding_bound_message(A: np.ndarray, b: np.ndarray, alpha: float, theta: float,
                           tone: float, fmin: float, fmax: float) -> str:
-    """Say which bound makes the QP of one orientation infeasible (scaled rows ``A``, ``b``)."""
+    """Say which bound makes the QP of one orientation infeasible (scaled rows ``A``, ``b``).
+
+    ``fmin`` alone never does: the homogeneous solution of eq. (32) is positive in
+    every muscle, so adding enough of it lifts all forces above any floor.  So
+    either ``fmax`` is too low even with ``fmin = 0``, or the two together leave
+    too narrow a band.
+    """
     where = _describe(alpha, theta)
-    relaxed_hi = solve_box_qp(A, b, tone, fmin, math.inf)
-    relaxed_lo = solve_box_qp(A, b, tone, 0.0, fmax)
-    if relaxed_hi.feasible and not relaxed_lo.feasible:
-        f = relaxed_hi.f
+    head = f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: "
+    if not solve_box_qp(A, b, tone, 0.0, fmax).feasible:
+        f = solve_box_qp(A, b, tone, 0.0, math.inf).f
         i = int(np.argmax(f))
-        return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: the upper bound "
-                f"fmax = {fmax:g} N is binding (without it the least-effort forces reach {f[i]:.4g} N "
-                f"in the {MUSCLES[i]} rectus); raise fmax or lower theta")
-    if relaxed_lo.feasible and not relaxed_hi.feasible:
-        f = relaxed_lo.f
-        i = int(np.argmin(f))
-        return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: the lower bound "
-                f"fmin = {fmin:g} N is binding (without it the {MUSCLES[i]} rectus drops to {f[i]:.4g} N); "
-                "lower fmin")
-    return (f"no forces within [fmin, fmax] = [{fmin:g}, {fmax:g}] N hold {where}: both bounds are binding "
-            f"(the band is too narrow); widen it")
+        return (head + f"the upper bound fmax = {fmax:g} N is binding (without it the least-effort forces "
+                f"reach {f[i]:.4g} N in the {MUSCLES[i]} rectus); raise fmax or lower theta")
+    return (head + f"fmin = {fmin:g} N and fmax = {fmax:g} N are binding together (either alone could hold "
+            "this orientation); widen the band")
 
 
 def qp_forces_exact(
@@ -220,12 +218,13 @@ def qp_forces_exact(
     t2 = time.perf_counter()
     y = sol.y / params.radius
     if not np.all(sol.feasible):
-        k = np.unravel_index(int(np.argmin(sol.feasible.ravel())), sol.feasible.shape) if sol.feasible.ndim else ()
+        k = tuple(int(i) for i in np.unravel_index(int(np.argmin(sol.feasible.ravel())), sol.feasible.shape))
         message = binding_bound_message(A[k] / params.radius, b[k] / params.radius, float(a[k]), float(t[k]),
                                         tone, fmin, fmax)
         count = int(np.sum(~sol.feasible))
         if sol.feasible.ndim:
-            message = f"{count} of {sol.feasible.size} orientations infeasible; first at index {k}: {message}"
+            where = k[0] if len(k) == 1 else k
+            message = f"{count} of {sol.feasible.size} orientations infeasible; first at index {where}: {message}"
         raise Infeasible(message, status="infeasible")
     residual = equilibrium_residual(sol.f, a, t, params)
     return InverseResult(

@@ -31,12 +31,26 @@ __all__ = ["qp_forces", "available_qp_solvers", "resolve_qp_solver", "SOLVER_SET
 
 EXACT = "exact"  # the built-in batched active-set solver, offered next to the qpsolvers backends
 
+def _osqp_polish_key() -> str:
+    """OSQP 1.x renamed the setting ``polish`` to ``polishing``."""
+    try:
+        from importlib.metadata import version
+
+        return "polishing" if int(version("osqp").split(".")[0]) >= 1 else "polish"
+    except Exception:  # noqa: BLE001 - metadata missing: the newer name
+        return "polishing"
+
+
+_OSQP_POLISH = _osqp_polish_key()
+
 # Settings tight enough for forces to 1e-8 N (the defaults of the first-order and
 # interior-point solvers stop near 1e-5..1e-8).
 SOLVER_SETTINGS: dict[str, dict[str, Any]] = {
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "eps_prim_inf": 1e-12, "eps_dual_inf": 1e-12,
-             "polish": True, "max_iter": 200_000},
-    "clarabel": {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12, "tol_ktratio": 1e-10},
+             _OSQP_POLISH: True, "max_iter": 200_000},
+    # the objective is quadratic in the forces: a gap of 1e-12 N^2 would leave 1e-6 N at a zero force
+    "clarabel": {"tol_gap_abs": 1e-17, "tol_gap_rel": 1e-13, "tol_feas": 1e-13, "tol_ktratio": 1e-10,
+                 "max_iter": 400},
     "proxqp": {"eps_abs": 1e-12, "eps_rel": 0.0},
     # HiGHS regularises QPs by 1e-7 by default, which moves forces by ~6e-8 N; P = I needs none.
     "highs": {"qp_regularization_value": 1e-12},
@@ -282,7 +296,7 @@ class OSQPSession:
         r = self.params.radius
         lower, upper = self._bounds(b / r)
         self._osqp.update(Ax=self._data(A / r), l=lower, u=upper)
-        res = self._osqp.solve()
+        res = self._osqp.solve(raise_error=False)
         if res.info.status_val != self._solved:
             raise NotConverged(f"OSQP stopped with status {res.info.status}", status=str(res.info.status))
         return np.clip(res.x, self.fmin, self.fmax), str(res.info.status)
