@@ -12,6 +12,7 @@
 """
 
 from .closed_form import HOMOGENEOUS_WEIGHT, closed_form_forces
+from .compare import CCI_DEFINITION, Comparison, co_contraction_index, compare_methods
 from .equilibrium import equilibrium_matrix, equilibrium_residual, torque
 from .exact import qp_forces_exact, solve_box_qp
 from .qp import EXACT, OSQPSession, available_qp_solvers, qp_forces, resolve_qp_solver
@@ -34,5 +35,9 @@ __all__ = [
     "torque",
     "validate_listing_angles",
     "validate_theta_max",
+    "compare_methods",
+    "Comparison",
+    "co_contraction_index",
+    "CCI_DEFINITION",
     "THETA_MAX_DEG",
 ]

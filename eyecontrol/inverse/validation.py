@@ -93,6 +93,6 @@ def validate_listing_angles(
         raise InvalidInput(
             f"theta = {math.degrees(float(t[bad].flat[0])):g} deg{_where(t, bad)} is outside the supported "
             f"range [0, {math.degrees(limit):g}] deg; use a rotation angle in that range "
-            f"(theta_max can be raised to {THETA_MAX_LIMIT_DEG:g} deg)"
+            f"(theta_max, --theta-max on the command line, can be raised to {THETA_MAX_LIMIT_DEG:g} deg)"
         )
     return np.array(a, dtype=float), np.array(t, dtype=float)

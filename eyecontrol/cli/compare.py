@@ -1,0 +1,92 @@
+"""``eyecontrol compare``: the paper's closed form against least-effort forces over a grid.
+
+For each grid point (alpha every 15 degrees around the circle, theta from 0 to
+``--theta-max`` every ``--step`` degrees) and each method it reports the forces,
+the effort sum f^2, the co-contraction index, the smallest force and the
+difference between the methods.  The co-contraction index is
+
+    CCI = 2 [min(f_lateral, f_medial) + min(f_superior, f_inferior)] / sum f,
+
+the share of the total force that antagonists spend against each other:
+0 when one muscle of each pair is silent, 1 when each pair pulls equally.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..inverse import CCI_DEFINITION, THETA_MAX_DEG, compare_methods
+from ._common import (
+    CliError,
+    add_common,
+    check_writable,
+    emit,
+    format_table,
+    log,
+    nonnegative_float,
+    plant_from_args,
+    positive_float,
+    write_csv,
+)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "compare", help="closed form against least-effort forces over a grid",
+        description="Compare the paper's closed-form inverse (Section 4.2) with the least-effort QP "
+        "(exact batched solver) over alpha = 0, 15, ..., 345 deg and theta = 0..--theta-max. "
+        + CCI_DEFINITION + ".")
+    p.add_argument("--theta-max", type=nonnegative_float, default=40.0, metavar="DEG",
+                   help="largest theta of the grid in degrees (default 40, at most 50)")
+    p.add_argument("--step", type=positive_float, default=5.0, metavar="DEG", help="theta step in degrees (default 5)")
+    p.add_argument("--tone", type=nonnegative_float, default=0.0, metavar="N", help="QP tonic level in N (default 0)")
+    p.add_argument("--csv", metavar="PATH", help="write the per-point table")
+    p.add_argument("--plot", metavar="PATH", help="write polar maps of each muscle's force, both methods, difference")
+    add_common(p)
+    p.set_defaults(func=handler)
+
+
+def handler(args: argparse.Namespace) -> int:
+    if args.theta_max > THETA_MAX_DEG:
+        raise CliError(f"--theta-max {args.theta_max:g} deg is beyond the supported range [0, {THETA_MAX_DEG:g}] deg")
+    check_writable(args.csv)
+    check_writable(args.plot)
+    c = compare_methods(math.radians(args.theta_max), math.radians(args.step), args.tone, plant_from_args(args))
+    rows = c.rows()
+    columns = c.columns()
+    if args.csv:
+        write_csv(args.csv, columns, rows)
+        log(f"wrote {len(rows)} rows to {args.csv}")
+    if args.plot:
+        from ..plots.inverse import plot_comparison
+
+        plot_comparison(c, args.plot)
+        log(f"wrote {args.plot}")
+    s = c.summary()
+    payload = {
+        "theta_max_deg": args.theta_max, "step_deg": args.step, "alpha_step_deg": 15.0, "tone_N": args.tone,
+        "co_contraction_index": CCI_DEFINITION, "summary": s,
+        "columns": columns, "rows": [dict(zip(columns, row)) for row in rows],
+        "csv": args.csv, "plot": args.plot,
+    }
+    cf, qp = s["closed_form"], s["qp"]
+    table = format_table(
+        ["metric", "closed form", "QP"],
+        [
+            ["mean effort [N^2]", cf["mean_effort_N2"], qp["mean_effort_N2"]],
+            ["max effort [N^2]", cf["max_effort_N2"], qp["max_effort_N2"]],
+            ["mean co-contraction", cf["mean_cci"], qp["mean_cci"]],
+            ["smallest force [N]", cf["min_force_N"], qp["min_force_N"]],
+            ["largest force [N]", cf["max_force_N"], qp["max_force_N"]],
+            ["max residual [N m]", cf["max_residual_torque_Nm"], qp["max_residual_torque_Nm"]],
+        ],
+    )
+    at = s["max_abs_difference_at"]
+    table += (f"\n{s['points']} points; largest |QP - closed form| = {s['max_abs_difference_N']:.4g} N "
+              f"({at['muscle']} at alpha = {at['alpha_deg']:g} deg, theta = {at['theta_deg']:g} deg); "
+              f"QP effort / closed-form effort = {s.get('mean_effort_ratio_qp_over_cf', float('nan')):.3g} "
+              f"(mean over theta > 0); a silent QP muscle at {100 * s['qp_silent_fraction']:.0f}% of points\n"
+              f"{CCI_DEFINITION}")
+    emit(args, payload, table)
+    return 0
