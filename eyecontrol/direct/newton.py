@@ -44,6 +44,7 @@ __all__ = ["direct_newton", "newton_iterates", "MODELS", "SOLVERS"]
 MODELS = ("listing", "pulley")
 SOLVERS = ("newton", "fast_newton", "kinsol")
 _N_UNKNOWNS = {"listing": 2, "pulley": 3}
+_ZEROS = {n: ca.DM.zeros(n) for n in (2, 3)}  # read-only starts at primary position
 
 
 @lru_cache(maxsize=16)
@@ -137,7 +138,9 @@ def _solve(x0: np.ndarray, flat: np.ndarray, rf: ca.Function,
     """
     n = flat.shape[0]
     if n == 1:
-        x, gap = (np.array(a).reshape(1, -1) for a in rf(ca.DM(x0[0]), ca.DM(flat[0])))
+        # building a DM costs ~20 us here, more than the solve: reuse the zero start
+        start = _ZEROS[x0.shape[1]] if not x0.any() else ca.DM(x0[0])
+        x, gap = (np.array(a.nonzeros()).reshape(1, -1) for a in rf(start, ca.DM(flat[0])))
         iters = None
         count = rf.stats().get("iter_count") if rf.class_name() != "MXFunction" else None
         if count is not None:  # kinsol and jit-compiled solvers do not report it
