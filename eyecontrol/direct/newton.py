@@ -17,8 +17,11 @@ scaled by the orbit stiffness so that the residual is in radians:
 
 The Jacobian at primary is ``I - (d tau/du)/K``: the orbit's stiffness K
 keeps the torsional row well conditioned even with silent muscles, so the
-default start at primary position converges (a start from one recursive
-step is offered too, ``guess="recursive"``).
+default start at primary position converges in at most 8 steps for forces
+holding up to 45 degrees, silent muscles included (see the tests).  A start
+from one recursive step is offered (``guess="recursive"``), but it
+undershoots theta by about half and, with strong co-contraction, can lead
+Newton to a far root: primary is the default for that reason.
 
 One rootfinder is built per (params, model, solver, tol, max_iter, jit) and
 cached; batches go through ``Function.map`` with two threads.
