@@ -22,13 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from ..geometry import (
-    casadi_geometry,
-    insertion_points,
-    listing_axis,
-    n_omega_R,
-    torque_directions_half_angle,
-)
+from ..geometry import casadi_geometry, insertion_points, torque_directions_half_angle
 from ..params import PlantParams
 
 __all__ = ["equilibrium_matrix", "torque", "equilibrium_residual", "check_forces_array"]
@@ -121,9 +115,17 @@ def equilibrium_residual(
     f = check_forces_array(forces)
     alpha, theta = np.asarray(alpha, float), np.asarray(theta, float)
     C = insertion_points(params)
-    nr = n_omega_R(alpha, theta)
-    # |n^R x c_i| for unit vectors; a muscle along n^R has no lever arm and no torque
-    w = np.sqrt(np.maximum(1.0 - (nr @ C.T) ** 2, 0.0))
-    g = np.divide(f, w, out=np.zeros(np.broadcast_shapes(f.shape, w.shape)), where=w > 0)
-    tau = params.radius * np.cross(nr, g @ C)
-    return np.linalg.norm(tau - params.K * theta[..., None] * listing_axis(alpha), axis=-1)
+    # component-wise on (...) arrays: several times faster than (..., 4, 3) cross products
+    s, sa, ca_ = np.sin(theta / 2), np.sin(alpha), np.cos(alpha)
+    n = (-s * sa, s * ca_, np.cos(theta / 2))  # n^R (eq. 20, plus sign), unit
+    S = [0.0, 0.0, 0.0]
+    for i in range(4):
+        d = n[0] * C[i, 0] + n[1] * C[i, 1] + n[2] * C[i, 2]
+        w = np.sqrt(np.maximum(1.0 - d * d, 0.0))  # |n^R x c_i|; zero: no lever arm, no torque
+        g = np.divide(f[..., i], w, out=np.zeros(np.broadcast_shapes(f.shape[:-1], w.shape)), where=w > 0)
+        S = [S[k] + g * C[i, k] for k in range(3)]
+    r, kt = params.radius, params.K * theta
+    tx = r * (n[1] * S[2] - n[2] * S[1]) - kt * ca_
+    ty = r * (n[2] * S[0] - n[0] * S[2]) - kt * sa
+    tz = r * (n[0] * S[1] - n[1] * S[0])
+    return np.sqrt(tx * tx + ty * ty + tz * tz)
