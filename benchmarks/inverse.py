@@ -19,6 +19,7 @@ import sys
 
 from eyecontrol.bench.core import machine_info
 from eyecontrol.bench.inverse import run
+from eyecontrol.bench.report import assemble, to_markdown
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -28,16 +29,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="only these (closed-form, exact, osqp, daqp, ..., osqp-reused)")
     args = parser.parse_args(argv)
     suite = run(quick=args.quick, solvers=args.solver)
-    print(machine_info())
-    print(f"{'case':18} {'solver':12} {'n':>8} {'per solve':>12} {'found':>8} {'max error':>10}  settings")
-    for r in suite.rows:
-        print(f"{r.case:18} {r.solver:12} {r.n:8d} {r.median_s / r.n * 1e6:9.3f} us {r.found:8d} "
-              f"{r.max_error:10.2e}  {r.settings}")
-    for ratio in suite.ratios:
-        goal = "" if ratio.goal is None else f" (goal >= {ratio.goal:g}: {'met' if ratio.value >= ratio.goal else 'NOT met'})"
-        print(f"{ratio.name}: {ratio.value:.1f}x{goal}")
-    for note in suite.notes:
-        print(note)
+    print(to_markdown(assemble([suite], machine_info(), quick=args.quick, solvers=args.solver),
+                      title="eyecontrol bench: inverse"))
     return 0
 
 

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..inverse import OSQPSession, available_qp_solvers, closed_form_forces, equilibrium_matrix, qp_forces_exact
 from ..inverse.qp import SOLVER_SETTINGS, _prepare, _problem
+from ..params import PlantParams
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "BACKENDS", "SOLVERS", "sample_orientations"]
@@ -82,9 +83,8 @@ def _exact(suite: Suite, alpha: np.ndarray, theta: np.ndarray, budget: float) ->
 
 
 def _scaled_rows(alpha: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Equilibrium rows divided by r, as :func:`eyecontrol.inverse.qp_forces` hands them to a backend."""
     A, b = equilibrium_matrix(alpha, theta)
-    from ..params import PlantParams
-
     r = PlantParams().radius
     return A / r, b / r
 

@@ -14,8 +14,8 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import InvalidInput
 from ..params import PlantParams
-from .equilibrium import equilibrium_residual
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles
 
@@ -108,25 +108,8 @@ def closed_form_forces(
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
     weight = float(homogeneous_weight)
     if not math.isfinite(weight):
-        from ..errors import InvalidInput
-
         raise InvalidInput(f"homogeneous_weight must be finite, got {homogeneous_weight!r}")
     forces = _closed_form(a, t, params, weight)
     solve = time.perf_counter() - t0
-    residual = equilibrium_residual(forces, a, t, params)
-    return InverseResult(
-        forces=forces,
-        alpha=a,
-        theta=t,
-        method="closed-form",
-        solver="closed-form",
-        status="ok",
-        converged=True,
-        residual_torque_Nm=residual,
-        residual=float(np.max(residual)) if residual.size else 0.0,
-        effort=np.sum(forces * forces, axis=-1),
-        tone=0.0,
-        fmin=0.0,
-        fmax=float("inf"),
-        solve_time_s=solve,
-    )
+    return InverseResult.from_forces(forces, a, t, params, method="closed-form", solver="closed-form",
+                                     status="ok", converged=True, solve_time_s=solve)

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from ..errors import Infeasible, InvalidInput
 from ..geometry import MUSCLES
 from ..params import PlantParams
-from .equilibrium import equilibrium_matrix, equilibrium_residual
+from .equilibrium import equilibrium_matrix
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles
 
@@ -226,23 +226,6 @@ def qp_forces_exact(
             where = k[0] if len(k) == 1 else k
             message = f"{count} of {sol.feasible.size} orientations infeasible; first at index {where}: {message}"
         raise Infeasible(message, status="infeasible")
-    residual = equilibrium_residual(sol.f, a, t, params)
-    return InverseResult(
-        forces=sol.f,
-        alpha=a,
-        theta=t,
-        method="qp",
-        solver="exact",
-        status="optimal",
-        converged=True,
-        residual_torque_Nm=residual,
-        residual=float(np.max(residual)) if residual.size else 0.0,
-        effort=np.sum(sol.f**2, axis=-1),
-        tone=tone,
-        fmin=fmin,
-        fmax=fmax,
-        lagrange_eq=y,
-        lagrange_box=sol.z,
-        build_time_s=t1 - t0,
-        solve_time_s=t2 - t1,
-    )
+    return InverseResult.from_forces(sol.f, a, t, params, method="qp", solver="exact", status="optimal",
+                                     converged=True, tone=tone, fmin=fmin, fmax=fmax, lagrange_eq=y,
+                                     lagrange_box=sol.z, build_time_s=t1 - t0, solve_time_s=t2 - t1)

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, NotConverged, SolverNotFound
 from ..params import PlantParams
-from .equilibrium import equilibrium_matrix, equilibrium_residual
+from .equilibrium import equilibrium_matrix
 from .exact import binding_bound_message, check_qp_settings, qp_forces_exact, solve_box_qp
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles
@@ -215,27 +215,11 @@ def qp_forces(
         y[k] = yk if yk.size == 2 else np.nan  # not every backend reports multipliers
         z[k] = zk if zk.size == 4 else np.nan
     f = f.reshape(a.shape + (4,))
-    residual = equilibrium_residual(f, a, t, params)
-    return InverseResult(
-        forces=f,
-        alpha=a,
-        theta=t,
-        method="qp",
-        solver=name,
-        status=", ".join(sorted(statuses)) or "optimal",
-        converged=True,
-        iterations=iterations,
-        residual_torque_Nm=residual,
-        residual=float(np.max(residual)) if residual.size else 0.0,
-        effort=np.sum(f**2, axis=-1),
-        tone=tone,
-        fmin=fmin,
-        fmax=fmax,
-        lagrange_eq=(y / params.radius).reshape(a.shape + (2,)),
-        lagrange_box=z.reshape(a.shape + (4,)),
-        build_time_s=build,
-        solve_time_s=solve,
-    )
+    return InverseResult.from_forces(
+        f, a, t, params, method="qp", solver=name, status=", ".join(sorted(statuses)) or "optimal",
+        converged=True, iterations=iterations, tone=tone, fmin=fmin, fmax=fmax,
+        lagrange_eq=(y / params.radius).reshape(a.shape + (2,)), lagrange_box=z.reshape(a.shape + (4,)),
+        build_time_s=build, solve_time_s=solve)
 
 
 def _fail(name: str, status: str, error: Exception | None, A: np.ndarray, b: np.ndarray, alpha: float,

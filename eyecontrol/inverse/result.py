@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from ..params import PlantParams
 from ..results import SolveResult
+from .equilibrium import equilibrium_residual
 
 __all__ = ["InverseResult"]
 
@@ -42,3 +45,12 @@ class InverseResult(SolveResult):
     fmax: float = float("inf")
     lagrange_eq: np.ndarray | None = field(default=None, repr=False)
     lagrange_box: np.ndarray | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_forces(cls, forces: np.ndarray, alpha: np.ndarray, theta: np.ndarray, params: PlantParams,
+                    **fields: Any) -> "InverseResult":
+        """A result for ``forces`` holding (alpha, theta): the residual (eq. 24) and effort are computed here."""
+        residual = equilibrium_residual(forces, alpha, theta, params)
+        return cls(forces=forces, alpha=alpha, theta=theta, residual_torque_Nm=residual,
+                   residual=float(np.max(residual)) if residual.size else 0.0,
+                   effort=np.sum(forces * forces, axis=-1), **fields)
