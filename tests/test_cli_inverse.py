@@ -92,7 +92,10 @@ def test_malformed_csv_row_names_the_line(capsys, tmp_path):
     assert code == 2 and "line 3: theta_deg must be finite" in err
     src.write_text("alpha_deg,theta_deg\n0,20\n30,80\n")
     code, _, err = run(capsys, "inverse", "--input", str(src))
-    assert code == 2 and "data row 2: theta_deg = 80 is outside" in err
+    assert code == 2 and "line 3: theta_deg = 80 is outside" in err
+    src.write_text("alpha_deg,theta_deg\n0,20\n\n30,80\n")  # a blank line still counts
+    code, _, err = run(capsys, "inverse", "--input", str(src))
+    assert code == 2 and "line 4: theta_deg = 80 is outside" in err
 
 
 def test_infeasible_exits_3_and_names_the_bound(capsys):

@@ -136,8 +136,11 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def read_csv(path: str, columns: Sequence[str]) -> np.ndarray:
+def read_csv(path: str, columns: Sequence[str], *, with_lines: bool = False) -> Any:
     """Read the named numeric ``columns`` of a CSV file, shape (rows, len(columns)).
+
+    With ``with_lines``, also return each row's line number in the file (blank
+    lines are skipped, so later messages must use these, not row indices).
 
     Every problem is a :class:`CliError` that names the file and the line:
     a missing file, missing columns, a short row, an unparsable or
@@ -158,7 +161,7 @@ def read_csv(path: str, columns: Sequence[str]) -> np.ndarray:
             raise CliError(f"{path}: line 1: missing column(s) {','.join(missing)}; "
                            f"expected a header with {','.join(columns)}, got {','.join(header)}")
         index = [header.index(c) for c in columns]
-        rows = []
+        rows, lines = [], []
         for row in reader:
             line = reader.line_num
             if not row or all(not c.strip() for c in row):
@@ -176,9 +179,11 @@ def read_csv(path: str, columns: Sequence[str]) -> np.ndarray:
                     raise CliError(f"{path}: line {line}: {name} must be finite, got {text!r}")
                 values.append(value)
             rows.append(values)
+            lines.append(line)
     if not rows:
         raise CliError(f"{path}: no data rows after the header")
-    return np.array(rows, dtype=float)
+    data = np.array(rows, dtype=float)
+    return (data, np.array(lines)) if with_lines else data
 
 
 def check_writable(path: str | None) -> None:

@@ -116,8 +116,8 @@ def _single(args: argparse.Namespace) -> int:
 
 def _batch(args: argparse.Namespace) -> int:
     check_writable(args.output)
-    forces = read_csv(args.input, FORCE_COLUMNS)
-    for line, row in enumerate(forces, start=2):
+    forces, lines = read_csv(args.input, FORCE_COLUMNS, with_lines=True)
+    for line, row in zip(lines, forces):
         if np.any(row < 0):
             raise CliError(f"{args.input}: line {line}: forces must be non-negative (muscles only pull), "
                            f"got {row.tolist()}")
@@ -137,7 +137,7 @@ def _batch(args: argparse.Namespace) -> int:
                "converged": r.converged, "status": r.status, "residual": r.residual,
                "rows": [dict(zip(header, row)) for row in rows]}
     if failure is not None:
-        bad = [str(i + 2) for i in np.flatnonzero(~r.converged_mask)]
+        bad = [str(lines[i]) for i in np.flatnonzero(~r.converged_mask)]
         return fail(f"{failure} - input line(s) {', '.join(bad[:10])}{' ...' if len(bad) > 10 else ''}"
                     f"{'; all rows written to ' + args.output + ' with their status' if args.output else ''}",
                     failure.exit_code, args, status=failure.status, result=payload)

@@ -113,19 +113,19 @@ def _single(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_rows(path: str, theta_deg: np.ndarray, theta_max_deg: float) -> None:
+def _check_rows(path: str, theta_deg: np.ndarray, lines: np.ndarray, theta_max_deg: float) -> None:
     bad = np.flatnonzero((theta_deg < 0) | (theta_deg > theta_max_deg))
     if bad.size:
         i = int(bad[0])
-        raise CliError(f"{path}: data row {i + 1}: theta_deg = {theta_deg[i]:g} is outside the supported range "
+        raise CliError(f"{path}: line {lines[i]}: theta_deg = {theta_deg[i]:g} is outside the supported range "
                        f"[0, {theta_max_deg:g}] deg; fix the row or raise --theta-max")
 
 
 def _batch(args: argparse.Namespace) -> int:
     check_writable(args.output)
-    data = read_csv(args.input, ANGLE_COLUMNS)
+    data, lines = read_csv(args.input, ANGLE_COLUMNS, with_lines=True)
     alpha_deg, theta_deg = data[:, 0], data[:, 1]
-    _check_rows(args.input, theta_deg, args.theta_max)
+    _check_rows(args.input, theta_deg, lines, args.theta_max)
     try:
         r = _solve(args, alpha_deg, theta_deg)
     except Infeasible as exc:
