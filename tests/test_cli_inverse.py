@@ -141,3 +141,15 @@ def test_compare_table_and_bad_input(capsys):
     assert code == 2 and "beyond the supported range" in err
     code, _, err = run(capsys, "compare", "--step", "-1")
     assert code == 2
+
+
+def test_compare_bounds(capsys):
+    code, out, _ = run(capsys, "compare", "--step", "10", "--tone", "0.3", "--fmin", "0.1", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["fmin_N"] == 0.1 and data["fmax_N"] is None
+    assert data["summary"]["qp"]["min_force_N"] >= 0.1 - QP_FORCE_ATOL
+    code, _, err = run(capsys, "compare", "--step", "10", "--fmax", "0.1")
+    assert code == 3 and "the upper bound fmax = 0.1 N is binding" in err
+    code, _, err = run(capsys, "compare", "--fmin", "1", "--fmax", "0.5")
+    assert code == 2 and "--fmin 1 N is larger than --fmax 0.5 N" in err

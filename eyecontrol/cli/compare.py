@@ -41,6 +41,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="largest theta of the grid in degrees (default 40, at most 50)")
     p.add_argument("--step", type=positive_float, default=5.0, metavar="DEG", help="theta step in degrees (default 5)")
     p.add_argument("--tone", type=nonnegative_float, default=0.0, metavar="N", help="QP tonic level in N (default 0)")
+    p.add_argument("--fmin", type=nonnegative_float, default=0.0, metavar="N", help="QP lower force bound in N (default 0)")
+    p.add_argument("--fmax", type=nonnegative_float, default=math.inf, metavar="N",
+                   help="QP upper force bound in N (default none)")
     p.add_argument("--csv", metavar="PATH", help="write the per-point table")
     p.add_argument("--plot", metavar="PATH", help="write polar maps of each muscle's force, both methods, difference")
     add_common(p)
@@ -50,9 +53,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def handler(args: argparse.Namespace) -> int:
     if args.theta_max > THETA_MAX_DEG:
         raise CliError(f"--theta-max {args.theta_max:g} deg is beyond the supported range [0, {THETA_MAX_DEG:g}] deg")
+    if args.fmin > args.fmax:
+        raise CliError(f"--fmin {args.fmin:g} N is larger than --fmax {args.fmax:g} N; expected fmin <= fmax")
     check_writable(args.csv)
     check_writable(args.plot)
-    c = compare_methods(math.radians(args.theta_max), math.radians(args.step), args.tone, plant_from_args(args))
+    c = compare_methods(math.radians(args.theta_max), math.radians(args.step), args.tone, plant_from_args(args),
+                        fmin=args.fmin, fmax=args.fmax)
     rows = c.rows()
     columns = c.columns()
     if args.csv:
@@ -66,6 +72,7 @@ def handler(args: argparse.Namespace) -> int:
     s = c.summary()
     payload = {
         "theta_max_deg": args.theta_max, "step_deg": args.step, "alpha_step_deg": 15.0, "tone_N": args.tone,
+        "fmin_N": args.fmin, "fmax_N": args.fmax if math.isfinite(args.fmax) else None,
         "co_contraction_index": CCI_DEFINITION, "summary": s,
         "columns": columns, "rows": [dict(zip(columns, row)) for row in rows],
         "csv": args.csv, "plot": args.plot,
