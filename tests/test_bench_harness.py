@@ -171,6 +171,7 @@ def test_markdown_has_every_row_ratio_and_failure(data):
         assert f"| sqrt batch | {solver} |" in text
     assert "47/50 **FAIL**" in text and "50/50 |" in text
     assert "| synthetic | numpy vs loop |" in text and "n/a (a side failed)" in text
+    assert "(suite has FAIL rows)" in text
     assert "- synthetic: a note" in text
 
 

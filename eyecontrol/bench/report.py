@@ -91,10 +91,12 @@ def _rows_table(rows: list[dict[str, Any]]) -> list[str]:
     return _md_table(headers, body)
 
 
-def _ratio_table(ratios: list[dict[str, Any]]) -> list[str]:
+def _ratio_table(ratios: list[dict[str, Any]], failing: set[str]) -> list[str]:
     body = []
     for q in ratios:
         value = "n/a (a side failed)" if q["ratio"] is None else f"{q['ratio']:.3g}×"
+        if q["ratio"] is not None and q["suite"] in failing:
+            value += " (suite has FAIL rows)"  # a suite may build ratios without Ratio.between
         goal = "-" if q["goal"] is None else f"≥ {q['goal']:g}×"
         met = {True: "yes", False: "**no**", None: "-"}[q["met"]]
         body.append([q["suite"], q["name"], q["fast"], q["slow"], value, goal, met])
@@ -131,7 +133,8 @@ def to_markdown(payload: dict[str, Any], *, title: str = "eyecontrol bench") -> 
         lines += (_rows_table(mine) if mine else ["No rows: see the notes."]) + [""]
     if payload.get("ratios"):
         lines += ["## Ratios", "", "Measured side by side in this run, per solve.", ""]
-        lines += _ratio_table(payload["ratios"]) + [""]
+        failing = {s["name"] for s in payload.get("suites", []) if s.get("failures")}
+        lines += _ratio_table(payload["ratios"], failing) + [""]
     if payload.get("notes"):
         lines += ["## Notes", ""] + [f"- {n}" for n in payload["notes"]] + [""]
     return "\n".join(lines)

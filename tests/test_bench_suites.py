@@ -1,0 +1,81 @@
+"""``eyecontrol bench --quick`` on the real suites: correctness fields, never times.
+
+One CLI run covers every suite, through ``--suite all``, with a small solver
+filter per suite so that the test stays short on two cores; each timed row
+must have found every answer (``found == n``) with ``max_error`` below the
+suite's tolerance, in the unit the suite documents.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import io
+import json
+
+import pytest
+
+from eyecontrol.bench import SUITES
+from eyecontrol.cli import main
+
+import tolerances as tol
+
+# A few solvers per suite: the project's own methods and one fast backend.
+FILTER = {
+    "inverse": ("closed-form", "exact", "daqp", "osqp-reused"),
+    "direct": ("recursive", "fast_newton"),
+    "saccade": ("ocp", "opti"),
+}
+
+MAX_ERROR = {
+    "inverse": tol.BENCH_INVERSE_MAX_ERROR,
+    "direct": tol.BENCH_DIRECT_MAX_ERROR_DEG,
+    "saccade": getattr(tol, "BENCH_SACCADE_MAX_ERROR", None),  # set when the suite lands
+}
+
+
+def _present(name: str) -> bool:
+    try:
+        importlib.import_module(SUITES[name])
+    except ModuleNotFoundError:
+        return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bench")
+    solvers = [s for name in SUITES for s in FILTER[name]]
+    paths = {k: str(folder / f"bench.{k}") for k in ("md", "csv", "png")}
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["bench", "--quick", "--json", "--no-progress", "--solver", *solvers,
+                     "--output", paths["md"], "--csv", paths["csv"], "--plot", paths["png"]])
+    return code, json.loads(out.getvalue()), paths
+
+
+@pytest.mark.parametrize("suite", list(SUITES))
+def test_quick_suite_is_correct(quick_run, suite):
+    if not _present(suite):
+        pytest.skip(f"suite {suite} is not built yet")
+    code, data, _ = quick_run
+    assert code == 0
+    rows = [r for r in data["rows"] if r["suite"] == suite]
+    assert rows, f"suite {suite} produced no rows; notes: {data['notes']}"
+    for r in rows:
+        label = f"{r['case']} / {r['solver']}"
+        assert r["found"] == r["n"], f"{label}: found {r['found']} of {r['n']}"
+        assert r["max_error"] is not None and r["max_error"] <= MAX_ERROR[suite], label
+        assert r["median_s"] > 0 and r["p95_s"] >= r["median_s"]  # a measurement, not its value
+
+
+def test_quick_outputs_agree(quick_run):
+    _, data, paths = quick_run
+    with open(paths["csv"]) as handle:
+        assert len(handle.read().strip().splitlines()) == len(data["rows"]) + 1
+    with open(paths["md"]) as handle:
+        report = handle.read()
+    for r in data["rows"]:
+        assert f"| {r['case']} | {r['solver']} |" in report
+    with open(paths["png"], "rb") as handle:
+        assert handle.read(8) == b"\x89PNG\r\n\x1a\n"
