@@ -58,3 +58,10 @@ DIRECT_BATCH_DEG = 1e-12
 # Torsion of the pulley model with mirror pulleys, converged one step further
 # (tol 1e-15): double round-off on ~0.3 rad rotation vectors (the "~1e-17" claim).
 PULLEY_TORSION_ROUNDOFF_RAD = 1e-15
+
+# bench --quick: the largest max_error a suite's row may report, in the suite's unit.
+# inverse: N for the QP rows (backends against the exact solver, as QP_FORCE_ATOL) and
+# N m for the closed-form residual row (~1e-17, far below).
+BENCH_INVERSE_MAX_ERROR = QP_FORCE_ATOL
+# direct: degrees against the converged (tol 1e-14) Newton solution: the round-trip tolerance.
+BENCH_DIRECT_MAX_ERROR_DEG = ROUND_TRIP_DEG
