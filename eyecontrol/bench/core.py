@@ -237,8 +237,19 @@ def _usable_cores() -> int | None:
         return os.cpu_count()
 
 
+def _load_average() -> float | None:
+    try:
+        return round(os.getloadavg()[0], 2)
+    except (AttributeError, OSError):
+        return None
+
+
 def machine_info() -> dict[str, Any]:
-    """The machine and library versions, recorded with every report."""
+    """The machine and library versions, recorded with every report.
+
+    ``load_1min`` is the system load when the run started: other busy
+    processes slow every timing, so it is part of the record.
+    """
     return {
         "cpu": _cpu_name(),
         "cores": _usable_cores(),
@@ -250,5 +261,6 @@ def machine_info() -> dict[str, Any]:
         "qpsolvers": _version("qpsolvers"),
         "eyecontrol": _version("eyecontrol"),
         "backends": {name: _version(pkg) for name, pkg in BACKEND_PACKAGES.items()},
+        "load_1min": _load_average(),
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
     }

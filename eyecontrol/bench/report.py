@@ -109,7 +109,9 @@ def _machine_line(machine: dict[str, Any]) -> str:
     backends = ", ".join(f"{k} {v}" for k, v in (machine.get("backends") or {}).items() if v)
     line = (f"{machine.get('cpu')}, {machine.get('cores')} cores, {machine.get('platform')}; "
             f"Python {machine.get('python')}; {libs}")
-    return line + (f"; backends: {backends}" if backends else "")
+    line += f"; backends: {backends}" if backends else ""
+    load = machine.get("load_1min")
+    return line + (f"; load average at start {load:g}" if load is not None else "")
 
 
 def to_markdown(payload: dict[str, Any], *, title: str = "eyecontrol bench") -> str:
