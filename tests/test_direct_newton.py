@@ -173,3 +173,26 @@ def test_bad_names():
         solve_direct(FIG14_FORCES, method="recursive", model="pulley")
     with pytest.raises(InvalidInput, match="non-negative"):
         direct_newton([0.1, -0.1, 0.1, 0.1])
+
+
+@pytest.mark.parametrize("solver", ["auto", "newton"])
+def test_denormal_scale_force_from_primary(solver):
+    # a force of ~1e-158 N once made the dense-QR Newton stop at primary (pulley model)
+    f = [0.0, 0.0, 0.25, 6.716866313089834e-158]
+    ref = direct_recursive(f, tol=TIGHT)
+    r = direct_newton(f, model="pulley", solver=solver)
+    assert r.converged and r.iterations <= NEWTON_MAX_STEPS
+    np.testing.assert_allclose(np.degrees(r.rotation_vector), np.degrees(ref.rotation_vector),
+                               atol=DIRECT_AGREE_DEG)
+
+
+def test_auto_batch_falls_back_to_newton_where_fast_newton_fails():
+    # fast_newton diverges on the denormal-scale case; "auto" re-solves it with newton
+    F = np.array([FIG14_FORCES, [0.0, 0.0, 0.25, 6.716866313089834e-158]])
+    with pytest.raises(NotConverged):
+        direct_newton(F, model="pulley", solver="fast_newton")
+    r = direct_newton(F, model="pulley")
+    assert r.converged_mask.all() and r.solver == "casadi auto"
+    for f, u in zip(F, r.rotation_vector):
+        np.testing.assert_allclose(u, direct_newton(f, model="pulley", solver="newton").rotation_vector,
+                                   atol=1e-13)

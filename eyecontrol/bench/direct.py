@@ -10,6 +10,8 @@ Rows: looped single solves (``n`` solves per timed call, one API call each)
 and whole batches (one call: numpy for the recursive algorithm, a mapped
 CasADi rootfinder for Newton).  Ratios: per-solve time of the recursive
 algorithm over Newton, at 1e-12 (goal >= 10), and batched over looped Newton.
+``auto`` is :func:`eyecontrol.direct.direct_newton`'s default: fast_newton,
+then newton on the cases it leaves unconverged.
 The batched throughput (goal >= 1e5 solves/s) and the iteration counts go
 into ``notes`` and ``settings``.
 """
@@ -28,7 +30,7 @@ from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "SOLVERS", "sample_forces"]
 
-SOLVERS = ("recursive", "newton", "fast_newton", "kinsol", "fast_newton-jit")
+SOLVERS = ("recursive", "auto", "newton", "fast_newton", "kinsol", "fast_newton-jit")
 TOL = 1e-12
 AGREE_DEG = 1e-8  # the round-trip tolerance of the test suite
 THROUGHPUT_GOAL = 1e5

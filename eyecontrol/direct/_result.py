@@ -98,6 +98,9 @@ def check_forces(forces: object) -> np.ndarray:
         f = np.asarray(forces, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInput(f"forces must be numbers [N], got {forces!r}") from exc
+    # one reduction for the common, valid case: a NaN or inf makes the sum non-finite
+    if f.ndim and f.shape[-1] == 4 and f.size and math.isfinite(f.sum()) and f.min() >= 0:
+        return f
     if f.ndim == 0 or f.shape[-1] != 4:
         raise InvalidInput(
             f"forces must have shape (..., 4) (lateral, superior, medial, inferior) in N, "
@@ -156,6 +159,12 @@ def pulley_torque(u: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.
 
 
 def _orientation(u: np.ndarray) -> dict[str, np.ndarray]:
+    if u.ndim == 1:  # one case: scalar math, a tenth of the array calls' cost
+        theta = math.sqrt(float(u @ u))
+        axis = u / theta if theta > 0 else np.array([1.0, 0.0, 0.0])
+        return {"theta": np.float64(theta), "axis": axis,
+                "alpha": np.float64(math.atan2(u[1], u[0]) if theta > 0 else 0.0),
+                "rotation_vector": u, "torsion": u[2]}
     alpha, theta, torsion = listing_from_rotvec(u)
     safe = np.where(theta > 0, theta, 1.0)[..., None]
     axis = np.where(theta[..., None] > 0, u / safe, np.array([1.0, 0.0, 0.0]))
@@ -174,6 +183,11 @@ def finish(*, u: np.ndarray, forces: np.ndarray, converged: np.ndarray, diverged
     it had converged.
     """
     orient = _orientation(u)
+    if forces.ndim == 1 and converged and not diverged and orient["theta"] <= theta_max:
+        return DirectResult(forces=forces, converged=True, status="converged", converged_mask=np.array(True),
+                            case_status=np.array("converged"), residuals=residuals,
+                            residual=float(residuals), theta_max=theta_max,
+                            **orient, **fields)  # type: ignore[arg-type]
     out_of_range = orient["theta"] > theta_max
     status = np.where(out_of_range, "out_of_range",
                       np.where(diverged, "diverged", np.where(converged, "converged", "not_converged")))

@@ -24,12 +24,19 @@ undershoots theta by about half and, with strong co-contraction, can lead
 Newton to a far root: primary is the default for that reason.
 
 One rootfinder is built per (params, model, solver, tol, max_iter, jit) and
-cached; batches go through ``Function.map`` with two threads.
+cached; batches go through ``Function.map`` with two threads.  The default
+``solver="auto"`` runs CasADi's ``fast_newton`` (plain Newton steps with a
+dense QR, the cheapest plugin) and re-solves with ``newton`` only the cases it
+leaves unconverged, so it is as robust as ``newton`` at the cost of the faster
+one.  A single solve is evaluated through a Function buffer bound to numpy
+arrays (``Function.buffer``): no DM is built per call, which is most of a
+single solve's cost in Python.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from functools import lru_cache
 
@@ -45,9 +52,10 @@ from .recursive import _check_settings
 __all__ = ["direct_newton", "newton_iterates", "MODELS", "SOLVERS"]
 
 MODELS = ("listing", "pulley")
-SOLVERS = ("newton", "fast_newton", "kinsol")
+SOLVERS = ("auto", "newton", "fast_newton", "kinsol")
 _N_UNKNOWNS = {"listing": 2, "pulley": 3}
-_ZEROS = {n: ca.DM.zeros(n) for n in (2, 3)}  # read-only starts at primary position
+_DEFAULT_PARAMS = PlantParams()  # validated once; PlantParams is frozen
+_LOCAL = threading.local()  # per-thread evaluation buffers (a buffer holds one call's memory)
 
 
 @lru_cache(maxsize=16)
@@ -86,6 +94,10 @@ def _rootfinder(params: PlantParams, model: str, solver: str, tol: float, max_it
     if solver != "kinsol":
         # a step below tol/1000 leaves a residual far below tol (the Jacobian is near I)
         opts["abstolStep"] = tol * 1e-3
+    if solver == "newton":
+        # sparse LU: CasADi's default dense QR underflows on Jacobians with ~1e-158 entries (a muscle
+        # with a denormal-scale force) and stops at primary; newton is the robust fallback of "auto"
+        opts["linear_solver"] = "csparse"
     try:
         rf = ca.rootfinder(f"direct_{model}_{solver}", solver, _residual(params, model), opts)
     except RuntimeError as exc:
@@ -133,6 +145,43 @@ def _check_model(model: str, solver: str) -> None:
         raise SolverNotFound(f"unknown rootfinder {solver!r}; expected one of {SOLVERS}")
 
 
+class _Buffer:
+    """Numpy arrays bound to one rootfinder's inputs and outputs (``Function.buffer``).
+
+    Evaluating through it skips the DM conversions of a Python call, which cost
+    more than the solve itself for one case.
+    """
+
+    def __init__(self, rf: ca.Function, n_unknowns: int, solver: str) -> None:
+        self.rf = rf  # keeps the Function (and its id) alive
+        self.x0, self.f = np.zeros(n_unknowns), np.zeros(4)
+        self.x, self.gap = np.zeros(n_unknowns), np.zeros(3)
+        self.buf, self.run = rf.buffer()
+        for i, a in enumerate((self.x0, self.f)):
+            self.buf.set_arg(i, memoryview(a))
+        for i, a in enumerate((self.x, self.gap)):
+            self.buf.set_res(i, memoryview(a))
+        # kinsol and jit-compiled solvers do not report iterations; CasADi's
+        # newton counts its final residual check, fast_newton counts steps
+        self.counts = solver != "kinsol" and rf.class_name() != "MXFunction"
+        self.offset = 1 if solver == "newton" else 0
+
+    def __call__(self, x0: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, int | None]:
+        self.x0[:] = x0
+        self.f[:] = f
+        self.run()
+        iters = int(self.buf.stats()["iter_count"]) - self.offset if self.counts else None
+        return self.x[None].copy(), self.gap[None].copy(), iters
+
+
+def _buffer(rf: ca.Function, n_unknowns: int, solver: str) -> _Buffer:
+    cache = _LOCAL.__dict__.setdefault("buffers", {})
+    b = cache.get(id(rf))
+    if b is None or b.rf is not rf:
+        b = cache[id(rf)] = _Buffer(rf, n_unknowns, solver)
+    return b
+
+
 def _solve(x0: np.ndarray, flat: np.ndarray, rf: ca.Function,
            solver: str) -> tuple[np.ndarray, np.ndarray, int | None]:
     """Run the rootfinder on every case: (x (N, n), gap (N, 3) [N m], iterations).
@@ -141,21 +190,40 @@ def _solve(x0: np.ndarray, flat: np.ndarray, rf: ca.Function,
     """
     n = flat.shape[0]
     if n == 1:
-        # building a DM costs ~20 us here, more than the solve: reuse the zero start
-        start = _ZEROS[x0.shape[1]] if not x0.any() else ca.DM(x0[0])
-        x, gap = (np.array(a.nonzeros()).reshape(1, -1) for a in rf(start, ca.DM(flat[0])))
-        iters = None
-        count = rf.stats().get("iter_count") if rf.class_name() != "MXFunction" else None
-        if count is not None:  # kinsol and jit-compiled solvers do not report it
-            # CasADi's newton counts its final residual check; fast_newton counts steps
-            iters = int(count) - 1 if solver == "newton" else int(count)
-        return x, gap, iters
+        return _buffer(rf, x0.shape[1], solver)(x0[0], flat[0])
     x, gap = _mapped(rf, n)(ca.DM(x0.T), ca.DM(flat.T))
     return np.array(x).T, np.array(gap).T, None
 
 
+def _converged(x: np.ndarray, gap: np.ndarray, K: float, tol: float, n_unknowns: int) -> np.ndarray:
+    """Cases whose scaled residual ``|g|_inf`` [rad] met ``tol``, (N,)."""
+    scaled = np.max(np.abs(gap[:, :n_unknowns]), axis=-1) / K
+    # tol plus a few ulps: numpy and CasADi round the same residual differently
+    return np.all(np.isfinite(x), axis=-1) & (scaled <= tol * (1 + 1e-6) + 1e-15)
+
+
+def _rootfind(x0: np.ndarray, flat: np.ndarray, params: PlantParams, model: str, solver: str,
+              tol: float, max_iter: int, jit: bool) -> tuple[np.ndarray, np.ndarray, int | None, float]:
+    """(x, gap, iterations, build time): one rootfinder, or for ``auto`` fast_newton then newton."""
+    t0 = time.perf_counter()
+    first = "fast_newton" if solver == "auto" else solver
+    rf = _rootfinder(params, model, first, tol, max_iter, jit)
+    build = time.perf_counter() - t0
+    x, gap, iterations = _solve(x0, flat, rf, first)
+    if solver != "auto":
+        return x, gap, iterations, build
+    redo = ~_converged(x, gap, params.K, tol, x0.shape[1])
+    if redo.any():  # plain Newton steps stalled or diverged: the newton plugin on those cases only
+        t0 = time.perf_counter()
+        rf = _rootfinder(params, model, "newton", tol, max_iter, False)
+        build += time.perf_counter() - t0
+        x[redo], gap[redo], it = _solve(x0[redo], flat[redo], rf, "newton")
+        iterations = it if flat.shape[0] == 1 else None
+    return x, gap, iterations, build
+
+
 def direct_newton(forces: object, params: PlantParams | None = None, *, model: str = "listing",
-                  tol: float = 1e-12, max_iter: int = 50, solver: str = "newton",
+                  tol: float = 1e-12, max_iter: int = 50, solver: str = "auto",
                   guess: object = "primary", jit: bool = False,
                   theta_max: float = THETA_MAX_DEFAULT) -> DirectResult:
     """Orientation held by the forces, by a CasADi Newton rootfind.
@@ -175,13 +243,15 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
     max_iter
         Largest number of Newton steps.
     solver
-        CasADi rootfinder plugin: ``"newton"`` (line search, the default),
-        ``"fast_newton"`` or ``"kinsol"``.
+        ``"auto"`` (the default): CasADi's ``fast_newton``, then ``newton`` for
+        the cases it leaves unconverged.  Or one CasADi rootfinder plugin:
+        ``"newton"``, ``"fast_newton"`` or ``"kinsol"``.
     guess
         ``"primary"``, ``"recursive"`` (one step of eqs. 17-19) or rotation
         vectors (..., 3) [rad].
     jit
-        Compile the rootfinder with the system C compiler (``fast_newton`` only).
+        Compile the rootfinder with the system C compiler (``fast_newton``
+        and ``auto``, whose fallback stays interpreted).
     theta_max
         Supported range [rad]; a larger equilibrium raises :class:`Infeasible`.
 
@@ -198,7 +268,7 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
     NotConverged, Infeasible
         As :func:`direct_recursive`; ``result=`` holds the last iterate.
     """
-    params = PlantParams() if params is None else params
+    params = _DEFAULT_PARAMS if params is None else params
     f = check_forces(forces)
     _check_settings(tol, max_iter, theta_max)
     _check_model(model, solver)
@@ -208,18 +278,13 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
     x0 = _initial_guess(guess, flat, params, n_unknowns)
 
     t0 = time.perf_counter()
-    rf = _rootfinder(params, model, solver, float(tol), int(max_iter), bool(jit))
-    build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    x, gap, iterations = _solve(x0, flat, rf, solver)
-    solve_time = time.perf_counter() - t0
+    x, gap, iterations, build = _rootfind(x0, flat, params, model, solver, float(tol), int(max_iter), bool(jit))
+    solve_time = time.perf_counter() - t0 - build
 
-    u = np.concatenate([x, np.zeros((x.shape[0], 3 - n_unknowns))], axis=1)
-    scaled = np.max(np.abs(gap[:, :n_unknowns]), axis=-1) / params.K
+    u = x if n_unknowns == 3 else np.concatenate([x, np.zeros((x.shape[0], 1))], axis=1)
     finite = np.all(np.isfinite(u), axis=-1)
-    # tol plus a few ulps: numpy and CasADi round the same residual differently
-    converged = finite & (scaled <= tol * (1 + 1e-6) + 1e-15)
-    residuals = np.linalg.norm(gap, axis=-1)
+    converged = _converged(x, gap, params.K, tol, n_unknowns)
+    residuals = np.sqrt(np.einsum("ij,ij->i", gap, gap))
     return finish(
         u=u.reshape(shape + (3,)), forces=f, converged=converged.reshape(shape),
         diverged=~finite.reshape(shape), residuals=residuals.reshape(shape), theta_max=theta_max,
@@ -235,9 +300,11 @@ def newton_iterates(forces: object, params: PlantParams | None = None, *, model:
     For convergence plots: each entry is the rootfinder stopped at that many
     steps (``tol`` 1e-300, so only ``max_iter`` stops it).
     """
-    params = PlantParams() if params is None else params
+    params = _DEFAULT_PARAMS if params is None else params
     f = check_forces(forces)
     _check_model(model, solver)
+    if solver == "auto":
+        raise InvalidInput("newton_iterates needs one rootfinder, not 'auto'; use 'newton' or 'fast_newton'")
     flat = f.reshape(-1, 4)
     n_unknowns = _N_UNKNOWNS[model]
     out = [np.zeros(flat.shape[:1] + (3,))]
