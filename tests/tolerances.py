@@ -65,3 +65,10 @@ PULLEY_TORSION_ROUNDOFF_RAD = 1e-15
 BENCH_INVERSE_MAX_ERROR = QP_FORCE_ATOL
 # direct: degrees against the converged (tol 1e-14) Newton solution: the round-trip tolerance.
 BENCH_DIRECT_MAX_ERROR_DEG = ROUND_TRIP_DEG
+
+# The numpy equilibrium rows against the CasADi Function (the same formulas, evaluated
+# in a different order): round-off on O(r) = 1e-2 m entries, relative ~1e-15.
+EQUILIBRIUM_ROWS_M = 1e-12 * 0.011
+# The active-set path against the full face enumeration on the same scaled rows: both solve
+# the same face in closed form, so they differ by round-off of O(1) N forces.
+EXACT_PATHS_N = 1e-12

@@ -8,20 +8,25 @@ Rows
 - ``closed-form/batch``: one vectorised call over the whole sample.  ``found``
   counts orientations whose equilibrium residual is below 1e-12 N m;
   ``max_error`` is the largest residual [N m].
-- ``qp/batch`` (``exact``): the exact active-set solver over the whole sample,
-  equilibrium rows from CasADi included.  ``found`` counts answers that pass
-  its KKT check (stationarity within 1e-10 N, bounds, residual < 1e-12 N m);
-  ``max_error`` is the largest stationarity error [N].
+- ``qp/batch`` (``exact``): :func:`eyecontrol.inverse.qp_forces_exact` over the
+  whole sample (>= 1e4 orientations), equilibrium rows included (numpy rows for
+  a batch this large).  ``found`` counts answers that pass the KKT check
+  (stationarity within 1e-10 N, bounds) and whose equilibrium residual,
+  recomputed by the independent numpy path :func:`equilibrium_residual`
+  outside the timing, is below 1e-12 N m; ``max_error`` is the largest
+  stationarity error [N].
 - ``qp/loop`` (one per installed backend): a Python loop of
-  ``qpsolvers.solve_problem`` calls on prebuilt problems (matrix building not
-  timed, which favours the loop).  ``found`` counts answers within 1e-8 N of
-  the exact solver, ``max_error`` is the largest deviation [N].
+  ``qpsolvers.solve_problem`` calls on prebuilt problems for a subsample of the
+  same orientations (matrix building not timed, which favours the loop).
+  ``found`` counts answers within 1e-8 N of the exact solver, ``max_error`` is
+  the largest deviation [N].
 - ``osqp/latency``: OSQP per call, a fresh setup through qpsolvers against one
   reused ``osqp.OSQP`` workspace updated with each orientation's data
   (:class:`eyecontrol.inverse.OSQPSession`); checked like the loops.
 
-Ratios: looped backend over exact batched per solve (goal >= 100), OSQP fresh
-over reused.  The closed-form throughput (goal >= 1e6 orientations/s) is a note.
+Ratios: looped backend over exact batched, per solve: the loop's time over its
+n calls against the batch's time over its N cases (goal >= 100); OSQP fresh
+over reused.  A backend that misses the goal gets a note saying why.  The closed-form throughput (goal >= 1e6 orientations/s) is a note.
 """
 
 from __future__ import annotations
@@ -32,7 +37,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..inverse import OSQPSession, available_qp_solvers, closed_form_forces, equilibrium_matrix, qp_forces_exact
+from ..inverse import (OSQPSession, available_qp_solvers, closed_form_forces, equilibrium_matrix,
+                       equilibrium_residual, qp_forces_exact)
 from ..inverse.qp import SOLVER_SETTINGS, _prepare, _problem
 from ..params import PlantParams
 from .core import BenchRow, Ratio, Suite, summarize, time_call
@@ -74,9 +80,10 @@ def _exact(suite: Suite, alpha: np.ndarray, theta: np.ndarray, budget: float) ->
     times, r = time_call(lambda: qp_forces_exact(alpha, theta), budget_s=budget)
     A, _ = equilibrium_matrix(alpha, theta)
     err = _kkt_errors(r, A)
-    ok = (err <= KKT_N) & (r.residual_torque_Nm < RESIDUAL_NM) & np.all(r.forces >= 0, -1)
+    residual = equilibrium_residual(r.forces, alpha, theta)  # the independent numpy check, not timed
+    ok = (err <= KKT_N) & (residual < RESIDUAL_NM) & np.all(r.forces >= 0, -1)
     med, p95, total = summarize(times)
-    row = BenchRow("inverse", "qp/batch", "exact", "active-set enumeration, CasADi rows included",
+    row = BenchRow("inverse", "qp/batch", "exact", "vectorised active set (enumeration fallback), rows included",
                    len(alpha), med, p95, total, r.build_time_s, int(np.sum(ok)), float(err.max()))
     suite.rows.append(row)
     return row, r.forces
@@ -157,8 +164,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     ``osqp-reused``); a backend that is not installed becomes a note.
     """
     wanted = None if solvers is None else {s.lower() for s in solvers}
-    n_cf, n_batch, n_loop, n_lat, budget = (200_000, 2_000, 20, 50, 0.2) if quick else \
-        (1_000_000, 20_000, 200, 500, 1.0)
+    n_cf, n_batch, n_loop, n_lat, budget = (200_000, 20_000, 20, 50, 0.2) if quick else \
+        (1_000_000, 200_000, 200, 500, 1.0)
     suite = Suite("inverse", notes=[
         "sample: random Listing orientations, theta uniform in [0, 45] deg; QP: tone 0, fmin 0, no fmax; "
         f"loops and OSQP checked against the exact solver to {AGREE_N:g} N"])
@@ -179,8 +186,17 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.notes.append(f"{name}: skipped, not installed (installed: {', '.join(sorted(installed))})")
             continue
         row = _loop(suite, name, la, lt, lref, budget)
+        ratio = (row.median_s / row.n) / (exact_row.median_s / exact_row.n)
         suite.ratios.append(Ratio(f"per-solve time, looped {name} / exact batched", f"{name} loop", "exact batch",
-                                  (row.median_s / row.n) / (exact_row.median_s / exact_row.n), goal=LOOP_GOAL))
+                                  ratio, goal=LOOP_GOAL))
+        if ratio < LOOP_GOAL:
+            suite.notes.append(
+                f"{name} loop / exact batch = {ratio:.0f}x < {LOOP_GOAL:.0f}x: one {name} call costs "
+                f"{row.median_s / row.n * 1e6:.1f} us, near the floor of a qpsolvers call from Python "
+                f"(problem checks and conversions around a compiled solver); the goal would need the batch "
+                f"below {row.median_s / row.n / LOOP_GOAL * 1e9:.0f} ns per case, while the vectorised "
+                f"active set costs {exact_row.median_s / exact_row.n * 1e9:.0f} ns (rows included): 3 steps "
+                "of ~100 array operations per case at ~1 ns each")
     if "osqp" in installed and (wanted is None or {"osqp", "osqp-fresh", "osqp-reused"} & wanted):
         step = n_batch // n_lat
         fresh, reused = _latency(suite, a[::step][:n_lat], t[::step][:n_lat], ref[::step][:n_lat], budget)

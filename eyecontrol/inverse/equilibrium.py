@@ -8,9 +8,11 @@ equation has two independent rows.  They are written in the orthonormal basis
 
     A f = b,   A = r [e1 . m_i ; e2 . m_i]   (2 x 4, [m]),   b = [K theta, 0]  [N m].
 
-The QP matrices are built from the CasADi geometry
-(:func:`eyecontrol.geometry.casadi_geometry`); the residual helpers use the
-numpy geometry, an independent path.
+The QP matrices are defined once, symbolically, from the CasADi geometry
+(:func:`eyecontrol.geometry.casadi_geometry`).  Large batches are evaluated by
+the same formulas written out in numpy (:func:`equilibrium_rows`), several
+times cheaper than a mapped CasADi call; the tests hold both to 1e-12.  The
+residual helpers use the numpy geometry, an independent path.
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ from ..errors import InvalidInput
 from ..geometry import casadi_geometry, insertion_points, torque_directions_half_angle
 from ..params import PlantParams
 
-__all__ = ["equilibrium_matrix", "torque", "equilibrium_residual", "check_forces_array"]
+__all__ = ["equilibrium_matrix", "equilibrium_rows", "torque", "equilibrium_residual", "check_forces_array"]
+
+NUMPY_ROWS_MIN = 256  # batches at least this large use the numpy rows (a CasADi map costs ~0.5 us per case)
 
 
 @lru_cache(maxsize=16)
@@ -48,8 +52,40 @@ def _mapped(params: PlantParams, n: int) -> ca.Function:
     return fn.map(n) if n > 1 else fn
 
 
+def equilibrium_rows(alpha: np.ndarray, theta: np.ndarray,
+                     params: PlantParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows of :func:`equilibrium_matrix` divided by r, in numpy: ``(A0, A1, b0)``.
+
+    ``A0``, ``A1`` are (4, ...) [dimensionless], the rows ``v . m_i`` and
+    ``e2 . m_i``; ``b0 = K theta / r`` [N] (the second entry of b is 0).  In the
+    frame rotated back to primary (eq. 26), ``R^T m_i = n^R x c_i / w_i`` with
+    ``n^R = (-s sin a, s cos a, c)`` (eq. 20, plus sign; s, c of theta/2) and
+    ``w_i = |n^R x c_i|``, ``R^T v = v`` and ``R^T e2 = n^R x v``, so::
+
+        v . m_i  = c_i . (v x n^R) / w_i,   v x n^R = (c sin a, -c cos a, s)
+        e2 . m_i = (v . c_i) / w_i           (as n^R . v = 0)
+
+    the same quantities as the CasADi Function, written out component-wise.
+    """
+    sa, ca_ = np.sin(alpha), np.cos(alpha)
+    s = np.sin(theta / 2)
+    c = np.sqrt(1.0 - s * s)  # cos(theta/2) > 0 for theta < pi: one sqrt instead of a cos
+    n = (-s * sa, s * ca_, c)
+    vxn = (c * sa, -c * ca_, s)
+    v = (ca_, sa, None)
+    C = insertion_points(params)
+    A0, A1 = np.empty((4,) + np.shape(alpha)), np.empty((4,) + np.shape(alpha))
+    for i in range(4):
+        # products with exact zeros of c_i skipped: a third fewer operations for the paper's insertions
+        d = sum(n[k] * C[i, k] for k in range(3) if C[i, k] != 0.0)
+        inv_w = 1.0 / np.sqrt(1.0 - d * d)
+        A0[i] = sum(vxn[k] * C[i, k] for k in range(3) if C[i, k] != 0.0) * inv_w
+        A1[i] = sum(v[k] * C[i, k] for k in range(2) if C[i, k] != 0.0) * inv_w
+    return A0, A1, (params.K / params.radius) * theta
+
+
 def equilibrium_matrix(
-    alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None
+    alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None, *, backend: str = "auto"
 ) -> tuple[np.ndarray, np.ndarray]:
     """The two independent rows of eq. (24), ``A f = b``, for one or many orientations.
 
@@ -57,22 +93,27 @@ def equilibrium_matrix(
     ----------
     alpha, theta : Listing orientation(s) [rad] (eq. 41), broadcast together, shape (...).
     params : plant parameters; the paper's by default.
+    backend : ``"casadi"`` (the mapped CasADi Function, the symbolic source),
+        ``"numpy"`` (:func:`equilibrium_rows`), or ``"auto"``: numpy for batches
+        of at least ``NUMPY_ROWS_MIN`` orientations, CasADi below.
 
     Returns
     -------
     A : (..., 2, 4) [m], rows ``r v . m_i`` and ``r (n_omega x v) . m_i``.
     b : (..., 2) [N m], ``(K theta, 0)``.
-
-    Notes
-    -----
-    Evaluated by a CasADi Function mapped over the batch, built once per ``params``.
     """
     params = params or PlantParams()
+    if backend not in ("auto", "casadi", "numpy"):
+        raise InvalidInput(f"backend must be 'auto', 'casadi' or 'numpy', got {backend!r}")
     a, t = np.broadcast_arrays(np.asarray(alpha, dtype=float), np.asarray(theta, dtype=float))
     shape = a.shape
     n = int(a.size)
     if n == 0:
         return np.zeros(shape + (2, 4)), np.zeros(shape + (2,))
+    if backend == "numpy" or (backend == "auto" and n >= NUMPY_ROWS_MIN):
+        A0, A1, b0 = equilibrium_rows(a, t, params)
+        A = params.radius * np.stack([np.moveaxis(A0, 0, -1), np.moveaxis(A1, 0, -1)], -2)
+        return A, np.stack([params.radius * b0, np.zeros(shape)], -1)
     fn = _mapped(params, n)
     A, b = fn(a.reshape(1, n), t.reshape(1, n))
     A = np.asarray(A).reshape(2, n, 4).transpose(1, 0, 2)

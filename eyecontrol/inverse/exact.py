@@ -10,6 +10,19 @@ objective is strictly convex, so the feasible face candidate with the least
 objective is the unique optimum: the enumeration is exact, in a few vectorised
 numpy operations over the whole batch, with no iterations and no tolerances
 beyond round-off.
+
+Most faces cannot occur (at tone 0 only 8 of the 81 do: two adjacent agonists
+free, or three muscles), so the default path does not try them all.  It finds
+the face by a primal-dual active-set iteration on the dual: from multipliers
+``y`` the forces are ``f = clip(t - A^T y, fmin, fmax)``; the face they lie on
+gives the next ``y`` by one closed-form 2 x 2 solve (Cramer's rule, broadcast
+over the batch).  When the face repeats, ``f`` is that face's exact candidate
+and satisfies every KKT condition (stationarity and the multiplier signs by
+construction, ``A f = b`` to round-off, which is checked), so it is the unique
+optimum: the iteration only chooses which face to solve exactly.  Cases that
+do not settle within a few steps, or whose face is rank-deficient (theta = 0),
+go to the full enumeration.  Both write ``A`` as the two rows ``A0``, ``A1``
+(4, N) to work on contiguous (N,) component arrays.
 """
 
 from __future__ import annotations
@@ -26,13 +39,15 @@ from numpy.typing import ArrayLike
 from ..errors import Infeasible, InvalidInput
 from ..geometry import MUSCLES
 from ..params import PlantParams
-from .equilibrium import equilibrium_matrix
+from .equilibrium import NUMPY_ROWS_MIN, equilibrium_matrix, equilibrium_rows
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles
 
 __all__ = ["qp_forces_exact", "solve_box_qp", "check_qp_settings", "BoxQPSolution", "binding_bound_message"]
 
 _CHUNK = 2048  # cases per vectorised block: keeps the (faces x cases x 2 x 4) arrays near 10 MB
+_PDAS_CHUNK = 16384  # cases per active-set block: (4, N) float arrays of 0.5 MB stay in cache
+_PDAS_STEPS = 4  # active-set steps before a case goes to the full enumeration (3 suffice at tone 0)
 _RANK_TOL = 1e-14  # det / trace^2 below this: the 2 x 2 Gram matrix is treated as rank one
 
 
@@ -124,6 +139,61 @@ def _solve_chunk(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float,
     return fb, y, z, feasible, feasible & dual_ok
 
 
+def _rowsum(X: np.ndarray) -> np.ndarray:
+    """Sum of the 4 rows of a (4, N) array: cheaper than ``X.sum(0)``'s reduction."""
+    return (X[0] + X[1]) + (X[2] + X[3])
+
+
+def _active_set(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, t: float,
+                lo: float, hi: float) -> tuple[np.ndarray, ...]:
+    """Primal-dual active-set solve of N problems given by rows (4, N) and right-hand sides (N,).
+
+    Returns f (4, N), y (2, N), z (4, N), the squared residual ``|A f - b|^2``
+    (N,) and ``ok`` (N,).  Where ``ok`` is False the case did not settle on a
+    full-rank face and its numbers are meaningless (the caller enumerates
+    it); where True, y solves the face that f lies on, so f is that face's
+    exact candidate.  Settled cases stay settled (the same face gives the same
+    y), so every case runs every step: cheaper than compacting the arrays.
+    """
+    upper = math.isfinite(hi)
+    P, Q, S = A0 * A0, A0 * A1, A1 * A1
+    tA0, tA1 = t * _rowsum(A0), t * _rowsum(A1)  # A t, the free forces' tone
+    rb1 = 0.0 if b1 is None else b1
+    g00, g01, g11 = _rowsum(P), _rowsum(Q), _rowsum(S)  # start: every force free
+    r0, r1 = tA0 - b0, tA1 - rb1
+    state = np.ones(A0.shape, dtype=np.int8)  # 0 at fmin, 1 free, 2 at fmax
+    for step in range(_PDAS_STEPS):
+        det = g00 * g11 - g01 * g01
+        good = det > _RANK_TOL * (g00 + g11) ** 2
+        inv = 1.0 / np.where(good, det, 1.0)
+        y0, y1 = (g11 * r0 - g01 * r1) * inv, (g00 * r1 - g01 * r0) * inv
+        u = t - A0 * y0 - A1 * y1
+        free = u > lo
+        f = np.maximum(u, lo)
+        new = free.view(np.int8)
+        if upper:
+            at_hi = u >= hi
+            free &= ~at_hi
+            new = new + at_hi
+            f = np.minimum(f, hi)
+        # the same face twice: y solved exactly this face, so f is its candidate
+        settled = good & (new == state).all(0)
+        if step == _PDAS_STEPS - 1 or settled.all():
+            break
+        state = new
+        fixed = np.where(free, 0.0, f - t)  # fixed forces minus the tone
+        g00, g01, g11 = _rowsum(P * free), _rowsum(Q * free), _rowsum(S * free)
+        r0 = tA0 + _rowsum(A0 * fixed) - b0
+        r1 = tA1 + _rowsum(A1 * fixed) - rb1
+    # stationarity f - t + A^T y + z = 0 gives z = u - f: zero on free forces, signed on fixed ones
+    res0, res1 = _rowsum(A0 * f) - b0, _rowsum(A1 * f) - rb1
+    res2 = res0 * res0 + res1 * res1
+    # A f = b to round-off: true by construction on a settled full-rank face, checked all the same
+    scale = 1.0 + np.abs(b0) + (0.0 if b1 is None else np.abs(b1)) + _rowsum(np.abs(f))
+    ok = settled & (res2 <= (1e-12 * scale) ** 2)
+    return f, np.stack([y0, y1]), u - f, res2, ok
+
+
 def solve_box_qp(A: ArrayLike, b: ArrayLike, tone: float = 0.0, fmin: float = 0.0,
                  fmax: float = math.inf) -> BoxQPSolution:
     """Exact solution of ``min 1/2 sum (f_i - tone)^2 s.t. A f = b, fmin <= f_i <= fmax``.
@@ -137,19 +207,52 @@ def solve_box_qp(A: ArrayLike, b: ArrayLike, tone: float = 0.0, fmin: float = 0.
     b = np.asarray(b, dtype=float)
     shape = A.shape[:-2]
     A2, b2 = A.reshape(-1, 2, 4), b.reshape(-1, 2)
-    n = A2.shape[0]
+    sol, _ = _solve_rows(np.ascontiguousarray(A2[:, 0].T), np.ascontiguousarray(A2[:, 1].T), b2[:, 0],
+                         b2[:, 1], tone, fmin, fmax)
+    return BoxQPSolution(sol.f.reshape(shape + (4,)), sol.y.reshape(shape + (2,)),
+                         sol.z.reshape(shape + (4,)), sol.feasible.reshape(shape))
+
+
+def _enumerate(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float) -> tuple[np.ndarray, ...]:
+    """Face enumeration of (N, 2, 4) problems, in blocks: f, y, z, feasible."""
+    n = A.shape[0]
     f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
     feasible = np.empty(n, dtype=bool)
     for start in range(0, n, _CHUNK):
         sl = slice(start, start + _CHUNK)
-        fc, yc, zc, okc, kkt = _solve_chunk(A2[sl], b2[sl], tone, fmin, fmax, generic=True)
+        fc, yc, zc, okc, kkt = _solve_chunk(A[sl], b[sl], t, lo, hi, generic=True)
         redo = ~kkt
         if np.any(redo):  # degenerate cases: every face; the least feasible objective is the optimum
-            fc[redo], yc[redo], zc[redo], okc[redo], _ = _solve_chunk(
-                A2[sl][redo], b2[sl][redo], tone, fmin, fmax, generic=False)
+            fc[redo], yc[redo], zc[redo], okc[redo], _ = _solve_chunk(A[sl][redo], b[sl][redo], t, lo, hi,
+                                                                     generic=False)
         f[sl], y[sl], z[sl], feasible[sl] = fc, yc, zc, okc
-    return BoxQPSolution(f.reshape(shape + (4,)), y.reshape(shape + (2,)), z.reshape(shape + (4,)),
-                         feasible.reshape(shape))
+    return f, y, z, feasible
+
+
+def _solve_rows(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, tone: float,
+                fmin: float, fmax: float) -> tuple[BoxQPSolution, np.ndarray]:
+    """:func:`solve_box_qp` on rows (4, N) and right-hand sides (N,) (``b1 = None``: zero).
+
+    Returns the solution ((N, ...) arrays) and ``|A f - b|`` (N,).
+    """
+    n = A0.shape[1]
+    f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
+    res2 = np.empty(n)
+    ok = np.empty(n, dtype=bool)
+    for start in range(0, n, _PDAS_CHUNK):
+        sl = slice(start, start + _PDAS_CHUNK)
+        fc, yc, zc, res2[sl], ok[sl] = _active_set(A0[:, sl], A1[:, sl], b0[sl],
+                                                   None if b1 is None else b1[sl], tone, fmin, fmax)
+        f[sl], y[sl], z[sl] = fc.T, yc.T, zc.T
+    feasible = np.ones(n, dtype=bool)
+    rest = np.flatnonzero(~ok)
+    if rest.size:
+        A = np.stack([A0[:, rest].T, A1[:, rest].T], 1)
+        b = np.stack([b0[rest], np.zeros(rest.size) if b1 is None else b1[rest]], -1)
+        f[rest], y[rest], z[rest], feasible[rest] = _enumerate(A, b, tone, fmin, fmax)
+        r = np.einsum("nij,nj->ni", A, f[rest]) - b
+        res2[rest] = np.sum(r * r, -1)
+    return BoxQPSolution(f, y, z, feasible), np.sqrt(res2)
 
 
 def _describe(alpha: float, theta: float) -> str:
@@ -210,16 +313,29 @@ def qp_forces_exact(
     params = params or PlantParams()
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
+    shape = a.shape
     t0 = time.perf_counter()
-    A, b = equilibrium_matrix(a, t, params)
-    t1 = time.perf_counter()
     # rows divided by r: O(1) entries in N, so that the absolute tolerances mean the same for every plant
-    sol = solve_box_qp(A / params.radius, b / params.radius, tone, fmin, fmax)
+    if a.size >= NUMPY_ROWS_MIN:
+        A0, A1, b0 = equilibrium_rows(a.ravel(), t.ravel(), params)
+    else:
+        A, b = equilibrium_matrix(a.ravel(), t.ravel(), params, backend="casadi")
+        A0, A1, b0 = np.ascontiguousarray(A[:, 0].T) / params.radius, np.ascontiguousarray(A[:, 1].T) / params.radius, \
+            b[:, 0] / params.radius
+    t1 = time.perf_counter()
+    flat, res = _solve_rows(A0, A1, b0, None, tone, fmin, fmax)
     t2 = time.perf_counter()
+    sol = BoxQPSolution(flat.f.reshape(shape + (4,)), flat.y.reshape(shape + (2,)), flat.z.reshape(shape + (4,)),
+                        flat.feasible.reshape(shape))
     y = sol.y / params.radius
+    # the rows' residual is the torque residual of eq. (24): m_i and v lie in the half-angle plane, and
+    # (v, e2) is an orthonormal basis of it
+    residual = (params.radius * res).reshape(shape)
     if not np.all(sol.feasible):
         k = tuple(int(i) for i in np.unravel_index(int(np.argmin(sol.feasible.ravel())), sol.feasible.shape))
-        message = binding_bound_message(A[k] / params.radius, b[k] / params.radius, float(a[k]), float(t[k]),
+        j = int(np.ravel_multi_index(k, shape)) if shape else 0
+        Ak = np.stack([A0[:, j], A1[:, j]])
+        message = binding_bound_message(Ak, np.array([b0[j], 0.0]), float(a[k]), float(t[k]),
                                         tone, fmin, fmax)
         count = int(np.sum(~sol.feasible))
         if sol.feasible.ndim:
@@ -228,4 +344,5 @@ def qp_forces_exact(
         raise Infeasible(message, status="infeasible")
     return InverseResult.from_forces(sol.f, a, t, params, method="qp", solver="exact", status="optimal",
                                      converged=True, tone=tone, fmin=fmin, fmax=fmax, lagrange_eq=y,
-                                     lagrange_box=sol.z, build_time_s=t1 - t0, solve_time_s=t2 - t1)
+                                     lagrange_box=sol.z, build_time_s=t1 - t0, solve_time_s=t2 - t1,
+                                     residual_torque_Nm=residual)

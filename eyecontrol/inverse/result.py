@@ -48,9 +48,13 @@ class InverseResult(SolveResult):
 
     @classmethod
     def from_forces(cls, forces: np.ndarray, alpha: np.ndarray, theta: np.ndarray, params: PlantParams,
-                    **fields: Any) -> "InverseResult":
-        """A result for ``forces`` holding (alpha, theta): the residual (eq. 24) and effort are computed here."""
-        residual = equilibrium_residual(forces, alpha, theta, params)
+                    residual_torque_Nm: np.ndarray | None = None, **fields: Any) -> "InverseResult":
+        """A result for ``forces`` holding (alpha, theta): the residual (eq. 24) and effort are computed here.
+
+        A solver that already has the residual of its equilibrium rows passes it as ``residual_torque_Nm``.
+        """
+        residual = equilibrium_residual(forces, alpha, theta, params) if residual_torque_Nm is None \
+            else residual_torque_Nm
         return cls(forces=forces, alpha=alpha, theta=theta, residual_torque_Nm=residual,
                    residual=float(np.max(residual)) if residual.size else 0.0,
                    effort=np.sum(forces * forces, axis=-1), **fields)
