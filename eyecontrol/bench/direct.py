@@ -11,7 +11,9 @@ and whole batches (one call: numpy for the recursive algorithm, a mapped
 CasADi rootfinder for Newton).  Ratios: per-solve time of the recursive
 algorithm over Newton, at 1e-12 (goal >= 10), and batched over looped Newton.
 ``auto`` is :func:`eyecontrol.direct.direct_newton`'s default: fast_newton,
-then newton on the cases it leaves unconverged.
+then newton on the cases it leaves unconverged, compiled for batches when a C
+compiler is found (the library is cached on disk, so the compile is paid once
+per machine, outside the timings after the warm-up).
 The batched throughput (goal >= 1e5 solves/s) and the iteration counts go
 into ``notes`` and ``settings``.
 """
@@ -49,7 +51,9 @@ def sample_forces(n: int, seed: int = 0) -> np.ndarray:
 def _solver(method: str, model: str, solver: str) -> Callable[[np.ndarray], object]:
     if method == "recursive":
         return lambda f: direct_recursive(f, tol=TOL)
-    name, jit = solver.removesuffix("-jit"), solver.endswith("-jit")
+    name = solver.removesuffix("-jit")
+    # auto keeps direct_newton's default jit=None: batches compiled (cached on disk), single solves interpreted
+    jit = True if solver.endswith("-jit") else (None if name == "auto" else False)
     return lambda f: direct_newton(f, model=model, tol=TOL, solver=name, jit=jit)
 
 

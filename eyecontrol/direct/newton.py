@@ -43,6 +43,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..compiled import compile_function, compiler_available
 from ..errors import InvalidInput, SolverNotFound
 from ..geometry import casadi_geometry, insertion_points
 from ..params import PlantParams
@@ -54,6 +55,7 @@ __all__ = ["direct_newton", "newton_iterates", "MODELS", "SOLVERS"]
 MODELS = ("listing", "pulley")
 SOLVERS = ("auto", "newton", "fast_newton", "kinsol")
 _N_UNKNOWNS = {"listing": 2, "pulley": 3}
+JIT_MIN_BATCH = 256  # below this the compile (once per machine, then cached) is not worth it
 _DEFAULT_PARAMS = PlantParams()  # validated once; PlantParams is frozen
 _LOCAL = threading.local()  # per-thread evaluation buffers (a buffer holds one call's memory)
 
@@ -108,8 +110,9 @@ def _rootfinder(params: PlantParams, model: str, solver: str, tol: float, max_it
     n = _N_UNKNOWNS[model]
     x0, f = ca.MX.sym("x0", n), ca.MX.sym("f", 4)
     try:
-        return ca.Function(f"direct_{model}_{solver}_jit", [x0, f], rf(x0, f),
-                           {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+        # compiled once, then loaded from the on-disk cache by later processes
+        return compile_function(ca.Function(f"direct_{model}_{solver}_tol{tol:.0e}_it{max_iter}".replace("-", "m")
+                                            .replace("+", "p"), [x0, f], rf(x0, f)))
     except RuntimeError as exc:
         raise SolverNotFound(f"JIT compilation of the {solver!r} rootfinder failed ({exc}); only "
                              "'fast_newton' can be code-generated, and a C compiler is needed; "
@@ -163,7 +166,7 @@ class _Buffer:
             self.buf.set_res(i, memoryview(a))
         # kinsol and jit-compiled solvers do not report iterations; CasADi's
         # newton counts its final residual check, fast_newton counts steps
-        self.counts = solver != "kinsol" and rf.class_name() != "MXFunction"
+        self.counts = solver != "kinsol" and rf.class_name() not in ("MXFunction", "External")
         self.offset = 1 if solver == "newton" else 0
 
     def __call__(self, x0: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, int | None]:
@@ -224,7 +227,7 @@ def _rootfind(x0: np.ndarray, flat: np.ndarray, params: PlantParams, model: str,
 
 def direct_newton(forces: object, params: PlantParams | None = None, *, model: str = "listing",
                   tol: float = 1e-12, max_iter: int = 50, solver: str = "auto",
-                  guess: object = "primary", jit: bool = False,
+                  guess: object = "primary", jit: bool | None = None,
                   theta_max: float = THETA_MAX_DEFAULT) -> DirectResult:
     """Orientation held by the forces, by a CasADi Newton rootfind.
 
@@ -251,7 +254,10 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
         vectors (..., 3) [rad].
     jit
         Compile the rootfinder with the system C compiler (``fast_newton``
-        and ``auto``, whose fallback stays interpreted).
+        and ``auto``, whose fallback stays interpreted); the library is cached
+        on disk (:mod:`eyecontrol.compiled`).  ``None`` (the default) compiles
+        for batches of at least ``JIT_MIN_BATCH`` cases when a compiler is
+        found, and quietly stays interpreted when compiling fails.
     theta_max
         Supported range [rad]; a larger equilibrium raises :class:`Infeasible`.
 
@@ -277,6 +283,13 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
     n_unknowns = _N_UNKNOWNS[model]
     x0 = _initial_guess(guess, flat, params, n_unknowns)
 
+    if jit is None:  # compile batches when a compiler is there; single solves report their iterations
+        jit = solver in ("auto", "fast_newton") and flat.shape[0] >= JIT_MIN_BATCH and compiler_available()
+        try:
+            _rootfinder(params, model, "fast_newton" if solver == "auto" else solver, float(tol), int(max_iter),
+                        jit)
+        except SolverNotFound:
+            jit = False
     t0 = time.perf_counter()
     x, gap, iterations, build = _rootfind(x0, flat, params, model, solver, float(tol), int(max_iter), bool(jit))
     solve_time = time.perf_counter() - t0 - build
