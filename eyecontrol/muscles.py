@@ -4,8 +4,14 @@ Both models share one state per muscle, the active-state tension ``F`` [N],
 driven by the neural drive ``N`` [N] through eq. (15),
 ``dF/dt = (N - F) / tau`` with ``tau = tau_act`` while ``N > F`` and
 ``tau_deact`` otherwise.  The switch is blended smoothly over
-``ACTIVATION_BLEND_N`` so that the optimal-control problem stays twice
-differentiable; the blend changes tau only within 1 mN of the switch.
+``ACTIVATION_BLEND_N`` (and the agonist/antagonist viscosity over
+``VISCOSITY_BLEND_M_S``) so that the optimal-control problem stays twice
+differentiable with moderate curvature: with 1 mN and 1 mm/s blends IPOPT
+stalls on the saccade OCP (the Hessian of the sharp switches is huge and
+indefinite), with 50 mN and 5 mm/s it converges in about 30 iterations.  The
+blends only change tau while ``|N - F|`` is below about 0.1 N, and the
+viscosity while the muscle moves slower than about 1 cm/s; equilibria do
+not depend on them.
 
 The muscle's length enters through its *shortening* ``s`` [m] and
 shortening velocity ``sdot`` [m/s].  The plant wraps each rectus on the globe
@@ -37,8 +43,8 @@ __all__ = [
 ]
 
 MUSCLE_MODELS = ("linear", "hill")
-ACTIVATION_BLEND_N = 1e-3  # width of the tau_act / tau_deact blend [N]
-VISCOSITY_BLEND_M_S = 1e-3  # width of the B_AG / B_ANT blend [m/s]
+ACTIVATION_BLEND_N = 0.05  # width of the tau_act / tau_deact blend [N]
+VISCOSITY_BLEND_M_S = 5e-3  # width of the B_AG / B_ANT blend [m/s]
 
 
 def _blend(x: ca.SX, width: float) -> ca.SX:

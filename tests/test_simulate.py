@@ -7,7 +7,7 @@ from eyecontrol import Infeasible, InvalidInput, NotConverged, PlantParams
 from eyecontrol.geometry import listing_from_rotvec, rotvec_to_quat
 from eyecontrol.plant import build_plant
 from eyecontrol.simulate import simulate
-from tolerances import FIG13_THETA_DEG, FIG13_TORSION_DEG, GEOMETRY_ATOL
+from tolerances import ACTIVE_STATE_ATOL, FIG13_THETA_DEG, FIG13_TORSION_DEG, GEOMETRY_ATOL
 
 FIG11_ALPHA30 = [0.7471, 0.6846, 0.7106, 0.7505]  # Figure 11, alpha = 30, theta = 20
 
@@ -62,12 +62,12 @@ def test_drives_through_a_muscle_model_hold_the_orientation(muscle):
 
 
 def test_active_state_follows_eq15():
-    """From zero activation, F rises with tau_act: F(t) = N (1 - exp(-t / tau_act))."""
+    """Eq. (15): F rises with tau_act and falls with tau_deact, away from the blend of the switch."""
     p = PlantParams.paper()
-    N = 0.1
-    res = simulate(drives=[N] * 4, muscle="linear", duration=0.02, initial_active_state=[0.0] * 4, n_points=21)
-    expected = N * (1 - np.exp(-res.t / p.linear.tau_act))
-    np.testing.assert_allclose(res.active_state[:, 0], expected, atol=2e-4 * N)  # the smooth switch blends 1 mN
+    rise = simulate(drives=[1.0] * 4, muscle="linear", duration=0.010, initial_active_state=[0.0] * 4, n_points=11)
+    np.testing.assert_allclose(rise.active_state[:, 0], 1.0 - np.exp(-rise.t / p.linear.tau_act), atol=ACTIVE_STATE_ATOL)
+    fall = simulate(drives=[0.0] * 4, muscle="linear", duration=0.006, initial_active_state=[1.0] * 4, n_points=7)
+    np.testing.assert_allclose(fall.active_state[:, 0], np.exp(-fall.t / p.linear.tau_deact), atol=ACTIVE_STATE_ATOL)
 
 
 @pytest.mark.parametrize("forces,match", [

@@ -72,3 +72,7 @@ EQUILIBRIUM_ROWS_M = 1e-12 * 0.011
 # The active-set path against the full face enumeration on the same scaled rows: both solve
 # the same face in closed form, so they differ by round-off of O(1) N forces.
 EXACT_PATHS_N = 1e-12
+
+# Eq. (15) against its exponential solution [N]: while |N - F| > 0.3 N the smooth
+# act/deact blend (50 mN wide) moves tau by < 1e-5 relative, the integrator by less.
+ACTIVE_STATE_ATOL = 1e-6
