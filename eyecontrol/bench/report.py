@@ -94,7 +94,10 @@ def _rows_table(rows: list[dict[str, Any]]) -> list[str]:
 def _ratio_table(ratios: list[dict[str, Any]], failing: set[str]) -> list[str]:
     body = []
     for q in ratios:
-        value = "n/a (a side failed)" if q["ratio"] is None else f"{q['ratio']:.3g}×"
+        if q["ratio"] is None:
+            value = "n/a (a side failed)"
+        else:
+            value = f"{q['ratio']:,.0f}×" if q["ratio"] >= 100 else f"{q['ratio']:.3g}×"
         if q["ratio"] is not None and q["suite"] in failing:
             value += " (suite has FAIL rows)"  # a suite may build ratios without Ratio.between
         goal = "-" if q["goal"] is None else f"≥ {q['goal']:g}×"
