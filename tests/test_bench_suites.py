@@ -42,10 +42,20 @@ def _present(name: str) -> bool:
     return True
 
 
+def _filter(name: str) -> list[str]:
+    """FILTER[name], kept to the names the suite declares (all of them if none match)."""
+    if not _present(name):
+        return []
+    declared = getattr(importlib.import_module(SUITES[name]), "SOLVERS", None)
+    if declared is None:
+        return list(FILTER[name])
+    return [s for s in FILTER[name] if s in declared] or list(declared)
+
+
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("bench")
-    solvers = [s for name in SUITES for s in FILTER[name]]
+    solvers = [s for name in SUITES for s in _filter(name)]
     paths = {k: str(folder / f"bench.{k}") for k in ("md", "csv", "png")}
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
@@ -58,6 +68,8 @@ def quick_run(tmp_path_factory):
 def test_quick_suite_is_correct(quick_run, suite):
     if not _present(suite):
         pytest.skip(f"suite {suite} is not built yet")
+    if MAX_ERROR[suite] is None:
+        pytest.fail(f"add BENCH_{suite.upper()}_MAX_ERROR (with its reason) to tests/tolerances.py")
     code, data, _ = quick_run
     assert code == 0
     rows = [r for r in data["rows"] if r["suite"] == suite]
