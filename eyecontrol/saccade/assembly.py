@@ -1,0 +1,156 @@
+"""Sparse constraint Jacobian and Lagrangian Hessian of the lifted multiple-shooting NLP.
+
+The NLP's constraints are ``S = K M`` copies of one RK4 step,
+``g_j = phi(x_j, u_{k(j)}, T_{k(j)}) - x_{j+1}``, with ``k(j) = j // M``.  The
+duration has one copy ``T_k`` per interval (tied by ``T_k = T_{k+1}`` with
+free time): a single duration variable would be a dense column in the
+Jacobian and a dense row in the Hessian, and the sparse factorisation of the
+KKT system fills in and slows down by orders of magnitude.  CasADi
+would differentiate the mapped step through its MX graph; here each step's
+Jacobian (11 x 16) and the Hessian of its Lagrangian (16 x 16, upper
+triangle) are small SX Functions, mapped over the steps and scattered into
+the global sparse matrices by a fixed index pattern.  Entries that several
+steps share (the drive of an interval and the duration) are summed with a
+constant matrix product.  The step Functions may be compiled
+(:mod:`eyecontrol.compiled`), which is where the speed comes from.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
+
+NU = 4
+
+
+class StepFunctions:
+    """One RK4 step in scaled variables, its Jacobian and its Lagrangian's Hessian.
+
+    ``step(xs, u, Ts, c) -> xs_next``: state ``x = scale * xs``, drive ``u``,
+    duration ``T = T_REF * Ts``, step length ``h = c * Ts`` (``c = T_REF / (K M)``).
+    ``jac(xs, u, Ts, c) -> d xs_next / d(xs, u, Ts)``.
+    ``hess(xs, u, Ts, c, lam, sigma) -> triu hessian of lam . step + sigma c Ts |u|^2 / T_REF``;
+    the last term is the step's share of the effort, ``sigma`` its weight.
+    """
+
+    def __init__(self, ode: ca.Function, nx: int, scale: np.ndarray, t_ref: float) -> None:
+        xs, u = ca.SX.sym("xs", nx), ca.SX.sym("u", NU)
+        Ts, c = ca.SX.sym("Ts"), ca.SX.sym("c")
+        lam, sigma = ca.SX.sym("lam", nx), ca.SX.sym("sigma")
+        S = ca.DM(scale)
+        x, h = S * xs, c * Ts
+        k1 = ode(x, u)
+        k2 = ode(x + h / 2 * k1, u)
+        k3 = ode(x + h / 2 * k2, u)
+        k4 = ode(x + h * k3, u)
+        nxt = (x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)) / S
+        z = ca.vertcat(xs, u, Ts)
+        lagr = ca.dot(lam, nxt) + sigma * c * Ts * ca.sumsqr(u) / t_ref
+        hess = ca.triu(ca.hessian(lagr, z)[0])
+        opts = {"cse": True}
+        self.nx = nx
+        self.step = ca.Function("saccade_step", [xs, u, Ts, c], [nxt], opts)
+        self.jac = ca.Function("saccade_step_jac", [xs, u, Ts, c], [ca.jacobian(nxt, z)], opts)
+        self.hess = ca.Function("saccade_step_hess", [xs, u, Ts, c, lam, sigma], [hess], opts)
+
+    def compiled(self, compile_fn) -> "StepFunctions":
+        """The same three Functions replaced by ``compile_fn(f)`` (native code)."""
+        out = object.__new__(StepFunctions)
+        out.nx = self.nx
+        out.step, out.jac, out.hess = (compile_fn(f) for f in (self.step, self.jac, self.hess))
+        return out
+
+
+def step_functions(ode: ca.Function, nx: int, scale: np.ndarray, t_ref: float) -> StepFunctions:
+    """Build the per-step Functions for the plant ODE ``ode`` (see :class:`StepFunctions`)."""
+    return StepFunctions(ode, nx, scale, t_ref)
+
+
+def _local_columns(nx: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:
+    """(n_steps, nx + NU + 1) global variable index of each step's local variables."""
+    j = np.arange(n_steps)
+    nX = nx * n_nodes
+    cols_x = nx * j[:, None] + np.arange(nx)
+    cols_u = nX + NU * (j // substeps)[:, None] + np.arange(NU)
+    cols_t = (nX + NU * (n_steps // substeps) + j // substeps)[:, None]
+    return np.hstack([cols_x, cols_u, cols_t])
+
+
+def _ccs(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.Sparsity, np.ndarray]:
+    """Sparsity of the triplets and the permutation that puts values in its nonzero order."""
+    order = np.lexsort((rows, cols))
+    sp = ca.Sparsity.triplet(nrow, ncol, rows[order].tolist(), cols[order].tolist())
+    if sp.nnz() != len(rows):
+        raise RuntimeError("internal error: duplicate entries in the saccade NLP's sparsity pattern")
+    return sp, order
+
+
+def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float,
+                      n_steps: int, substeps: int, nw: int, tie_durations: bool) -> ca.MX:
+    """The sparse Jacobian ``dg/dw`` as an MX expression.
+
+    Rows: the ``nx n_steps`` defects, then (``tie_durations``) the ``K - 1``
+    rows ``T_k - T_{k+1}``.
+    """
+    nx = fns.nx
+    sp_loc = fns.jac.sparsity_out(0)
+    r_loc, c_loc = (np.array(a) for a in sp_loc.get_triplet())
+    cols = _local_columns(nx, n_steps + 1, n_steps, substeps)
+    j = np.arange(n_steps)[:, None]
+    rows_j = (nx * j + r_loc).ravel()
+    cols_j = cols[:, c_loc].ravel()
+    rows_i = (nx * j + np.arange(nx)).ravel()
+    cols_i = (nx * (j + 1) + np.arange(nx)).ravel()
+    n_int = n_steps // substeps
+    n_tie = n_int - 1 if tie_durations else 0
+    k = np.arange(n_tie)
+    t0 = nw - n_int
+    rows_t = np.r_[nx * n_steps + k, nx * n_steps + k]
+    cols_t = np.r_[t0 + k, t0 + k + 1]
+    sp, order = _ccs(nx * n_steps + n_tie, nw, np.r_[rows_j, rows_i, rows_t], np.r_[cols_j, cols_i, cols_t])
+    blocks = fns.jac.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c)
+    values = ca.vertcat(blocks.nz[:], -ca.DM.ones(nx * n_steps), ca.DM.ones(n_tie), -ca.DM.ones(n_tie))
+    return ca.MX(sp, values[order.tolist()])
+
+
+def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float, lam: ca.MX,
+                     sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int) -> ca.MX:
+    """The upper triangle of the Lagrangian's Hessian (nw x nw) as an MX expression.
+
+    ``lam`` (nx x n_steps) are the constraint multipliers, ``sigma``
+    (1 x n_steps) each step's effort weight times the objective multiplier,
+    ``extra_tt`` the cost of time's second derivative, which the objective
+    puts on the last interval's duration.
+    """
+    nx = fns.nx
+    nz = nx + NU
+    sp_loc = fns.hess.sparsity_out(0)
+    a_loc, b_loc = (np.array(v) for v in sp_loc.get_triplet())
+    per_step = a_loc < nx  # (a <= b) entries touching a state are unique to their step
+    shared = ~per_step  # drive and duration entries: summed over an interval
+    tt = np.flatnonzero((a_loc[shared] == nz) & (b_loc[shared] == nz))
+    if len(tt) != 1:
+        raise RuntimeError("internal error: the step's Hessian has no duration-duration entry")
+    n_int = n_steps // substeps
+    cols = _local_columns(nx, n_steps + 1, n_steps, substeps)
+
+    e1, e2 = np.flatnonzero(per_step), np.flatnonzero(shared)
+    rows1 = cols[:, a_loc[e1]].ravel()
+    cols1 = cols[:, b_loc[e1]].ravel()
+    first = np.arange(n_int) * substeps  # one representative step per interval
+    rows2 = cols[first][:, a_loc[e2]].ravel()
+    cols2 = cols[first][:, b_loc[e2]].ravel()
+    sp, order = _ccs(nw, nw, np.r_[rows1, rows2], np.r_[cols1, cols2])
+
+    blocks = fns.hess.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c, lam, sigma)
+    H = ca.reshape(blocks.nz[:], sp_loc.nnz(), n_steps)
+    v1 = ca.vec(H[e1.tolist(), :])
+    n2 = len(e2)
+    summer = ca.DM(np.kron(np.ones((1, substeps)), np.eye(n2)))  # adds the substeps of an interval
+    last_tt = np.zeros((n2, n_int))
+    last_tt[tt[0], -1] = 1.0
+    v2 = ca.mtimes(summer, ca.reshape(H[e2.tolist(), :], n2 * substeps, n_int)) + extra_tt * ca.DM(last_tt)
+    values = ca.vertcat(v1, ca.vec(v2))
+    return ca.MX(sp, values[order.tolist()])

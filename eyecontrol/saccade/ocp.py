@@ -1,0 +1,294 @@
+"""The saccade as a multiple-shooting optimal control problem (built once, reused).
+
+The plant is exactly :func:`eyecontrol.plant.build_plant`'s ODE: eq. (10)
+with quaternion kinematics and the muscles' active states, eq. (15).  The
+saccade's time ``[0, T]`` is cut into ``K`` intervals; on each the neural
+drive ``N`` [N] is constant and the state is carried by ``M`` classical RK4
+substeps of length ``h = T / (K M)``, time-scaled by ``T``, which is a
+decision variable with free final time.  The substeps are *lifted*: the
+state at every substep is a shooting node of the NLP, so each constraint is
+one RK4 step, ``g_j = phi(x_j, N_k(j), T) - x_{j+1}``.  That keeps the
+derivative Functions small: one step's Jacobian and Lagrangian Hessian are
+SX Functions, mapped over the ``K M`` steps with :meth:`casadi.Function.map`
+and scattered into the sparse NLP matrices (:mod:`.assembly`), which are
+handed to IPOPT (:func:`casadi.nlpsol`) as ``jac_g`` and ``hess_lag``.  The
+three step Functions are compiled to native code and cached on disk
+(:mod:`eyecontrol.compiled`) when a C compiler is there; the NLP itself is
+never compiled.
+
+Everything that changes between saccades enters through the variable bounds
+and parameters, not the graph: the start state (fixed at rest), the
+target's quaternion vector part, zero final velocity and the final active
+states (fixed), the duration (``lbx = ubx`` for a fixed duration, a range for
+free time) and the cost weights (parameters).  So one build per
+``(params, muscle, K, M)`` serves every amplitude, direction, start,
+duration and weight, and IPOPT removes the fixed variables itself.
+
+Decision vector: ``[X (nx x (K M + 1)), N (4 x K), T_k / T_REF (K)]`` with
+``omega`` scaled by ``OMEGA_REF``.  The duration has one copy per interval,
+tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
+in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
+interval keeps the KKT system banded (see :mod:`.assembly`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from ..errors import EyeControlError, InvalidInput
+from ..params import PlantParams
+from ..plant import Plant, build_plant
+from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
+
+__all__ = [
+    "SaccadeProblem",
+    "build_problem",
+    "default_substeps",
+    "T_REF_S",
+    "OMEGA_REF",
+    "MAX_STEP_S",
+    "FREE_DURATION_BOUNDS_S",
+    "MAX_DURATION_S",
+    "N_MAX",
+    "MIN_INTERVALS",
+    "N_PARAMS",
+]
+
+T_REF_S = 0.1  # duration scale of the decision variable [s]
+OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
+# Largest RK4 substep [s].  The plant's fastest mode is inertia over viscosity,
+# J / (B + muscle viscosity) ~ 0.3 ms; RK4 is stable up to 2.8x that.  At 0.5 ms
+# that mode is still damped, and the driven motion (time scale > 5 ms) is
+# integrated far better than the 1 % that interval refinement is held to.
+MAX_STEP_S = 0.5e-3
+FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.11 s)
+MAX_DURATION_S = 0.5  # longest fixed duration [s]
+N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
+MIN_INTERVALS = 5
+N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
+
+
+def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1]) -> int:
+    """RK4 substeps per interval so that no substep exceeds ``MAX_STEP_S`` at ``max_duration``."""
+    return max(1, math.ceil(max_duration / (intervals * MAX_STEP_S) - 1e-9))
+
+
+@dataclass(frozen=True)
+class SaccadeProblem:
+    """A built saccade NLP, reusable for any start, target, duration and weights.
+
+    Attributes
+    ----------
+    plant : the plant whose ODE the problem integrates.
+    intervals, substeps : ``K`` control intervals, ``M`` lifted RK4 substeps each.
+    mode : "free" (free final time) or "fixed" (duration fixed by the bounds).
+    solver : the IPOPT ``nlpsol`` Function.
+    steps : the per-step Functions (compiled or SX).
+    compiled : whether the step Functions run as native code.
+    nw, ng : numbers of decision variables and constraints.
+    build_time_s : wall-clock seconds spent building (compiling included).
+    """
+
+    plant: Plant
+    intervals: int
+    substeps: int
+    mode: str
+    solver: ca.Function
+    steps: StepFunctions
+    compiled: bool
+    nw: int
+    ng: int
+    build_time_s: float
+
+    @property
+    def nx(self) -> int:
+        return self.plant.nx
+
+    @property
+    def n_steps(self) -> int:
+        return self.intervals * self.substeps
+
+    @property
+    def state_scale(self) -> np.ndarray:
+        """Scale of each state component: the NLP holds ``x / scale``."""
+        return _scale(self.nx)
+
+    def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
+        """Decision vector from node states (K M + 1, nx), drives (K, 4) and duration [s]."""
+        Xs = np.asarray(X, dtype=float) / self.state_scale
+        return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
+                               np.full(self.intervals, T / T_REF_S)])
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Node states (K M + 1, nx), drives (K, 4) and duration [s] from a decision vector."""
+        w = np.asarray(w, dtype=float).ravel()
+        nX = (self.n_steps + 1) * self.nx
+        X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
+        U = w[nX:nX + 4 * self.intervals].reshape(self.intervals, 4)
+        return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
+
+    def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
+               n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
+        """``(lbx, ubx)``: start fixed; end quaternion vector part, velocity and active states fixed.
+
+        The final quaternion's scalar part stays free: the three vector
+        components fix the orientation, and fixing all four would
+        over-determine it by the round-off drift of ``|q|``.
+        """
+        n, nx = self.n_steps + 1, self.nx
+        lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)
+        # No bounds on the path: |q| = 1 and 0 <= F <= N_max follow from the dynamics and
+        # the drive bounds, and bounds that the path grazes (q_w -> 1 near primary position,
+        # a silent antagonist's F -> 0) would only stiffen IPOPT's barrier.
+        lo[0], hi[0] = x_start, x_start
+        lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
+        s = self.state_scale
+        K = self.intervals
+        lbx = np.concatenate([(lo / s).ravel(), np.zeros(4 * K), np.full(K, duration[0] / T_REF_S)])
+        ubx = np.concatenate([(hi / s).ravel(), np.full(4 * K, n_max), np.full(K, duration[1] / T_REF_S)])
+        return lbx, ubx
+
+
+def _scale(nx: int) -> np.ndarray:
+    s = np.ones(nx)
+    s[4:7] = OMEGA_REF
+    return s
+
+
+def _ipopt_options(verbose: bool) -> dict:
+    return {
+        "ipopt.print_level": 5 if verbose else 0,
+        "print_time": bool(verbose),
+        "ipopt.sb": "yes",
+        "ipopt.tol": 1e-8,
+        "ipopt.acceptable_tol": 1e-6,
+        "ipopt.max_iter": 300,
+        # MUMPS's own (permuting) scaling costs ~0.3 s per factorisation of this banded KKT system
+        # and buys nothing: the NLP is scaled by construction.
+        "ipopt.mumps_permuting_scaling": 0,
+        "ipopt.mumps_scaling": 0,
+        "error_on_fail": False,
+        "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
+    }
+
+
+@lru_cache(maxsize=8)
+def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
+    plant = build_plant(params, muscle)
+    fns = step_functions(plant.ode, plant.nx, _scale(plant.nx), T_REF_S)
+    if not compile_steps:
+        return fns, False
+    from ..compiled import compile_function, compiler_available
+
+    if not compiler_available():
+        return fns, False
+    try:
+        return fns.compiled(compile_function), True
+    except EyeControlError as exc:  # a broken compiler: the SX virtual machine still works
+        warnings.warn(f"saccade step functions not compiled ({exc}); running them interpreted",
+                      RuntimeWarning, stacklevel=3)
+        return fns, False
+
+
+def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
+                  substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
+                  verbose: bool = False) -> SaccadeProblem:
+    """Build (once per arguments, then cached) the saccade NLP.
+
+    Cost (normalised by ``T_REF_S`` and 1 N^2)::
+
+        J = sum_k h_k w_k |N_k|^2 / T_REF  +  lambda (T / T_REF)^p
+
+    with interval length ``h_k = T / K`` and the late-effort weight
+    ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)`` at the interval
+    midpoints ``t_k``.  ``(c, lambda, p)`` are NLP parameters (defaults and
+    their reasons in :mod:`eyecontrol.saccade.solve`).
+
+    Parameters
+    ----------
+    params : plant parameters; the paper's preset by default.
+    muscle : "linear" (default) or "hill".
+    intervals : ``K >= 5`` control intervals.
+    substeps : lifted RK4 substeps per interval; :func:`default_substeps` by default.
+    mode : "free" (free final time, the default) or "fixed" (duration fixed through the bounds).
+    compile_steps : compile the three per-step Functions (cached on disk); they
+        run in CasADi's virtual machine when False or when no C compiler is found.
+    verbose : let IPOPT print its log.
+
+    Raises
+    ------
+    InvalidInput
+        Fewer than 5 intervals, a bad substep count, an unknown muscle model.
+    """
+    params = params or PlantParams.paper()
+    if isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer)):
+        raise InvalidInput(f"intervals must be an integer, got {intervals!r}")
+    if int(intervals) < MIN_INTERVALS:
+        raise InvalidInput(f"intervals must be at least {MIN_INTERVALS}, got {intervals!r}; use e.g. 100")
+    if muscle not in ("linear", "hill"):
+        raise InvalidInput(f"unknown muscle model {muscle!r}; expected 'linear' or 'hill'")
+    if mode not in ("free", "fixed"):
+        raise InvalidInput(f"unknown mode {mode!r}; expected 'free' or 'fixed'")
+    K = int(intervals)
+    M = default_substeps(K) if substeps is None else int(substeps)
+    if M < 1:
+        raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
+    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose))
+
+
+@lru_cache(maxsize=16)
+def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
+           verbose: bool) -> SaccadeProblem:
+    t0 = time.perf_counter()
+    plant = build_plant(params, muscle)
+    fns, compiled = _step_functions(params, muscle, compile_steps)
+    plain, _ = _step_functions(params, muscle, False)
+    nx, S = plant.nx, K * M
+    nX = nx * (S + 1)
+    nw = nX + 4 * K + K
+    c = T_REF_S / S
+
+    w = ca.MX.sym("w", nw)
+    p = ca.MX.sym("p", N_PARAMS)
+    Xs = ca.reshape(w[:nX], nx, S + 1)
+    U = ca.reshape(w[nX:nX + 4 * K], 4, K)
+    Ts = w[nw - K:].T  # 1 x K
+    expand = np.repeat(np.arange(K), M).tolist()
+    Uexp, Texp = U[:, expand], Ts[:, expand]
+    tie = mode == "free"
+
+    def defects(step: ca.Function) -> ca.MX:
+        d = ca.vec(step.map(S, "serial")(Xs[:, :S], Uexp, Texp, c) - Xs[:, 1:])
+        return ca.vertcat(d, (Ts[:, :-1] - Ts[:, 1:]).T) if tie else d
+
+    # IPOPT's g and its derivatives come from the (compiled) step Functions; the NLP's own g
+    # keeps the SX step, which CasADi can differentiate for its optional sensitivities.
+    g = defects(fns.step)
+
+    tau = (np.arange(K) + 0.5) / K
+    wk = ca.exp(p[0] * ca.DM(tau).T)
+    wk = wk / ca.sum2(wk) * K
+    T_last = Ts[:, -1]
+    cost = ca.sum2(Ts * wk * ca.sum1(U**2)) / K + p[1] * T_last ** p[2]
+
+    jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
+    sigma = lam_f * wk[:, expand]
+    tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
+    hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
+    opts = _ipopt_options(verbose)
+    opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    g = defects(plain.step)
+    opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
+                                   ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
+    build = time.perf_counter() - t0
+    return SaccadeProblem(plant=plant, intervals=K, substeps=M, mode=mode, solver=solver, steps=fns, compiled=compiled,
+                          nw=nw, ng=int(g.numel()), build_time_s=build)

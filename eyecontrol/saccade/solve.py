@@ -1,0 +1,367 @@
+"""Solving one optimal saccade: endpoints, holding forces, initial guess, IPOPT.
+
+Cost and its default weights
+----------------------------
+The cost is effort plus a cost of time (Harris & Wolpert 2006; Shadmehr et
+al. 2010), with free final time::
+
+    J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  +  lambda (T / T_REF)^p,
+    w(t) = exp(c t / T) / mean(exp(c t / T)).
+
+- Effort ``sum N_i^2`` [N^2] is the neural drive of all four muscles,
+  holding level included, as the issue asks.
+- ``c`` (``late_growth``) makes late drive dearer.  It stands in for
+  signal-dependent noise: drive late in the movement costs endpoint accuracy.
+  Pure effort at fixed duration peaks late (the skew the wrong way round,
+  SEED-NOTES); ``c > 0`` moves the velocity peak earlier.
+- ``lambda (T / T_REF)^p`` (``time_weight``, ``time_exponent``) is the cost of
+  time.  Without it the optimal duration grows without bound; its weight sets
+  where the main sequence lies, its exponent how fast duration grows with
+  amplitude.  See :data:`DEFAULT_WEIGHTS` for the values and how they were chosen.
+
+Amplitude from an eccentric start
+---------------------------------
+From primary position the target of amplitude ``A`` and direction ``alpha``
+is the Listing orientation ``A v(alpha)`` (eq. 41).  From a start ``u0`` in
+Listing's plane the target is ``u0 + s v(alpha)`` (a step along ``v(alpha)``
+within Listing's plane), with ``s > 0`` chosen so that the angular distance
+between the start and the target orientation (the angle of ``R1 R0^T``)
+equals ``A``.  From primary ``s = A``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..errors import Infeasible, InvalidInput, NotConverged
+from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
+from ..inverse import closed_form_forces
+from ..params import PlantParams
+from .ocp import FREE_DURATION_BOUNDS_S, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem, default_substeps
+from .result import SaccadeResult, peak_of
+
+__all__ = [
+    "DEFAULT_WEIGHTS",
+    "MAX_AMPLITUDE_DEG",
+    "MAX_ECCENTRICITY_DEG",
+    "saccade_endpoints",
+    "reference_duration",
+    "solve_saccade",
+]
+
+# Chosen so that the main sequence emerges (tests/test_saccade_main_sequence.py):
+DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 1.0, "time_exponent": 1.0}
+MAX_AMPLITUDE_DEG = 40.0
+MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
+    """The human main sequence, ``D = 2.2 A + 21`` ms with ``A`` in degrees; amplitude in rad, result in s."""
+    return (2.2 * np.degrees(amplitude) + 21.0) * 1e-3
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InvalidInput(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def _angle_between(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Rotation angle of ``q1 q0^*`` [rad]."""
+    conj = q0 * np.array([1.0, -1.0, -1.0, -1.0])
+    d = quat_multiply(q1, conj)
+    return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))
+
+
+def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.0,
+                      from_theta: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Start and target rotation vectors [rad] of a saccade (see the module docstring).
+
+    Raises
+    ------
+    InvalidInput
+        Non-finite values, ``amplitude`` outside ``(0, MAX_AMPLITUDE_DEG]``, or a
+        start or target beyond ``MAX_ECCENTRICITY_DEG``.
+    """
+    A = _finite("amplitude", amplitude)
+    alpha, a0, t0 = (_finite(n, v) for n, v in (("direction", direction), ("from_alpha", from_alpha),
+                                                ("from_theta", from_theta)))
+    if not 0 < A <= math.radians(MAX_AMPLITUDE_DEG) + 1e-12:
+        raise InvalidInput(f"amplitude must be in (0, {MAX_AMPLITUDE_DEG:g}] deg, got {math.degrees(A):g} deg")
+    if abs(t0) > math.radians(MAX_ECCENTRICITY_DEG):
+        raise InvalidInput(f"the start's theta must be within {MAX_ECCENTRICITY_DEG:g} deg of primary, "
+                           f"got {math.degrees(t0):g} deg")
+    u0 = listing_axis(a0) * t0
+    e = listing_axis(alpha)
+    q0 = rotvec_to_quat(u0)
+    lo, hi = 0.0, 2.0 * A + 1e-9  # the angle grows monotonically with s from 0 past A by 2A
+    for _ in range(80):  # bisection: s -> angle(R(u0 + s e) R0^T) is increasing
+        mid = 0.5 * (lo + hi)
+        if _angle_between(q0, rotvec_to_quat(u0 + mid * e)) < A:
+            lo = mid
+        else:
+            hi = mid
+    u1 = u0 + 0.5 * (lo + hi) * e
+    if np.linalg.norm(u1) > math.radians(MAX_ECCENTRICITY_DEG) + 1e-12:
+        raise InvalidInput(f"the target lies {math.degrees(np.linalg.norm(u1)):.3g} deg from primary, beyond "
+                           f"the supported {MAX_ECCENTRICITY_DEG:g} deg; use a smaller amplitude or another start")
+    return u0, u1
+
+
+def _rest(problem: SaccadeProblem, u: np.ndarray, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
+    """Holding forces (closed form, Section 4.2) at Listing orientations ``u`` (..., 3) and their drives.
+
+    The closed form gives positive forces with co-contraction, so the holding
+    drive ``f + K_LT s`` (linear muscle) stays inside ``[0, N_max]``; a least-effort
+    QP optimum with silent muscles would need negative drives.
+    """
+    alpha, theta, _ = listing_from_rotvec(u)
+    f = closed_form_forces(alpha, theta, params).forces
+    q = rotvec_to_quat(u).reshape(-1, 4)
+    n = q.shape[0]
+    F = np.array(problem.plant.holding_drive.map(n)(q.T, f.reshape(-1, 4).T)).T
+    return f, F.reshape(f.shape)
+
+
+def _min_jerk(tau: np.ndarray) -> np.ndarray:
+    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+
+
+def _omega_from_quats(q: np.ndarray, dt: float) -> np.ndarray:
+    """Head-frame angular velocity ``2 (dq/dt) q^*`` from quaternion samples (central differences)."""
+    dq = np.gradient(q, dt, axis=0)
+    conj = q * np.array([1.0, -1.0, -1.0, -1.0])
+    return 2.0 * quat_multiply(dq, conj)[:, 1:]
+
+
+def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: float,
+                  params: PlantParams) -> np.ndarray:
+    """A minimum-jerk orientation profile with the static holding drives along it."""
+    S = problem.n_steps
+    tau = np.linspace(0.0, 1.0, S + 1)
+    u = u0 + np.outer(_min_jerk(tau), u1 - u0)
+    q = rotvec_to_quat(u)
+    omega = _omega_from_quats(q, T / S)
+    _, F = _rest(problem, u, params)
+    X = np.concatenate([q, omega, F], axis=1)
+    return problem.pack(X, _interval_means(problem, F), T)
+
+
+def _interval_means(problem: SaccadeProblem, F: np.ndarray) -> np.ndarray:
+    """Mean of node values over each control interval, (K, 4)."""
+    M = problem.substeps
+    mid = 0.5 * (F[:-1] + F[1:])
+    return mid.reshape(problem.intervals, M, -1).mean(axis=1)
+
+
+def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1: np.ndarray, T: float,
+               params: PlantParams) -> np.ndarray:
+    """A guess from an earlier solution, scaled and turned onto the new start and target.
+
+    The earlier path's displacement from its start is scaled by the ratio of
+    the amplitudes and turned by the change of direction; velocities scale
+    with amplitude over duration; drives and active states keep their
+    deviation from the static holding drives, scaled like the amplitude.
+    """
+    Xp, Up, _ = problem.unpack(prev.w)
+    d_prev, d_new = prev.target_rotation_vector - prev.start_rotation_vector, u1 - u0
+    sigma = np.linalg.norm(d_new) / np.linalg.norm(d_prev)
+    turn = math.atan2(d_new[1], d_new[0]) - math.atan2(d_prev[1], d_prev[0])
+    c, s = math.cos(turn), math.sin(turn)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    u_prev = quat_to_rotvec(Xp[:, :4])
+    u = u0 + sigma * (u_prev - prev.start_rotation_vector) @ Rz.T
+    omega = sigma * prev.duration_s / T * Xp[:, 4:7] @ Rz.T
+    _, F_prev_static = _rest(problem, u_prev, params)
+    _, F_static = _rest(problem, u, params)
+    F = np.clip(F_static + sigma * (Xp[:, 7:] - F_prev_static), 0.0, N_MAX)
+    U = np.clip(_interval_means(problem, F_static) + sigma * (Up - _interval_means(problem, F_prev_static)),
+                0.0, N_MAX)
+    return problem.pack(np.concatenate([rotvec_to_quat(u), omega, F], axis=1), U, T)
+
+
+def _weights(weights: Mapping[str, float] | None) -> dict[str, float]:
+    out = dict(DEFAULT_WEIGHTS)
+    for key, value in (weights or {}).items():
+        if key not in out:
+            raise InvalidInput(f"unknown cost weight {key!r}; expected some of {sorted(out)}")
+        out[key] = _finite(key, value)
+    if out["time_weight"] < 0 or out["time_exponent"] <= 0:
+        raise InvalidInput(f"time_weight must be >= 0 and time_exponent > 0, got {out}")
+    return out
+
+
+def solve_saccade(
+    amplitude: float,
+    direction: float = 0.0,
+    *,
+    from_alpha: float = 0.0,
+    from_theta: float = 0.0,
+    duration: float | None = None,
+    intervals: int = 100,
+    muscle: str = "linear",
+    params: PlantParams | None = None,
+    weights: Mapping[str, float] | None = None,
+    warm_start: SaccadeResult | None = None,
+    compile_steps: bool = True,
+    verbose: bool = False,
+) -> SaccadeResult:
+    """Plan the optimal saccade from rest at the start to rest at the target.
+
+    Parameters
+    ----------
+    amplitude : angular distance from start to target [rad], in (0, 40 deg].
+    direction : angle alpha [rad] of the Listing-plane direction ``v(alpha)``
+        (eq. 41) along which the eye moves.
+    from_alpha, from_theta : the start's Listing orientation [rad]; primary by default.
+    duration : fixed duration [s]; ``None`` (default) leaves it free.
+    intervals : shooting intervals ``K >= 5``.
+    muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
+    params : plant parameters; the paper's preset by default.
+    weights : cost weights overriding :data:`DEFAULT_WEIGHTS`.
+    warm_start : an earlier result (same ``intervals`` and muscle) to start from.
+    compile_steps : run the per-step Functions as native code (compiled once,
+        cached on disk; see :func:`eyecontrol.saccade.ocp.build_problem`).
+    verbose : IPOPT's log on stdout.
+
+    Returns
+    -------
+    SaccadeResult
+
+    Raises
+    ------
+    InvalidInput
+        Bad amplitude, direction, start, duration or intervals.
+    Infeasible
+        IPOPT found the problem infeasible, e.g. a duration too short for the
+        drive bounds ``0 <= N <= N_MAX``.
+    NotConverged
+        Any other IPOPT failure; ``.result`` holds the last iterate.
+    """
+    params = params or PlantParams.paper()
+    u0, u1 = saccade_endpoints(amplitude, direction, from_alpha, from_theta)
+    if duration is not None:
+        duration = _finite("duration", duration)
+        lo, hi = FREE_DURATION_BOUNDS_S[0], MAX_DURATION_S
+        if not lo <= duration <= hi:
+            raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
+    w_cost = _weights(weights)
+    if isinstance(intervals, (int, np.integer)) and intervals >= 1 and duration is not None:
+        substeps = default_substeps(int(intervals), max(duration, FREE_DURATION_BOUNDS_S[1]))
+    else:
+        substeps = None
+    problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
+                            compile_steps=compile_steps,
+                            verbose=bool(verbose))
+    build_time = problem.build_time_s
+
+    f0, F0 = _rest(problem, u0, params)
+    f1, F1 = _rest(problem, u1, params)
+    q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
+    x_start = np.concatenate([q0, np.zeros(3), F0])
+    x_end = np.concatenate([q1, np.zeros(3), F1])
+    if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
+        raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall outside "
+                           f"[0, {N_MAX:g}] N; choose a less eccentric start or target")
+    T_bounds = (duration, duration) if duration is not None else FREE_DURATION_BOUNDS_S
+    T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
+    lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
+
+    t0 = time.perf_counter()
+    if (warm_start is not None and warm_start.intervals == problem.intervals
+            and warm_start.substeps == problem.substeps and warm_start.mode == problem.mode
+            and warm_start.muscle == muscle):
+        if duration is None:
+            T_guess = float(np.clip(warm_start.duration_s * reference_duration(amplitude)
+                                    / reference_duration(warm_start.amplitude), *T_bounds))
+        w0 = _transport(problem, warm_start, u0, u1, T_guess, params)
+        extra = {"lam_x0": warm_start.lam_x, "lam_g0": warm_start.lam_g}
+    else:
+        w0 = initial_guess(problem, u0, u1, T_guess, params)
+        extra = {}
+    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
+    w0 = np.clip(w0, lbx, ubx)
+    try:
+        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, p=p, **extra)
+    except RuntimeError as exc:
+        raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
+    solve_time = time.perf_counter() - t0
+    stats = problem.solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+
+    result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
+                     "fixed" if duration is not None else "free", build_time, solve_time)
+    if status not in SUCCESS or not np.all(np.isfinite(result.w)):
+        result.converged = False
+        cls = Infeasible if "Infeasible" in status else NotConverged
+        hint = (" the duration may be too short for the drive bounds 0 <= N <= "
+                f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
+                " try more intervals, another start or the default weights")
+        raise cls(f"the saccade's NLP was not solved: IPOPT status {status} after {result.iterations} "
+                  f"iterations;{hint}", status=status, result=result)
+    return result
+
+
+def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np.ndarray, u1: np.ndarray,
+            f0: np.ndarray, f1: np.ndarray, amplitude: float, direction: float, weights: dict[str, float],
+            mode: str, build_time: float, solve_time: float) -> SaccadeResult:
+    w = np.array(sol["x"]).ravel()
+    X, U, T = problem.unpack(w)
+    K, S = problem.intervals, problem.n_steps
+    t = np.linspace(0.0, T, S + 1)
+    quat = X[:, :4] / np.linalg.norm(X[:, :4], axis=1, keepdims=True)
+    rv = quat_to_rotvec(quat)
+    omega = X[:, 4:7]
+    speed = np.linalg.norm(omega, axis=1)
+    # after the saccade the drive steps to the holding level
+    drive = np.vstack([np.repeat(U, problem.substeps, axis=0), X[-1, 7:]])
+    forces = np.array(problem.plant.tension.map(S + 1)(X.T, drive.T)).T
+    t_peak, v_peak = peak_of(t, speed)
+    q1 = rotvec_to_quat(u1)
+    return SaccadeResult(
+        status=status,
+        converged=status in SUCCESS,
+        solver="ipopt",
+        iterations=int(stats.get("iter_count", 0)),
+        build_time_s=build_time,
+        solve_time_s=solve_time,
+        residual=float(np.max(np.abs(np.array(sol["g"])))) if problem.ng else 0.0,
+        amplitude=float(amplitude),
+        direction=float(direction),
+        start_rotation_vector=u0,
+        target_rotation_vector=u1,
+        duration_s=T,
+        t=t,
+        quaternion=quat,
+        rotation_vector=rv,
+        angular_velocity=omega,
+        speed=speed,
+        forces=forces,
+        active_state=X[:, 7:],
+        drive=drive,
+        holding_forces_start=f0,
+        holding_forces_target=f1,
+        peak_velocity=v_peak,
+        peak_time_s=t_peak,
+        acceleration_fraction=t_peak / T if T > 0 else float("nan"),
+        final_error=float(_angle_between(q1, quat[-1])),
+        max_torsion=float(np.max(np.abs(rv[:, 2]))),
+        cost=float(sol["f"]),
+        weights=weights,
+        muscle=problem.plant.muscle or "",
+        intervals=K,
+        substeps=problem.substeps,
+        mode=mode,
+        w=w,
+        lam_x=np.array(sol["lam_x"]).ravel(),
+        lam_g=np.array(sol["lam_g"]).ravel(),
+    )
