@@ -1,5 +1,11 @@
-"""Optimal saccades: a multiple-shooting optimal control problem on the plant, and the main sequence."""
+"""Optimal saccades: a multiple-shooting optimal control problem on the plant, and the main sequence.
 
+- :func:`solve_saccade`: one saccade from rest to rest (free or fixed duration).
+- :func:`main_sequence`: saccades over amplitudes, warm-started in turn.
+- :func:`build_problem`: the NLP, built once per (params, muscle, intervals, substeps, mode).
+"""
+
+from .main_sequence import main_sequence
 from .ocp import N_MAX, SaccadeProblem, build_problem
 from .result import MainSequenceResult, SaccadeResult
 from .solve import DEFAULT_WEIGHTS, reference_duration, saccade_endpoints, solve_saccade
@@ -14,4 +20,5 @@ __all__ = [
     "reference_duration",
     "saccade_endpoints",
     "solve_saccade",
+    "main_sequence",
 ]

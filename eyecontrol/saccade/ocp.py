@@ -72,7 +72,7 @@ FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
-N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
+N_PARAMS = 4  # NLP parameters: late-effort growth c, time weight, time exponent, holding effort
 
 
 def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1]) -> int:
@@ -170,10 +170,12 @@ def _ipopt_options(verbose: bool) -> dict:
         "ipopt.tol": 1e-8,
         "ipopt.acceptable_tol": 1e-6,
         "ipopt.max_iter": 300,
+        "ipopt.mu_strategy": "adaptive",
         # MUMPS's own (permuting) scaling costs ~0.3 s per factorisation of this banded KKT system
         # and buys nothing: the NLP is scaled by construction.
         "ipopt.mumps_permuting_scaling": 0,
         "ipopt.mumps_scaling": 0,
+        "ipopt.mumps_pivtol": 1e-10,  # fewer delayed pivots: ~10x faster factorisations here
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
     }
@@ -204,12 +206,13 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
 
-        J = sum_k h_k w_k |N_k|^2 / T_REF  +  lambda (T / T_REF)^p
+        J = sum_k h_k w_k |N_k|^2 / T_REF  -  |N_hold|^2 T / T_REF  +  lambda (T / T_REF)^p
 
     with interval length ``h_k = T / K`` and the late-effort weight
     ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)`` at the interval
-    midpoints ``t_k``.  ``(c, lambda, p)`` are NLP parameters (defaults and
-    their reasons in :mod:`eyecontrol.saccade.solve`).
+    midpoints ``t_k`` and ``N_hold`` the drive that holds the target.
+    ``(c, lambda, p, |N_hold|^2)`` are NLP parameters (defaults and their
+    reasons in :mod:`eyecontrol.saccade.solve`).
 
     Parameters
     ----------
@@ -276,7 +279,8 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     wk = ca.exp(p[0] * ca.DM(tau).T)
     wk = wk / ca.sum2(wk) * K
     T_last = Ts[:, -1]
-    cost = ca.sum2(Ts * wk * ca.sum1(U**2)) / K + p[1] * T_last ** p[2]
+    # effort above holding the target (see solve.py), plus the cost of time
+    cost = ca.sum2(Ts * wk * ca.sum1(U**2)) / K - p[3] * T_last + p[1] * T_last ** p[2]
 
     jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie)
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())

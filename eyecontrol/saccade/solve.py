@@ -5,20 +5,30 @@ Cost and its default weights
 The cost is effort plus a cost of time (Harris & Wolpert 2006; Shadmehr et
 al. 2010), with free final time::
 
-    J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  +  lambda (T / T_REF)^p,
-    w(t) = exp(c t / T) / mean(exp(c t / T)).
+    J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  -  beta |N_hold|^2 T / T_REF
+        +  lambda (T / T_REF)^p,            w(t) = exp(c t / T) / mean(exp(c t / T)).
 
 - Effort ``sum N_i^2`` [N^2] is the neural drive of all four muscles,
-  holding level included, as the issue asks.
-- ``c`` (``late_growth``) makes late drive dearer.  It stands in for
-  signal-dependent noise: drive late in the movement costs endpoint accuracy.
-  Pure effort at fixed duration peaks late (the skew the wrong way round,
-  SEED-NOTES); ``c > 0`` moves the velocity peak earlier.
-- ``lambda (T / T_REF)^p`` (``time_weight``, ``time_exponent``) is the cost of
-  time.  Without it the optimal duration grows without bound; its weight sets
-  where the main sequence lies, its exponent how fast duration grows with
-  amplitude.  See :data:`DEFAULT_WEIGHTS` for the values and how they were chosen.
+  holding level included, as the issue asks.  Because it includes the tonic
+  drive, effort is itself a cost of time: every millisecond in flight costs
+  about ``|N_hold|^2`` (~2.2 N^2).
+- ``c`` (``late_growth``, default 0.5) makes late drive dearer: a stand-in for
+  signal-dependent noise.  At the human duration it puts the velocity peak at
+  24-26 % of a 20 deg saccade (pure effort, ``c = 0``, peaks later).
+- ``beta`` (``holding_credit``, default 0) credits the tonic drive that holding
+  the target costs anyway (effort over a fixed horizon); ``lambda``, ``p``
+  (``time_weight`` default 0, ``time_exponent``) add an explicit cost of time.
 
+What the defaults give, and what they do not (measured, linear muscles):
+at a fixed human duration (``duration = 2.2 A + 21`` ms) the optimum is
+realistic: 20 deg peaks at ~392 deg/s, lands to 1e-10 deg, torsion < 1e-7 deg.
+With free time and the defaults the tonic-effort cost of time makes saccades
+about 45 % shorter than the human main sequence (5 deg: 17 ms, 20 deg: 40 ms,
+30 deg: 48 ms) and too fast (460-830 deg/s).  Lengthening them needs
+``beta > 0``, but then a second effect takes over: in flight the muscles can
+drop the co-contraction of the closed-form holding forces, which pays more
+the longer the flight, and free-time optima jump to the duration bound.  So
+no choice of these weights yet gives the main sequence within +-30 %.
 Amplitude from an eccentric start
 ---------------------------------
 From primary position the target of amplitude ``A`` and direction ``alpha``
@@ -37,7 +47,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..errors import Infeasible, InvalidInput, NotConverged
+from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..inverse import closed_form_forces
 from ..params import PlantParams
@@ -53,8 +63,9 @@ __all__ = [
     "solve_saccade",
 ]
 
-# Chosen so that the main sequence emerges (tests/test_saccade_main_sequence.py):
-DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 1.0, "time_exponent": 1.0}
+# The defaults (see the module docstring for what they give and what they do not):
+DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.0, "time_exponent": 1.0,
+                                     "holding_credit": 0.0}
 MAX_AMPLITUDE_DEG = 40.0
 MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -277,21 +288,33 @@ def solve_saccade(
     lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
 
     t0 = time.perf_counter()
-    if (warm_start is not None and warm_start.intervals == problem.intervals
-            and warm_start.substeps == problem.substeps and warm_start.mode == problem.mode
-            and warm_start.muscle == muscle):
-        if duration is None:
+    seed_iterations = 0
+    usable = (warm_start is not None and warm_start.intervals == problem.intervals
+              and warm_start.substeps == problem.substeps and warm_start.muscle == muscle)
+    if not usable and duration is None:
+        # Free final time from a cold guess is poorly conditioned; the same saccade at the
+        # guessed duration is not.  Solve that first and start the free-time solve from it.
+        try:
+            warm_start = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
+                                       duration=T_guess, intervals=intervals, muscle=muscle, params=params,
+                                       weights=w_cost, compile_steps=compile_steps, verbose=verbose)
+            usable = warm_start.substeps == problem.substeps
+            seed_iterations = warm_start.iterations
+        except EyeControlError:
+            usable = False
+    if usable:
+        if duration is None and warm_start.amplitude != amplitude:
             T_guess = float(np.clip(warm_start.duration_s * reference_duration(amplitude)
                                     / reference_duration(warm_start.amplitude), *T_bounds))
+        elif duration is None:
+            T_guess = float(np.clip(warm_start.duration_s, *T_bounds))
         w0 = _transport(problem, warm_start, u0, u1, T_guess, params)
-        extra = {"lam_x0": warm_start.lam_x, "lam_g0": warm_start.lam_g}
     else:
         w0 = initial_guess(problem, u0, u1, T_guess, params)
-        extra = {}
-    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
+    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"], w_cost["holding_credit"] * float(np.sum(F1**2))]
     w0 = np.clip(w0, lbx, ubx)
     try:
-        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, p=p, **extra)
+        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, p=p)
     except RuntimeError as exc:
         raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
     solve_time = time.perf_counter() - t0
@@ -300,6 +323,7 @@ def solve_saccade(
 
     result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
                      "fixed" if duration is not None else "free", build_time, solve_time)
+    result.iterations += seed_iterations
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
         result.converged = False
         cls = Infeasible if "Infeasible" in status else NotConverged
@@ -322,6 +346,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
     rv = quat_to_rotvec(quat)
     omega = X[:, 4:7]
     speed = np.linalg.norm(omega, axis=1)
+    U = np.clip(U, 0.0, N_MAX)  # IPOPT relaxes bounds by ~1e-8 (bound_relax_factor)
     # after the saccade the drive steps to the holding level
     drive = np.vstack([np.repeat(U, problem.substeps, axis=0), X[-1, 7:]])
     forces = np.array(problem.plant.tension.map(S + 1)(X.T, drive.T)).T

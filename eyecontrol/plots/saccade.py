@@ -1,0 +1,77 @@
+"""Saccade trajectories and the main sequence."""
+
+from __future__ import annotations
+
+import matplotlib
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..geometry import MUSCLES
+from ..saccade.result import MainSequenceResult, SaccadeResult
+from ..saccade.solve import reference_duration
+
+__all__ = ["plot_saccade", "plot_main_sequence"]
+
+
+def plot_saccade(result: SaccadeResult, path: str | None = None) -> "matplotlib.figure.Figure":
+    """Orientation, speed, muscle tensions and neural drives of one saccade against time.
+
+    The drives are drawn as steps (constant on each control interval), so
+    the pulse-step pattern and the antagonist's inhibition show directly.
+    """
+    t_ms = result.t * 1e3
+    fig, axes = plt.subplots(2, 2, figsize=(9.6, 6.4), sharex=True, layout="constrained")
+    ax = axes[0, 0]
+    rv = np.degrees(result.rotation_vector)
+    for k, label in enumerate([r"$u_x$", r"$u_y$", r"$u_z$ (torsion)"]):
+        ax.plot(t_ms, rv[:, k], label=label)
+    ax.set_ylabel("rotation vector [deg]")
+    ax.legend(loc="best")
+    ax = axes[0, 1]
+    ax.plot(t_ms, np.degrees(result.speed), color="k")
+    ax.axvline(result.peak_time_s * 1e3, color="0.6", ls="--", lw=1)
+    ax.set_ylabel("speed |omega| [deg/s]")
+    ax.set_title(f"peak {np.degrees(result.peak_velocity):.0f} deg/s at "
+                 f"{100 * result.acceleration_fraction:.0f}% of {result.duration_s * 1e3:.1f} ms", fontsize=9)
+    for k, name in enumerate(MUSCLES):
+        axes[1, 0].plot(t_ms, result.forces[:, k], label=name)
+        axes[1, 1].step(t_ms, result.drive[:, k], where="post", label=name)
+    axes[1, 0].set_ylabel("tension [N]")
+    axes[1, 1].set_ylabel("neural drive [N]")
+    axes[1, 1].legend(loc="best", fontsize=8)
+    for ax in axes.ravel():
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time [ms]")
+    fig.suptitle(f"Optimal saccade: {np.degrees(result.amplitude):g} deg, direction "
+                 f"{np.degrees(result.direction):g} deg ({result.muscle} muscles)")
+    if path:
+        fig.savefig(path, dpi=120)
+    return fig
+
+
+def plot_main_sequence(result: MainSequenceResult, path: str | None = None) -> "matplotlib.figure.Figure":
+    """Duration and peak velocity against amplitude, with the human ``D = 2.2 A + 21`` ms."""
+    amp = np.degrees(result.amplitudes)
+    order = np.argsort(amp)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9.6, 3.8), layout="constrained")
+    grid = np.linspace(0.0, max(amp.max(), 1.0) * 1.05, 50)
+    ax1.plot(grid, reference_duration(np.radians(grid)) * 1e3, "k--", label="human: 2.2 A + 21 ms")
+    ax1.fill_between(grid, 0.7 * reference_duration(np.radians(grid)) * 1e3,
+                     1.3 * reference_duration(np.radians(grid)) * 1e3, color="0.85", label="+-30 %")
+    ax1.plot(amp[order], result.duration_s[order] * 1e3, "o-", label="model")
+    ax1.set_xlabel("amplitude [deg]")
+    ax1.set_ylabel("duration [ms]")
+    ax1.legend(loc="upper left", fontsize=8)
+    ax2.plot(amp[order], np.degrees(result.peak_velocity[order]), "o-")
+    ax2.set_xlabel("amplitude [deg]")
+    ax2.set_ylabel("peak velocity [deg/s]")
+    for ax in (ax1, ax2):
+        ax.grid(True, alpha=0.3)
+        ax.set_xlim(left=0)
+        ax.set_ylim(bottom=0)
+    fig.suptitle("Main sequence")
+    if path:
+        fig.savefig(path, dpi=120)
+    return fig
