@@ -46,6 +46,7 @@ from .direct import (
     pulley_displacement_sweep,
 )
 # --- saccade
+from .saccade import MainSequenceResult, SaccadeResult, build_problem, main_sequence, solve_saccade
 
 __all__ = [
     "__version__",
@@ -94,4 +95,9 @@ __all__ = [
     "direct_recursive",
     "pulley_displacement_sweep",
     # --- saccade
+    "SaccadeResult",
+    "MainSequenceResult",
+    "build_problem",
+    "solve_saccade",
+    "main_sequence",
 ]

@@ -76,3 +76,16 @@ EXACT_PATHS_N = 1e-12
 # Eq. (15) against its exponential solution [N]: while |N - F| > 0.3 N the smooth
 # act/deact blend (50 mN wide) moves tau by < 1e-5 relative, the integrator by less.
 ACTIVE_STATE_ATOL = 1e-6
+
+# --- saccade (multiple-shooting OCP)
+# Landing: the end orientation is fixed by bounds, so it is met to IPOPT's constraint
+# tolerance (~1e-10 deg); the acceptance is 0.01 deg.
+SACCADE_LANDING_DEG = 0.01
+# Torsion in flight: Listing's law in this ideal plant (observed ~1e-8 deg); acceptance 0.1 deg.
+SACCADE_TORSION_DEG = 0.1
+# Physiological peak velocity of a 20 deg saccade (SEED-NOTES: 400-450 deg/s; acceptance 300-700).
+SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
+# Doubling the intervals changes the peak velocity by < 1 % (observed 0.6 % from 50 to 100).
+SACCADE_REFINEMENT_REL = 0.01
+# The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
+SACCADE_HOLDING_N = 1e-6
