@@ -85,7 +85,7 @@ SACCADE_LANDING_DEG = 0.01
 SACCADE_TORSION_DEG = 0.1
 # Physiological peak velocity of a 20 deg saccade (SEED-NOTES: 400-450 deg/s; acceptance 300-700).
 SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
-# Doubling the intervals changes the peak velocity by < 1 % (observed 0.6 % from 50 to 100).
+# Doubling the intervals changes the peak velocity by < 1 % (observed 0.3 % from 100 to 200).
 SACCADE_REFINEMENT_REL = 0.01
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
