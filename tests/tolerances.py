@@ -89,3 +89,6 @@ SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
 SACCADE_REFINEMENT_REL = 0.01
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
+# Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; their
+# orientations agree with the converged OCP to IPOPT's tolerance (observed < 1e-6 deg) [deg].
+BENCH_SACCADE_MAX_ERROR = 1e-4

@@ -219,6 +219,7 @@ def solve_saccade(
     from_theta: float = 0.0,
     duration: float | None = None,
     intervals: int = 100,
+    substeps: int | None = None,
     muscle: str = "linear",
     params: PlantParams | None = None,
     weights: Mapping[str, float] | None = None,
@@ -236,6 +237,8 @@ def solve_saccade(
     from_alpha, from_theta : the start's Listing orientation [rad]; primary by default.
     duration : fixed duration [s]; ``None`` (default) leaves it free.
     intervals : shooting intervals ``K >= 5``.
+    substeps : lifted RK4 substeps per interval; by default enough for steps of at
+        most ``MAX_STEP_S`` up to the longest duration allowed.
     muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
     params : plant parameters; the paper's preset by default.
     weights : cost weights overriding :data:`DEFAULT_WEIGHTS`.
@@ -266,10 +269,9 @@ def solve_saccade(
         if not lo <= duration <= hi:
             raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
     w_cost = _weights(weights)
-    if isinstance(intervals, (int, np.integer)) and intervals >= 1 and duration is not None:
+    if (substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1
+            and duration is not None):
         substeps = default_substeps(int(intervals), max(duration, FREE_DURATION_BOUNDS_S[1]))
-    else:
-        substeps = None
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
                             verbose=bool(verbose))
@@ -296,7 +298,8 @@ def solve_saccade(
         # guessed duration is not.  Solve that first and start the free-time solve from it.
         try:
             warm_start = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
-                                       duration=T_guess, intervals=intervals, muscle=muscle, params=params,
+                                       duration=T_guess, intervals=intervals, substeps=problem.substeps,
+                                       muscle=muscle, params=params,
                                        weights=w_cost, compile_steps=compile_steps, verbose=verbose)
             usable = warm_start.substeps == problem.substeps
             seed_iterations = warm_start.iterations

@@ -1,0 +1,91 @@
+"""Benchmark suite ``saccade``: the project's OCP against a plain Opti formulation.
+
+The case is the 20 deg saccade (direction 90 deg) at the human duration
+(65 ms), where both formulations solve the same discrete NLP.  Rows:
+
+- ``ocp`` cold: :func:`eyecontrol.saccade.solve_saccade` from its
+  minimum-jerk guess (the problem is built once, outside the timing; its
+  build time, compilation included, is ``build_s``);
+- ``ocp`` warm: the same solve started from a neighbouring solution (the
+  18 deg saccade), as the main-sequence sweep does;
+- ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
+  multiple shooting unrolled, no map, no warm start), timed once.
+
+``max_error`` is the largest deviation [deg] of the orientation at the
+interval boundaries from the converged OCP at the same grid; ``found`` counts
+runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
+(goal >= 20).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import EyeControlError
+from ..saccade import solve_saccade
+from .baselines import opti_saccade
+from .core import BenchRow, Ratio, Suite, summarize, time_call
+
+__all__ = ["run", "SOLVERS", "AGREE_DEG"]
+
+SOLVERS = ("ocp", "opti")
+AGREE_DEG = 1e-4
+AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
+
+
+def _boundaries(res) -> np.ndarray:
+    return res.rotation_vector[::res.substeps]
+
+
+def _error(u: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.degrees(np.max(np.abs(u - ref))))
+
+
+def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
+    """Time the saccade OCP (cold and warm) and the Opti baseline; see the module docstring."""
+    chosen = list(SOLVERS) if not solvers else [s for s in solvers if s in SOLVERS]
+    suite = Suite("saccade")
+    grids = [(10, 13)] if quick else [(50, 6), (100, 3), (200, 2)]
+    budget = 1.0 if quick else 5.0
+    for K, M in grids:
+        case = f"20deg_K{K}"
+        kw = dict(duration=DURATION, intervals=K, substeps=M)
+        try:
+            ref = solve_saccade(AMPLITUDE, DIRECTION, **kw)
+        except EyeControlError as exc:
+            suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
+            continue
+        ref_u = _boundaries(ref)
+        ocp_median = None
+        if "ocp" in chosen:
+            times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=budget, warmup=0)
+            err = _error(_boundaries(res), ref_u)
+            med, p95, total = summarize(times)
+            ocp_median = med
+            suite.rows.append(BenchRow("saccade", case, "ocp", f"cold, K={K} M={M}, {res.iterations} it", 1,
+                                       med, p95, total, ref.build_time_s,
+                                       int(res.converged and err <= AGREE_DEG), err))
+            near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
+            times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, warm_start=near, **kw),
+                                   budget_s=budget, warmup=0)
+            err = _error(_boundaries(res), ref_u)
+            med, p95, total = summarize(times)
+            suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
+                                       med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
+        if "opti" in chosen and (quick or K <= 100):
+            try:
+                base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
+            except EyeControlError as exc:
+                suite.notes.append(f"{case}: the Opti baseline failed: {exc}")
+                continue
+            err = _error(base["rotation_vector"], ref_u)
+            ok = base["status"] == "Solve_Succeeded" and err <= AGREE_DEG
+            t = base["solve_time_s"]
+            suite.rows.append(BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
+                                       t, t, t, base["build_time_s"], int(ok), err))
+            if ocp_median:
+                suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
+    return suite
