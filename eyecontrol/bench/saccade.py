@@ -68,13 +68,18 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.rows.append(BenchRow("saccade", case, "ocp", f"cold, K={K} M={M}, {res.iterations} it", 1,
                                        med, p95, total, ref.build_time_s,
                                        int(res.converged and err <= AGREE_DEG), err))
-            near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
-            times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, warm_start=near, **kw),
-                                   budget_s=budget, warmup=0)
-            err = _error(_boundaries(res), ref_u)
-            med, p95, total = summarize(times)
-            suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
-                                       med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
+            try:
+                near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
+            except EyeControlError as exc:
+                suite.notes.append(f"{case}: the 18 deg saccade for the warm start failed: {exc}")
+                near = None
+            if near is not None:
+                times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, warm_start=near, **kw),
+                                       budget_s=budget, warmup=0)
+                err = _error(_boundaries(res), ref_u)
+                med, p95, total = summarize(times)
+                suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
+                                           med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
         if "opti" in chosen and (quick or K <= 100):
             try:
                 base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
