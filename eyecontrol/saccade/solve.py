@@ -49,8 +49,8 @@ import numpy as np
 
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
-from ..inverse import closed_form_forces
 from ..params import PlantParams
+from .holding import holding_state, least_effort_state
 from .ocp import FREE_DURATION_BOUNDS_S, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem, default_substeps
 from .result import SaccadeResult, peak_of
 
@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 # The defaults (see the module docstring for what they give and what they do not):
-DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.0, "time_exponent": 1.0,
+DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0,
                                      "holding_credit": 0.0}
 MAX_AMPLITUDE_DEG = 40.0
 MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
@@ -128,19 +128,9 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
     return u0, u1
 
 
-def _rest(problem: SaccadeProblem, u: np.ndarray, params: PlantParams) -> tuple[np.ndarray, np.ndarray]:
-    """Holding forces (closed form, Section 4.2) at Listing orientations ``u`` (..., 3) and their drives.
-
-    The closed form gives positive forces with co-contraction, so the holding
-    drive ``f + K_LT s`` (linear muscle) stays inside ``[0, N_max]``; a least-effort
-    QP optimum with silent muscles would need negative drives.
-    """
-    alpha, theta, _ = listing_from_rotvec(u)
-    f = closed_form_forces(alpha, theta, params).forces
-    q = rotvec_to_quat(u).reshape(-1, 4)
-    n = q.shape[0]
-    F = np.array(problem.plant.holding_drive.map(n)(q.T, f.reshape(-1, 4).T)).T
-    return f, F.reshape(f.shape)
+def _rest(problem: SaccadeProblem, u: np.ndarray, holding: str) -> tuple[np.ndarray, np.ndarray]:
+    """Holding tensions and drives at Listing orientations ``u`` (..., 3) (:mod:`.holding`)."""
+    return holding_state(problem.plant, u, holding)
 
 
 def _min_jerk(tau: np.ndarray) -> np.ndarray:
@@ -154,17 +144,28 @@ def _omega_from_quats(q: np.ndarray, dt: float) -> np.ndarray:
     return 2.0 * quat_multiply(dq, conj)[:, 1:]
 
 
-def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: float,
-                  params: PlantParams) -> np.ndarray:
-    """A minimum-jerk orientation profile with the static holding drives along it."""
-    S = problem.n_steps
+def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: float) -> np.ndarray:
+    """A minimum-jerk path in Listing's plane with the drives that move the plant along it.
+
+    Inverse dynamics: the torque ``J domega/dt + B omega + K u`` (eq. 10) is
+    split among the muscles by least active state (:func:`.least_effort_state`),
+    and the drives follow from eq. (15), ``N = F + tau dF/dt``.  The guess
+    is nearly dynamically consistent and already has the pulse-step shape,
+    so IPOPT starts close to feasibility.
+    """
+    S, prm = problem.n_steps, problem.plant.params
+    dt = T / S
     tau = np.linspace(0.0, 1.0, S + 1)
     u = u0 + np.outer(_min_jerk(tau), u1 - u0)
     q = rotvec_to_quat(u)
-    omega = _omega_from_quats(q, T / S)
-    _, F = _rest(problem, u, params)
+    omega = _omega_from_quats(q, dt)
+    torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
+    _, F = least_effort_state(problem.plant, u, omega, torque)
+    mp = prm.linear if problem.plant.muscle == "linear" else prm.hill
+    F_dot = np.gradient(F, dt, axis=0)
+    N = np.clip(F + np.where(F_dot > 0, mp.tau_act, mp.tau_deact) * F_dot, 0.0, N_MAX)
     X = np.concatenate([q, omega, F], axis=1)
-    return problem.pack(X, _interval_means(problem, F), T)
+    return problem.pack(X, _interval_means(problem, N), T)
 
 
 def _interval_means(problem: SaccadeProblem, F: np.ndarray) -> np.ndarray:
@@ -175,7 +176,7 @@ def _interval_means(problem: SaccadeProblem, F: np.ndarray) -> np.ndarray:
 
 
 def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1: np.ndarray, T: float,
-               params: PlantParams) -> np.ndarray:
+               holding: str) -> np.ndarray:
     """A guess from an earlier solution, scaled and turned onto the new start and target.
 
     The earlier path's displacement from its start is scaled by the ratio of
@@ -192,8 +193,8 @@ def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1:
     u_prev = quat_to_rotvec(Xp[:, :4])
     u = u0 + sigma * (u_prev - prev.start_rotation_vector) @ Rz.T
     omega = sigma * prev.duration_s / T * Xp[:, 4:7] @ Rz.T
-    _, F_prev_static = _rest(problem, u_prev, params)
-    _, F_static = _rest(problem, u, params)
+    _, F_prev_static = _rest(problem, u_prev, holding)
+    _, F_static = _rest(problem, u, holding)
     F = np.clip(F_static + sigma * (Xp[:, 7:] - F_prev_static), 0.0, N_MAX)
     U = np.clip(_interval_means(problem, F_static) + sigma * (Up - _interval_means(problem, F_prev_static)),
                 0.0, N_MAX)
@@ -223,6 +224,7 @@ def solve_saccade(
     muscle: str = "linear",
     params: PlantParams | None = None,
     weights: Mapping[str, float] | None = None,
+    holding: str = "least_effort",
     warm_start: SaccadeResult | None = None,
     compile_steps: bool = True,
     verbose: bool = False,
@@ -277,8 +279,8 @@ def solve_saccade(
                             verbose=bool(verbose))
     build_time = problem.build_time_s
 
-    f0, F0 = _rest(problem, u0, params)
-    f1, F1 = _rest(problem, u1, params)
+    f0, F0 = _rest(problem, u0, holding)
+    f1, F1 = _rest(problem, u1, holding)
     q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
     x_start = np.concatenate([q0, np.zeros(3), F0])
     x_end = np.concatenate([q1, np.zeros(3), F1])
@@ -300,7 +302,7 @@ def solve_saccade(
             warm_start = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
                                        duration=T_guess, intervals=intervals, substeps=problem.substeps,
                                        muscle=muscle, params=params,
-                                       weights=w_cost, compile_steps=compile_steps, verbose=verbose)
+                                       weights=w_cost, holding=holding, compile_steps=compile_steps, verbose=verbose)
             usable = warm_start.substeps == problem.substeps
             seed_iterations = warm_start.iterations
         except EyeControlError:
@@ -311,9 +313,9 @@ def solve_saccade(
                                     / reference_duration(warm_start.amplitude), *T_bounds))
         elif duration is None:
             T_guess = float(np.clip(warm_start.duration_s, *T_bounds))
-        w0 = _transport(problem, warm_start, u0, u1, T_guess, params)
+        w0 = _transport(problem, warm_start, u0, u1, T_guess, holding)
     else:
-        w0 = initial_guess(problem, u0, u1, T_guess, params)
+        w0 = initial_guess(problem, u0, u1, T_guess)
     p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"], w_cost["holding_credit"] * float(np.sum(F1**2))]
     w0 = np.clip(w0, lbx, ubx)
     try:
