@@ -6,35 +6,46 @@ import numpy as np
 import pytest
 
 from eyecontrol import Infeasible, InvalidInput, NotConverged
-from eyecontrol.saccade import build_problem, saccade_endpoints, solve_saccade
+from eyecontrol.inverse import closed_form_forces
+from eyecontrol.saccade import build_problem, main_sequence, saccade_endpoints, solve_saccade
+from eyecontrol.saccade.ocp import N_MAX
 from eyecontrol.saccade.result import peak_of
 from eyecontrol.simulate import simulate
 from tolerances import (
+    SACCADE_DURATION_REL,
     SACCADE_HOLDING_N,
     SACCADE_LANDING_DEG,
     SACCADE_PEAK_VELOCITY_20_DEG_S,
+    SACCADE_PULSE_RATIO,
     SACCADE_REFINEMENT_REL,
     SACCADE_TORSION_DEG,
 )
 
+MAIN_SEQUENCE_DEG = [5, 10, 20, 30]
+
 DEG = math.pi / 180
-HUMAN_20 = 0.065  # 2.2 A + 21 ms at A = 20 deg
+
+
+def human(amplitude_deg):
+    """The human main sequence, D = 2.2 A + 21 ms [s]."""
+    return (2.2 * amplitude_deg + 21.0) * 1e-3
 
 
 @pytest.fixture(scope="module")
-def horizontal():
-    """20 deg towards the lateral rectus (rotation about h2) at the human duration."""
-    return solve_saccade(20 * DEG, 90 * DEG, duration=HUMAN_20, intervals=100)
+def sweep():
+    """The default free-time main sequence, towards the lateral rectus (rotation about h2)."""
+    return main_sequence(np.radians(MAIN_SEQUENCE_DEG), 90 * DEG, intervals=50)
 
 
 @pytest.fixture(scope="module")
-def oblique():
-    return solve_saccade(20 * DEG, 45 * DEG, duration=HUMAN_20, intervals=100)
+def sac20():
+    """A cold 20 deg free-time saccade with the default cost and 100 intervals (the CLI's)."""
+    return solve_saccade(20 * DEG, 90 * DEG, intervals=100)
 
 
-def test_lands_on_target_and_stays(horizontal):
-    r = horizontal
-    assert r.converged and r.status == "Solve_Succeeded"
+def test_20_deg_lands_on_target_and_stays(sac20):
+    r = sac20
+    assert r.converged and r.status == "Solve_Succeeded" and r.mode == "free"
     assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
     np.testing.assert_allclose(r.rotation_vector[-1], r.target_rotation_vector, atol=SACCADE_LANDING_DEG * DEG)
     np.testing.assert_allclose(r.angular_velocity[-1], 0.0, atol=1e-9)
@@ -46,47 +57,92 @@ def test_lands_on_target_and_stays(horizontal):
                                atol=SACCADE_LANDING_DEG * DEG)
 
 
-def test_listing_law_in_flight(horizontal, oblique):
-    for r in (horizontal, oblique):
-        assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG
-
-
-def test_peak_velocity_physiological(horizontal):
+def test_20_deg_is_human(sac20):
+    r = sac20
+    assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG  # Listing's law in flight
     lo, hi = SACCADE_PEAK_VELOCITY_20_DEG_S
-    assert lo <= math.degrees(horizontal.peak_velocity) <= hi
-    # skewed profile: the acceleration phase is the shorter one
-    assert horizontal.acceleration_fraction < 0.5
+    assert lo <= math.degrees(r.peak_velocity) <= hi
+    assert abs(r.duration_s / human(20) - 1) < SACCADE_DURATION_REL
+    assert r.acceleration_fraction < 0.5  # skewed: the acceleration phase is the shorter one
 
 
-def test_pulse_step_innervation(horizontal):
-    r = horizontal
+def test_20_deg_pulse_step(sac20):
+    r = sac20
     lateral, medial = r.drive[:-1, 0], r.drive[:-1, 2]
-    # a burst of the agonist's drive above the level that holds the target ...
-    assert lateral.max() >= 1.3 * r.drive[-1, 0]
-    # ... with the antagonist silenced during the movement
+    # the agonist's tendon force and drive burst above the levels that hold the target ...
+    assert r.forces[:, 0].max() >= SACCADE_PULSE_RATIO * r.holding_forces_target[0]
+    assert lateral.max() >= SACCADE_PULSE_RATIO * r.drive[-1, 0]
+    # ... while the antagonist falls silent: its drive touches zero at every interval's end and,
+    # being linear in time over an interval, is at most h / tau_deact of its active state inside
     mid = slice(len(medial) // 10, len(medial) // 2)
-    assert np.all(medial[mid] < 0.05 * r.drive[-1, 2])
-    assert np.all(r.drive >= 0) and np.all(r.drive <= 5.0)
+    assert np.all(medial[mid] < 0.1 * r.drive[-1, 2])
+    assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / 5.4e-3 * 1.01)
+    assert np.all(r.drive >= 0) and np.all(r.drive <= N_MAX)
+    # the split controls are complementary: never both a rise and a fall of the drive
+    _, U, _ = build_problem(intervals=100).unpack(r.w)
+    assert np.max(np.minimum(U[:, :4], U[:, 4:])) < 1e-6
 
 
-def test_oblique_directions_keep_torsion_small():
-    r = solve_saccade(15 * DEG, 150 * DEG, duration=0.054, intervals=50)
+def test_main_sequence_emerges(sweep):
+    A = np.array(MAIN_SEQUENCE_DEG)
+    assert sweep.converged and all(s == "Solve_Succeeded" for s in sweep.statuses)
+    np.testing.assert_allclose(sweep.duration_s, human(A), rtol=SACCADE_DURATION_REL)
+    v = np.degrees(sweep.peak_velocity)
+    assert np.all(np.diff(v) > 0)  # peak velocity rises with amplitude ...
+    slope = np.diff(v) / np.diff(A)
+    assert np.all(np.diff(slope) < 0)  # ... and saturates
+    assert np.all(sweep.acceleration_fraction[A >= 20] < 0.5)
+    for r in sweep.saccades:
+        assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG
+        assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
+
+
+def test_refinement_changes_duration_and_peak_little(sweep, sac20):
+    coarse = sweep.saccades[MAIN_SEQUENCE_DEG.index(20)]
+    assert coarse.intervals == 50 and sac20.intervals == 100
+    assert abs(coarse.duration_s / sac20.duration_s - 1) < SACCADE_REFINEMENT_REL
+    assert abs(coarse.peak_velocity / sac20.peak_velocity - 1) < SACCADE_REFINEMENT_REL
+
+
+@pytest.mark.parametrize("direction", [30.0, 135.0, 250.0])
+def test_oblique_directions_keep_torsion_small(direction):
+    r = solve_saccade(15 * DEG, direction * DEG, intervals=30)
     assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG
+    assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
+    assert abs(r.duration_s / human(15) - 1) < SACCADE_DURATION_REL
+
+
+def test_from_an_eccentric_start_through_primary():
+    """From 10 deg adducted to 10 deg abducted: the start's agonist has to let go."""
+    r = solve_saccade(20 * DEG, 90 * DEG, from_alpha=-90 * DEG, from_theta=10 * DEG, intervals=50)
+    np.testing.assert_allclose(r.start_rotation_vector, [0, -10 * DEG, 0], atol=1e-15)
+    np.testing.assert_allclose(r.target_rotation_vector, [0, 10 * DEG, 0], atol=1e-9)
+    assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
+    assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG
+    assert abs(r.duration_s / human(20) - 1) < SACCADE_DURATION_REL
+
+
+def test_fixed_duration_and_the_closed_form_holding():
+    r = solve_saccade(10 * DEG, 0.0, duration=0.043, intervals=20, holding="closed_form")
+    assert r.mode == "fixed" and r.duration_s == pytest.approx(0.043, rel=1e-12)
+    np.testing.assert_allclose(r.holding_forces_target,
+                               closed_form_forces(0.0, 10 * DEG).forces, atol=1e-12)
+    np.testing.assert_allclose(r.forces[-1], r.holding_forces_target, atol=SACCADE_HOLDING_N)
     assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
 
 
-def test_refinement_changes_peak_velocity_little(oblique):
-    fine = solve_saccade(20 * DEG, 45 * DEG, duration=HUMAN_20, intervals=200)
-    rel = abs(fine.peak_velocity - oblique.peak_velocity) / fine.peak_velocity
-    assert rel < SACCADE_REFINEMENT_REL
-    assert abs(fine.acceleration_fraction - oblique.acceleration_fraction) < 0.01
+def test_hill_muscle():
+    r = solve_saccade(10 * DEG, 90 * DEG, duration=0.043, intervals=20, muscle="hill", compile_steps=False)
+    assert r.muscle == "hill" and r.converged
+    assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
+    np.testing.assert_allclose(r.forces[-1], r.holding_forces_target, atol=SACCADE_HOLDING_N)
 
 
 def test_problem_is_built_once():
     a = build_problem(intervals=50)
     b = build_problem(None, "linear", 50)
     assert a is b
-    assert a.nw == 11 * (a.n_steps + 1) + 4 * 50 + 50
+    assert a.nw == 11 * (a.n_steps + 1) + 8 * 50 + 50
 
 
 def test_endpoints_from_an_eccentric_start():

@@ -85,8 +85,14 @@ SACCADE_LANDING_DEG = 0.01
 SACCADE_TORSION_DEG = 0.1
 # Physiological peak velocity of a 20 deg saccade (SEED-NOTES: 400-450 deg/s; acceptance 300-700).
 SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
-# Doubling the intervals changes the peak velocity by < 1 % (observed 0.3 % from 100 to 200).
+# Doubling the intervals (50 -> 100) changes the duration and the peak velocity by < 1 %: the issue's.
 SACCADE_REFINEMENT_REL = 0.01
+# Free-time durations within +-30 % of the human 2.2 A + 21 ms: the acceptance
+# (observed within 12 % over 5-30 deg).
+SACCADE_DURATION_REL = 0.30
+# The agonist's tendon force and drive peak at least 1.3x their holding levels: the issue's
+# pulse-step acceptance (observed 1.35x at 20 deg, more at smaller amplitudes).
+SACCADE_PULSE_RATIO = 1.3
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
 # Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; their

@@ -22,59 +22,63 @@ import numpy as np
 
 __all__ = ["StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
 
-NU = 4
-
-
 class StepFunctions:
-    """One RK4 step in scaled variables, its Jacobian and its Lagrangian's Hessian.
+    """One RK4 step in scaled variables, its effort, Jacobian and Lagrangian Hessian.
 
-    ``step(xs, u, Ts, c) -> xs_next``: state ``x = scale * xs``, drive ``u``,
+    ``step(xs, u, Ts, c) -> xs_next``: state ``x = scale * xs``, controls ``u``,
     duration ``T = T_REF * Ts``, step length ``h = c * Ts`` (``c = T_REF / (K M)``).
+    ``effort(xs, u, Ts, c) -> int_step sum_i N_i^2 dt / T_REF``, exact for a drive
+    ``N = drive(x, u)`` that is linear in time over the step (Simpson's rule).
     ``jac(xs, u, Ts, c) -> d xs_next / d(xs, u, Ts)``.
-    ``hess(xs, u, Ts, c, lam, sigma) -> triu hessian of lam . step + sigma c Ts |u|^2 / T_REF``;
-    the last term is the step's share of the effort, ``sigma`` its weight.
+    ``hess(xs, u, Ts, c, lam, sigma) -> triu hessian of lam . step + sigma effort``.
     """
 
-    def __init__(self, ode: ca.Function, nx: int, scale: np.ndarray, t_ref: float) -> None:
-        xs, u = ca.SX.sym("xs", nx), ca.SX.sym("u", NU)
+    def __init__(self, rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
+                 t_ref: float) -> None:
+        xs, u = ca.SX.sym("xs", nx), ca.SX.sym("u", nu)
         Ts, c = ca.SX.sym("Ts"), ca.SX.sym("c")
         lam, sigma = ca.SX.sym("lam", nx), ca.SX.sym("sigma")
         S = ca.DM(scale)
         x, h = S * xs, c * Ts
-        k1 = ode(x, u)
-        k2 = ode(x + h / 2 * k1, u)
-        k3 = ode(x + h / 2 * k2, u)
-        k4 = ode(x + h * k3, u)
-        nxt = (x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)) / S
+        k1 = rate(x, u)
+        k2 = rate(x + h / 2 * k1, u)
+        k3 = rate(x + h / 2 * k2, u)
+        k4 = rate(x + h * k3, u)
+        x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        nxt = x1 / S
+        n0, n1 = drive(x, u), drive(x1, u)
+        effort = h / (3 * t_ref) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
         z = ca.vertcat(xs, u, Ts)
-        lagr = ca.dot(lam, nxt) + sigma * c * Ts * ca.sumsqr(u) / t_ref
+        lagr = ca.dot(lam, nxt) + sigma * effort
         hess = ca.triu(ca.hessian(lagr, z)[0])
         opts = {"cse": True}
-        self.nx = nx
+        self.nx, self.nu = nx, nu
         self.step = ca.Function("saccade_step", [xs, u, Ts, c], [nxt], opts)
+        self.effort = ca.Function("saccade_step_effort", [xs, u, Ts, c], [effort], opts)
         self.jac = ca.Function("saccade_step_jac", [xs, u, Ts, c], [ca.jacobian(nxt, z)], opts)
         self.hess = ca.Function("saccade_step_hess", [xs, u, Ts, c, lam, sigma], [hess], opts)
 
     def compiled(self, compile_fn) -> "StepFunctions":
-        """The same three Functions replaced by ``compile_fn(f)`` (native code)."""
+        """The same Functions replaced by ``compile_fn(f)`` (native code); the effort stays SX."""
         out = object.__new__(StepFunctions)
-        out.nx = self.nx
+        out.nx, out.nu, out.effort = self.nx, self.nu, self.effort
         out.step, out.jac, out.hess = (compile_fn(f) for f in (self.step, self.jac, self.hess))
         return out
 
 
-def step_functions(ode: ca.Function, nx: int, scale: np.ndarray, t_ref: float) -> StepFunctions:
-    """Build the per-step Functions for the plant ODE ``ode`` (see :class:`StepFunctions`)."""
-    return StepFunctions(ode, nx, scale, t_ref)
+def step_functions(rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
+                   t_ref: float) -> StepFunctions:
+    """Build the per-step Functions for the rate ``rate(x, u)`` (see :class:`StepFunctions`)."""
+    return StepFunctions(rate, drive, nx, nu, scale, t_ref)
 
 
-def _local_columns(nx: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:
-    """(n_steps, nx + NU + 1) global variable index of each step's local variables."""
+def _local_columns(nx: int, nu: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:
+    """(n_steps, nx + nu + 1) global variable index of each step's local variables."""
     j = np.arange(n_steps)
     nX = nx * n_nodes
     cols_x = nx * j[:, None] + np.arange(nx)
-    cols_u = nX + NU * (j // substeps)[:, None] + np.arange(NU)
-    cols_t = (nX + NU * (n_steps // substeps) + j // substeps)[:, None]
+    cols_u = nX + nu * (j // substeps)[:, None] + np.arange(nu)
+    cols_t = (nX + nu * (n_steps // substeps) + j // substeps)[:, None]
     return np.hstack([cols_x, cols_u, cols_t])
 
 
@@ -88,16 +92,18 @@ def _ccs(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.S
 
 
 def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float,
-                      n_steps: int, substeps: int, nw: int, tie_durations: bool) -> ca.MX:
+                      n_steps: int, substeps: int, nw: int, tie_durations: bool,
+                      linear: tuple[np.ndarray, np.ndarray, np.ndarray]) -> ca.MX:
     """The sparse Jacobian ``dg/dw`` as an MX expression.
 
     Rows: the ``nx n_steps`` defects, then (``tie_durations``) the ``K - 1``
-    rows ``T_k - T_{k+1}``.
+    rows ``T_k - T_{k+1}``, then constant linear rows given as triplets
+    ``linear = (rows, cols, values)`` counted from the end of those.
     """
     nx = fns.nx
     sp_loc = fns.jac.sparsity_out(0)
     r_loc, c_loc = (np.array(a) for a in sp_loc.get_triplet())
-    cols = _local_columns(nx, n_steps + 1, n_steps, substeps)
+    cols = _local_columns(nx, fns.nu, n_steps + 1, n_steps, substeps)
     j = np.arange(n_steps)[:, None]
     rows_j = (nx * j + r_loc).ravel()
     cols_j = cols[:, c_loc].ravel()
@@ -109,9 +115,13 @@ def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c
     t0 = nw - n_int
     rows_t = np.r_[nx * n_steps + k, nx * n_steps + k]
     cols_t = np.r_[t0 + k, t0 + k + 1]
-    sp, order = _ccs(nx * n_steps + n_tie, nw, np.r_[rows_j, rows_i, rows_t], np.r_[cols_j, cols_i, cols_t])
+    r_lin, c_lin, v_lin = linear
+    n_lin = int(r_lin.max()) + 1 if len(r_lin) else 0
+    sp, order = _ccs(nx * n_steps + n_tie + n_lin, nw, np.r_[rows_j, rows_i, rows_t, nx * n_steps + n_tie + r_lin],
+                     np.r_[cols_j, cols_i, cols_t, c_lin])
     blocks = fns.jac.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c)
-    values = ca.vertcat(blocks.nz[:], -ca.DM.ones(nx * n_steps), ca.DM.ones(n_tie), -ca.DM.ones(n_tie))
+    values = ca.vertcat(blocks.nz[:], -ca.DM.ones(nx * n_steps), ca.DM.ones(n_tie), -ca.DM.ones(n_tie),
+                        ca.DM(v_lin))
     return ca.MX(sp, values[order.tolist()])
 
 
@@ -125,7 +135,7 @@ def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c:
     puts on the last interval's duration.
     """
     nx = fns.nx
-    nz = nx + NU
+    nz = nx + fns.nu
     sp_loc = fns.hess.sparsity_out(0)
     a_loc, b_loc = (np.array(v) for v in sp_loc.get_triplet())
     per_step = a_loc < nx  # (a <= b) entries touching a state are unique to their step
@@ -134,7 +144,7 @@ def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c:
     if len(tt) != 1:
         raise RuntimeError("internal error: the step's Hessian has no duration-duration entry")
     n_int = n_steps // substeps
-    cols = _local_columns(nx, n_steps + 1, n_steps, substeps)
+    cols = _local_columns(nx, fns.nu, n_steps + 1, n_steps, substeps)
 
     e1, e2 = np.flatnonzero(per_step), np.flatnonzero(shared)
     rows1 = cols[:, a_loc[e1]].ravel()

@@ -6,14 +6,14 @@ the many equilibrium force sets holds the eye there is a choice.
 - ``"least_effort"`` (default): the drives ``N`` that minimise the OCP's own
   effort ``sum N_i^2`` at rest, subject to the equilibrium ``A f = b`` (the
   two rows of eq. 24, :func:`eyecontrol.inverse.equilibrium_matrix`), taut
-  tendons ``f_i >= 0`` and non-negative drives ``N_i >= 0``.  This is the
-  inverse problem's least-effort QP written in drives: the muscle model maps
-  a tension to its holding drive affinely, ``N_i = a_i f_i + c_i`` (linear
-  muscle: ``a = 1``, ``c = K_LT s``), so the QP is
-  ``min 1/2 |N|^2 s.t. (A / a) N = b + A (c / a), N_i >= max(0, c_i)``.
-  At rest the effort is then the least the plant allows, and a saccade costs
-  only what its flight adds.  At primary position it is zero: the relaxed
-  plant holds primary by itself.
+  tendons ``f_i >= 0`` and a resting tone ``N_i >= REST_TONE_N``.  This is the
+  inverse problem's least-effort QP written in drives: the muscle model's
+  tension is affine in its active state (linear muscle:
+  ``f = F - K_LT s - B sdot``), so the QP is
+  ``min 1/2 |N|^2 s.t. (A a) N = b - A c, N_i >= max(tone, -c_i / a_i)``
+  (with the tension ``f = a N + c`` at rest).  At rest the effort is then
+  nearly the least the plant allows, and a saccade costs what its flight
+  adds.  At primary position every muscle holds just its tone.
 - ``"closed_form"``: the paper's closed-form forces (Section 4.2), with the
   co-contraction of Figure 11 (about 0.73 N per muscle at primary).  In
   flight the OCP can drop that co-contraction, so every millisecond of
@@ -38,8 +38,15 @@ from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_qua
 from ..inverse import closed_form_forces, equilibrium_matrix
 from ..plant import Plant
 
-__all__ = ["HOLDING_MODELS", "holding_state", "least_effort_state"]
+__all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state"]
 
+# Least drive of a resting muscle [N]: at primary position every rectus pulls with 0.05 N (5 g).
+# Larger tones raise the holding forces that the agonist's pulse is measured against (0.1 N
+# gives a tendon pulse of only 1.2x holding at 20 deg, 0.05 N gives 1.35x).  It must be positive:
+# an active state decays towards a zero drive only exponentially, so a muscle that is active at
+# the start could never reach a zero holding level in finite time, and a state fixed at zero
+# (start or end) pins its deactivation control between two constraints, which stalls IPOPT.
+REST_TONE_N = 0.05
 HOLDING_MODELS = ("least_effort", "closed_form")
 _FACES = np.array(list(itertools.product((0, 1), repeat=4)), dtype=bool)  # True: drive at its bound
 
@@ -79,14 +86,15 @@ def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.
 
 
 def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = None,
-                       torque: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       torque: np.ndarray | None = None, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Least active states ``F`` (min ``sum F_i^2``) whose tensions give ``torque`` at ``(u, omega)``.
 
     At rest (``omega = 0``, ``torque = K u``, eq. 24) ``F`` is the least-effort
     holding drive.  In motion it is the quasi-static inverse dynamics that
     :func:`eyecontrol.saccade.solve.initial_guess` starts from.  The torque is
     matched in the half-angle plane (``e1 = v``, ``e2 = n_omega x v``), where
-    the muscles act (eq. 7); ``u`` must be a Listing orientation.
+    the muscles act (eq. 7); ``u`` must be a Listing orientation.  ``floor``
+    [N] is a lower bound on every ``F``.
 
     Returns
     -------
@@ -113,12 +121,13 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
         b = np.stack([np.sum(tau * e1, -1), np.sum(tau * e2, -1)], -1)
     # f = a F + c:  (A a) F = b - A c,  F >= 0,  f >= 0  <=>  F >= -c / a
     A_F = A * a[:, None, :]
-    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, 0.0))
+    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, floor))
     f = np.maximum(a * F + c, 0.0)
     return f.reshape(shape + (4,)), F.reshape(shape + (4,))
 
 
-def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort") -> tuple[np.ndarray, np.ndarray]:
+def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort",
+                  tone: float = REST_TONE_N) -> tuple[np.ndarray, np.ndarray]:
     """Tendon forces [N] and drives [N] that hold Listing orientations ``u`` (..., 3) at rest.
 
     Parameters
@@ -126,6 +135,7 @@ def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort") ->
     plant : a plant with a muscle model.
     u : rotation vectors [rad] in Listing's plane.
     holding : one of :data:`HOLDING_MODELS` (see the module docstring).
+    tone : the resting tone [N], the least drive of a muscle at rest ("least_effort" only).
 
     Returns
     -------
@@ -134,7 +144,7 @@ def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort") ->
     if holding not in HOLDING_MODELS:
         raise InvalidInput(f"unknown holding model {holding!r}; expected one of {list(HOLDING_MODELS)}")
     if holding == "least_effort":
-        return least_effort_state(plant, u)
+        return least_effort_state(plant, u, floor=tone)
     u = np.asarray(u, dtype=float)
     u2 = u.reshape(-1, 3)
     alpha, theta, _ = listing_from_rotvec(u2)

@@ -1,9 +1,32 @@
 """The saccade as a multiple-shooting optimal control problem (built once, reused).
 
-The plant is exactly :func:`eyecontrol.plant.build_plant`'s ODE: eq. (10)
-with quaternion kinematics and the muscles' active states, eq. (15).  The
-saccade's time ``[0, T]`` is cut into ``K`` intervals; on each the neural
-drive ``N`` [N] is constant and the state is carried by ``M`` classical RK4
+The plant is :func:`eyecontrol.plant.build_plant`'s ODE: eq. (10) with
+quaternion kinematics and the muscles' active states ``F``, eq. (15).
+
+Controls.  Eq. (15), ``dF/dt = (N - F) / tau`` with ``tau = tau_act`` while
+``N > F`` and ``tau_deact`` otherwise, switches its time constant on the sign
+of ``N - F``.  Written with ``N`` as the control, the switch (even smoothed,
+as :mod:`eyecontrol.muscles` does for simulation) makes IPOPT take 50-300
+iterations or fail.  Here the switch is exact and smooth: ``N - F`` is split
+into its positive and negative parts, the controls ``P = (P+, P-) >= 0`` [N]
+(8 per interval, constant over it), so that::
+
+    N = F + P+ - P-,     dF/dt = P+ / tau_act - P- / tau_deact,
+    P- <= F,  F + P+ <= N_max   (hence 0 <= N <= N_max).
+
+``dF/dt`` is linear in the controls.  The split is exact at the optimum:
+with ``tau_act > tau_deact``, raising both parts at a fixed ``dF/dt`` only
+raises ``N`` and the effort, so one of them is zero (the OCP never uses
+both).  ``F`` is linear in time over an interval, so the two linear path
+constraints hold on the whole interval when they hold at its two end nodes.
+The drive ``N`` is piecewise linear in time; its effort ``int N^2`` is
+integrated exactly per step.  This is the excitation-derivative formulation
+of De Groote et al., "Evaluation of direct collocation optimal control
+problem formulations for solving the muscle redundancy problem", Ann.
+Biomed. Eng. 44 (2016), in its exact split form.
+
+The saccade's time ``[0, T]`` is cut into ``K`` intervals; on each the
+controls are constant and the state is carried by ``M`` classical RK4
 substeps of length ``h = T / (K M)``, time-scaled by ``T``, which is a
 decision variable with free final time.  The substeps are *lifted*: the
 state at every substep is a shooting node of the NLP, so each constraint is
@@ -24,7 +47,7 @@ free time) and the cost weights (parameters).  So one build per
 ``(params, muscle, K, M)`` serves every amplitude, direction, start,
 duration and weight, and IPOPT removes the fixed variables itself.
 
-Decision vector: ``[X (nx x (K M + 1)), N (4 x K), T_k / T_REF (K)]`` with
+Decision vector: ``[X (nx x (K M + 1)), P (8 x K), T_k / T_REF (K)]`` with
 ``omega`` scaled by ``OMEGA_REF``.  The duration has one copy per interval,
 tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
 in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
@@ -59,6 +82,7 @@ __all__ = [
     "N_MAX",
     "MIN_INTERVALS",
     "N_PARAMS",
+    "NU",
 ]
 
 T_REF_S = 0.1  # duration scale of the decision variable [s]
@@ -72,7 +96,8 @@ FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
-N_PARAMS = 4  # NLP parameters: late-effort growth c, time weight, time exponent, holding effort
+N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
+NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
 
 def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1]) -> int:
@@ -121,17 +146,17 @@ class SaccadeProblem:
         return _scale(self.nx)
 
     def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from node states (K M + 1, nx), drives (K, 4) and duration [s]."""
+        """Decision vector from node states (K M + 1, nx), controls (K, 8) and duration [s]."""
         Xs = np.asarray(X, dtype=float) / self.state_scale
         return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
                                np.full(self.intervals, T / T_REF_S)])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Node states (K M + 1, nx), drives (K, 4) and duration [s] from a decision vector."""
+        """Node states (K M + 1, nx), controls (K, 8) and duration [s] from a decision vector."""
         w = np.asarray(w, dtype=float).ravel()
         nX = (self.n_steps + 1) * self.nx
         X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
-        U = w[nX:nX + 4 * self.intervals].reshape(self.intervals, 4)
+        U = w[nX:nX + NU * self.intervals].reshape(self.intervals, NU)
         return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
 
     def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
@@ -144,16 +169,24 @@ class SaccadeProblem:
         """
         n, nx = self.n_steps + 1, self.nx
         lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)
-        # No bounds on the path: |q| = 1 and 0 <= F <= N_max follow from the dynamics and
-        # the drive bounds, and bounds that the path grazes (q_w -> 1 near primary position,
-        # a silent antagonist's F -> 0) would only stiffen IPOPT's barrier.
+        # No state bounds on the path: |q| = 1 follows from the dynamics and 0 <= F <= N_max
+        # from the control constraints (see constraint_bounds).
         lo[0], hi[0] = x_start, x_start
         lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
         s = self.state_scale
         K = self.intervals
-        lbx = np.concatenate([(lo / s).ravel(), np.zeros(4 * K), np.full(K, duration[0] / T_REF_S)])
-        ubx = np.concatenate([(hi / s).ravel(), np.full(4 * K, n_max), np.full(K, duration[1] / T_REF_S)])
+        lbx = np.concatenate([(lo / s).ravel(), np.zeros(NU * K), np.full(K, duration[0] / T_REF_S)])
+        ubx = np.concatenate([(hi / s).ravel(), np.full(NU * K, n_max), np.full(K, duration[1] / T_REF_S)])
         return lbx, ubx
+
+    def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
+        """``(lbg, ubg)``: defects and duration ties are equalities; per interval and end node,
+        ``F - P- >= 0`` (16 K rows: 8 K of these, then 8 K of ``F + P+ <= n_max``)."""
+        n_eq = self.ng - 16 * self.intervals
+        n = 8 * self.intervals
+        lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
+        ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
+        return lbg, ubg
 
 
 def _scale(nx: int) -> np.ndarray:
@@ -171,6 +204,9 @@ def _ipopt_options(verbose: bool) -> dict:
         "ipopt.acceptable_tol": 1e-6,
         "ipopt.max_iter": 300,
         "ipopt.mu_strategy": "adaptive",
+        # the default filter globalization lets mu fall to 1e-11 before the nonconvex part is
+        # settled, and IPOPT then stalls on large saccades (25-30 deg); the KKT-error test does not
+        "ipopt.adaptive_mu_globalization": "kkt-error",
         # MUMPS's own (permuting) scaling costs ~0.3 s per factorisation of this banded KKT system
         # and buys nothing: the NLP is scaled by construction.
         "ipopt.mumps_permuting_scaling": 0,
@@ -181,10 +217,24 @@ def _ipopt_options(verbose: bool) -> dict:
     }
 
 
+def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
+    """``rate(x, P) -> dx/dt`` and ``drive(x, P) -> N`` of the split controls (module docstring)."""
+    mp = plant.params.linear if plant.muscle == "linear" else plant.params.hill
+    if not mp.tau_act > mp.tau_deact:
+        raise InvalidInput(f"the saccade OCP needs tau_act > tau_deact for its exact split of eq. (15), got "
+                           f"tau_act = {mp.tau_act:g} s, tau_deact = {mp.tau_deact:g} s")
+    x, P = ca.SX.sym("x", plant.nx), ca.SX.sym("P", NU)
+    up, down = P[:4], P[4:]
+    xdot = plant.ode(x, x[7:])  # the mechanics do not depend on the drive, only on F
+    rate = ca.vertcat(xdot[:7], up / mp.tau_act - down / mp.tau_deact)
+    return (ca.Function("saccade_rate", [x, P], [rate]),
+            ca.Function("saccade_drive", [x, P], [x[7:] + up - down]))
+
+
 @lru_cache(maxsize=8)
 def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
     plant = build_plant(params, muscle)
-    fns = step_functions(plant.ode, plant.nx, _scale(plant.nx), T_REF_S)
+    fns = step_functions(*_split_dynamics(plant), plant.nx, NU, _scale(plant.nx), T_REF_S)
     if not compile_steps:
         return fns, False
     from ..compiled import compile_function, compiler_available
@@ -206,13 +256,11 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
 
-        J = sum_k h_k w_k |N_k|^2 / T_REF  -  |N_hold|^2 T / T_REF  +  lambda (T / T_REF)^p
+        J = sum_k w_k int_{interval k} |N(t)|^2 dt / T_REF  +  lambda (T / T_REF)^p
 
-    with interval length ``h_k = T / K`` and the late-effort weight
-    ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)`` at the interval
-    midpoints ``t_k`` and ``N_hold`` the drive that holds the target.
-    ``(c, lambda, p, |N_hold|^2)`` are NLP parameters (defaults and their
-    reasons in :mod:`eyecontrol.saccade.solve`).
+    with the late-effort weight ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)``
+    at the interval midpoints ``t_k``.  ``(c, lambda, p)`` are NLP
+    parameters (defaults and their reasons in :mod:`eyecontrol.saccade.solve`).
 
     Parameters
     ----------
@@ -228,7 +276,8 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     Raises
     ------
     InvalidInput
-        Fewer than 5 intervals, a bad substep count, an unknown muscle model.
+        Fewer than 5 intervals, a bad substep count, an unknown muscle model,
+        ``tau_act <= tau_deact``.
     """
     params = params or PlantParams.paper()
     if isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer)):
@@ -255,41 +304,56 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     plain, _ = _step_functions(params, muscle, False)
     nx, S = plant.nx, K * M
     nX = nx * (S + 1)
-    nw = nX + 4 * K + K
+    nw = nX + NU * K + K
     c = T_REF_S / S
 
     w = ca.MX.sym("w", nw)
     p = ca.MX.sym("p", N_PARAMS)
     Xs = ca.reshape(w[:nX], nx, S + 1)
-    U = ca.reshape(w[nX:nX + 4 * K], 4, K)
+    U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K
     expand = np.repeat(np.arange(K), M).tolist()
     Uexp, Texp = U[:, expand], Ts[:, expand]
     tie = mode == "free"
 
-    def defects(step: ca.Function) -> ca.MX:
+    # F - P- >= 0 and F + P+ <= N_max at both end nodes of every interval (rows of 4 muscles)
+    k = np.arange(K)
+    ends = np.r_[k * M, (k + 1) * M]  # node of each row block: starts, then ends
+    blocks = np.r_[k, k]
+    F_cols = (nx * ends[:, None] + 7 + np.arange(4)).ravel()
+    up_cols = (nX + NU * blocks[:, None] + np.arange(4)).ravel()
+    down_cols = up_cols + 4
+    n_half = 8 * K
+    lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
+    lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
+    lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]
+    F_nodes = Xs[7:, ends.tolist()]
+    path = ca.vertcat(ca.vec(F_nodes - U[4:, blocks.tolist()]), ca.vec(F_nodes + U[:4, blocks.tolist()]))
+
+    def constraints(step: ca.Function) -> ca.MX:
         d = ca.vec(step.map(S, "serial")(Xs[:, :S], Uexp, Texp, c) - Xs[:, 1:])
-        return ca.vertcat(d, (Ts[:, :-1] - Ts[:, 1:]).T) if tie else d
+        parts = [d, (Ts[:, :-1] - Ts[:, 1:]).T] if tie else [d]
+        return ca.vertcat(*parts, path)
 
     # IPOPT's g and its derivatives come from the (compiled) step Functions; the NLP's own g
     # keeps the SX step, which CasADi can differentiate for its optional sensitivities.
-    g = defects(fns.step)
+    g = constraints(fns.step)
 
     tau = (np.arange(K) + 0.5) / K
     wk = ca.exp(p[0] * ca.DM(tau).T)
     wk = wk / ca.sum2(wk) * K
+    wexp = wk[:, expand]
     T_last = Ts[:, -1]
-    # effort above holding the target (see solve.py), plus the cost of time
-    cost = ca.sum2(Ts * wk * ca.sum1(U**2)) / K - p[3] * T_last + p[1] * T_last ** p[2]
+    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
 
-    jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie)
+    jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
-    sigma = lam_f * wk[:, expand]
+    sigma = lam_f * wexp
     tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
     opts = _ipopt_options(verbose)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-    g = defects(plain.step)
+    g = constraints(plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)

@@ -5,30 +5,35 @@ Cost and its default weights
 The cost is effort plus a cost of time (Harris & Wolpert 2006; Shadmehr et
 al. 2010), with free final time::
 
-    J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  -  beta |N_hold|^2 T / T_REF
-        +  lambda (T / T_REF)^p,            w(t) = exp(c t / T) / mean(exp(c t / T)).
+    J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  +  lambda (T / T_REF)^p,
+    w(t) = exp(c t / T) / mean(exp(c t / T)).
 
-- Effort ``sum N_i^2`` [N^2] is the neural drive of all four muscles,
-  holding level included, as the issue asks.  Because it includes the tonic
-  drive, effort is itself a cost of time: every millisecond in flight costs
-  about ``|N_hold|^2`` (~2.2 N^2).
-- ``c`` (``late_growth``, default 0.5) makes late drive dearer: a stand-in for
-  signal-dependent noise.  At the human duration it puts the velocity peak at
-  24-26 % of a 20 deg saccade (pure effort, ``c = 0``, peaks later).
-- ``beta`` (``holding_credit``, default 0) credits the tonic drive that holding
-  the target costs anyway (effort over a fixed horizon); ``lambda``, ``p``
-  (``time_weight`` default 0, ``time_exponent``) add an explicit cost of time.
+- Effort ``sum N_i^2`` [N^2] is the neural drive of all four muscles, tonic
+  part included.  The saccade starts and ends holding the *least-effort*
+  drives (:mod:`.holding`), so at rest the effort is nearly the least the
+  plant allows.  With the paper's closed-form forces instead (0.73 N of
+  co-contraction per muscle), flight is cheaper than holding: the optimum
+  drops the co-contraction, runs as long as the time cost lets it, and
+  needs no agonist burst.
+- ``lambda`` (``time_weight``, default 0.24) with ``p`` (``time_exponent``,
+  default 1): a linear cost of time, as if each second of flight cost the
+  effort of a 0.49 N drive (0.24 N^2) held for that second.  The value was
+  fitted to the human main sequence ``D = 2.2 A + 21`` ms: at the human
+  durations the marginal effort saving ``-dE/dT`` of 5-30 deg saccades lies
+  between 1.8 and 2.9 (in ``J`` per second), and one constant cost of time
+  places all of them within about 12 % of the human duration.
+- ``c`` (``late_growth``, default 0.5) makes late drive dearer, a stand-in
+  for signal-dependent noise (late drive costs endpoint accuracy).  It
+  skews the velocity profile the human way: the peak comes at 37-43 % of
+  the saccade (pure effort, ``c = 0``, peaks near the middle).
 
-What the defaults give, and what they do not (measured, linear muscles):
-at a fixed human duration (``duration = 2.2 A + 21`` ms) the optimum is
-realistic: 20 deg peaks at ~392 deg/s, lands to 1e-10 deg, torsion < 1e-7 deg.
-With free time and the defaults the tonic-effort cost of time makes saccades
-about 45 % shorter than the human main sequence (5 deg: 17 ms, 20 deg: 40 ms,
-30 deg: 48 ms) and too fast (460-830 deg/s).  Lengthening them needs
-``beta > 0``, but then a second effect takes over: in flight the muscles can
-drop the co-contraction of the closed-form holding forces, which pays more
-the longer the flight, and free-time optima jump to the duration bound.  So
-no choice of these weights yet gives the main sequence within +-30 %.
+What the defaults give (linear muscles, 50 intervals, horizontal from
+primary): 5 deg in 29 ms at 240 deg/s, 10 deg 44 ms / 310 deg/s, 20 deg
+66 ms / 405 deg/s, 30 deg 80 ms / 480 deg/s, 40 deg 90 ms / 555 deg/s
+(-18 %: the main sequence's saturation is not reproduced beyond 30 deg);
+landing to 1e-9 deg, torsion below 1e-8 deg, the agonist's tendon force
+peaking 1.3-1.8x its holding force while the antagonist falls silent.
+
 Amplitude from an eccentric start
 ---------------------------------
 From primary position the target of amplitude ``A`` and direction ``alpha``
@@ -64,8 +69,7 @@ __all__ = [
 ]
 
 # The defaults (see the module docstring for what they give and what they do not):
-DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0,
-                                     "holding_credit": 0.0}
+DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0}
 MAX_AMPLITUDE_DEG = 40.0
 MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -161,18 +165,24 @@ def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: fl
     omega = _omega_from_quats(q, dt)
     torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
     _, F = least_effort_state(problem.plant, u, omega, torque)
-    mp = prm.linear if problem.plant.muscle == "linear" else prm.hill
-    F_dot = np.gradient(F, dt, axis=0)
-    N = np.clip(F + np.where(F_dot > 0, mp.tau_act, mp.tau_deact) * F_dot, 0.0, N_MAX)
     X = np.concatenate([q, omega, F], axis=1)
-    return problem.pack(X, _interval_means(problem, N), T)
+    return problem.pack(X, _controls(problem, F, dt), T)
 
 
-def _interval_means(problem: SaccadeProblem, F: np.ndarray) -> np.ndarray:
-    """Mean of node values over each control interval, (K, 4)."""
-    M = problem.substeps
-    mid = 0.5 * (F[:-1] + F[1:])
-    return mid.reshape(problem.intervals, M, -1).mean(axis=1)
+def _controls(problem: SaccadeProblem, F: np.ndarray, dt: float) -> np.ndarray:
+    """Split controls (K, 8) whose ``dF/dt`` follows the active states ``F`` (S + 1, 4) on average.
+
+    ``P+ = tau_act max(dF/dt, 0)``, ``P- = tau_deact max(-dF/dt, 0)`` (eq. 15),
+    kept inside the path constraints ``P- <= F``, ``F + P+ <= N_max``.
+    """
+    prm, M, K = problem.plant.params, problem.substeps, problem.intervals
+    mp = prm.linear if problem.plant.muscle == "linear" else prm.hill
+    F_dot = (F[M::M] - F[:-1:M]) / (M * dt)  # (K, 4): mean rate over each interval
+    lo = np.minimum(F[:-1:M], F[M::M])
+    hi = np.maximum(F[:-1:M], F[M::M])
+    up = np.clip(mp.tau_act * np.maximum(F_dot, 0.0), 0.0, np.maximum(N_MAX - hi, 0.0))
+    down = np.clip(mp.tau_deact * np.maximum(-F_dot, 0.0), 0.0, np.maximum(lo, 0.0))
+    return np.concatenate([up, down], axis=1).reshape(K, 8)
 
 
 def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1: np.ndarray, T: float,
@@ -182,7 +192,8 @@ def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1:
     The earlier path's displacement from its start is scaled by the ratio of
     the amplitudes and turned by the change of direction; velocities scale
     with amplitude over duration; drives and active states keep their
-    deviation from the static holding drives, scaled like the amplitude.
+    deviation from the static holding drives, scaled like the amplitude; the
+    controls follow the active states (:func:`_controls`).
     """
     Xp, Up, _ = problem.unpack(prev.w)
     d_prev, d_new = prev.target_rotation_vector - prev.start_rotation_vector, u1 - u0
@@ -196,9 +207,7 @@ def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1:
     _, F_prev_static = _rest(problem, u_prev, holding)
     _, F_static = _rest(problem, u, holding)
     F = np.clip(F_static + sigma * (Xp[:, 7:] - F_prev_static), 0.0, N_MAX)
-    U = np.clip(_interval_means(problem, F_static) + sigma * (Up - _interval_means(problem, F_prev_static)),
-                0.0, N_MAX)
-    return problem.pack(np.concatenate([rotvec_to_quat(u), omega, F], axis=1), U, T)
+    return problem.pack(np.concatenate([rotvec_to_quat(u), omega, F], axis=1), _controls(problem, F, T / problem.n_steps), T)
 
 
 def _weights(weights: Mapping[str, float] | None) -> dict[str, float]:
@@ -273,7 +282,7 @@ def solve_saccade(
     w_cost = _weights(weights)
     if (substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1
             and duration is not None):
-        substeps = default_substeps(int(intervals), max(duration, FREE_DURATION_BOUNDS_S[1]))
+        substeps = default_substeps(int(intervals), duration)
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
                             verbose=bool(verbose))
@@ -316,10 +325,11 @@ def solve_saccade(
         w0 = _transport(problem, warm_start, u0, u1, T_guess, holding)
     else:
         w0 = initial_guess(problem, u0, u1, T_guess)
-    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"], w_cost["holding_credit"] * float(np.sum(F1**2))]
+    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
     w0 = np.clip(w0, lbx, ubx)
     try:
-        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=0.0, p=p)
+        lbg, ubg = problem.constraint_bounds()
+        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
     except RuntimeError as exc:
         raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
     solve_time = time.perf_counter() - t0
@@ -351,9 +361,10 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
     rv = quat_to_rotvec(quat)
     omega = X[:, 4:7]
     speed = np.linalg.norm(omega, axis=1)
-    U = np.clip(U, 0.0, N_MAX)  # IPOPT relaxes bounds by ~1e-8 (bound_relax_factor)
-    # after the saccade the drive steps to the holding level
-    drive = np.vstack([np.repeat(U, problem.substeps, axis=0), X[-1, 7:]])
+    # N = F + P+ - P- at each node, with the controls of the step that starts there;
+    # after the saccade the drive steps to the holding level.  IPOPT relaxes bounds by ~1e-8.
+    P = np.repeat(U, problem.substeps, axis=0)
+    drive = np.clip(np.vstack([X[:-1, 7:] + P[:, :4] - P[:, 4:], X[-1, 7:]]), 0.0, N_MAX)
     forces = np.array(problem.plant.tension.map(S + 1)(X.T, drive.T)).T
     t_peak, v_peak = peak_of(t, speed)
     q1 = rotvec_to_quat(u1)
