@@ -5,7 +5,7 @@ at a fixed duration, written the plain way with :class:`casadi.Opti`: MX
 symbols, RK4 multiple shooting unrolled in Python (``M`` substeps inside each
 interval, not lifted), no ``map``, no compiled code, no warm start.  It is the
 same discrete NLP (same dynamics, grid, cost and boundary conditions) with
-the same IPOPT settings, so its optimum agrees with the project's to the
+the same IPOPT tolerances, so its optimum agrees with the project's to the
 solvers' tolerance.
 """
 
@@ -20,8 +20,9 @@ from ..errors import NotConverged
 from ..geometry import quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
 from ..plant import build_plant
-from ..saccade.ocp import N_MAX, T_REF_S, _ipopt_options, build_problem
-from ..saccade.solve import DEFAULT_WEIGHTS, _rest, initial_guess, saccade_endpoints
+from ..saccade.holding import holding_state
+from ..saccade.ocp import N_MAX, NU, T_REF_S, _ipopt_options, _split_dynamics, build_problem
+from ..saccade.solve import DEFAULT_WEIGHTS, initial_guess, saccade_endpoints
 
 __all__ = ["opti_saccade"]
 
@@ -40,41 +41,51 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
     plant = build_plant(params, "linear")
     ref = build_problem(params, "linear", K, M, mode="fixed")  # for the endpoints and the guess only
     u0, u1 = saccade_endpoints(amplitude, direction)
-    _, F0 = _rest(ref, u0, params)
-    _, F1 = _rest(ref, u1, params)
+    _, F0 = holding_state(plant, u0)
+    _, F1 = holding_state(plant, u1)
+    rate, drive = _split_dynamics(plant)
     x0 = np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0])
     q1 = rotvec_to_quat(u1)
 
     opti = ca.Opti()
     Xs = opti.variable(plant.nx, K + 1)
     X = Xs * ca.repmat(ca.DM(ref.state_scale), 1, K + 1)  # the same scaling as the OCP (omega / 10)
-    U = opti.variable(4, K)
+    U = opti.variable(NU, K)  # the split controls (P+, P-) of eq. (15), as in the OCP
     h = duration / (K * M)
     c = DEFAULT_WEIGHTS["late_growth"]
     wk = np.exp(c * (np.arange(K) + 0.5) / K)
     wk = wk / wk.mean()
     cost = 0
     for k in range(K):
-        x = X[:, k]
+        x, u = X[:, k], U[:, k]
         for _ in range(M):
-            k1 = plant.ode(x, U[:, k])
-            k2 = plant.ode(x + h / 2 * k1, U[:, k])
-            k3 = plant.ode(x + h / 2 * k2, U[:, k])
-            k4 = plant.ode(x + h * k3, U[:, k])
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            k1 = rate(x, u)
+            k2 = rate(x + h / 2 * k1, u)
+            k3 = rate(x + h / 2 * k2, u)
+            k4 = rate(x + h * k3, u)
+            x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            n0, n1 = drive(x, u), drive(x_next, u)
+            cost += wk[k] * h / (3 * T_REF_S) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
+            x = x_next
         opti.subject_to(X[:, k + 1] == x)
-        cost += duration / K * wk[k] * ca.sumsqr(U[:, k]) / T_REF_S
+        for F in (X[7:, k], X[7:, k + 1]):  # 0 <= N <= N_max on the whole interval
+            opti.subject_to(F - u[4:] >= 0)
+            opti.subject_to(F + u[:4] <= N_MAX)
     opti.minimize(cost)
     opti.subject_to(X[:, 0] == x0)
     opti.subject_to(X[1:4, K] == q1[1:])
     opti.subject_to(X[4:7, K] == 0)
     opti.subject_to(X[7:, K] == F1)
     opti.subject_to(opti.bounded(0, U, N_MAX))
-    Xg, Ug, _ = ref.unpack(initial_guess(ref, u0, u1, duration, params))
+    Xg, Ug, _ = ref.unpack(initial_guess(ref, u0, u1, duration))
     opti.set_initial(Xs, (Xg[::M] / ref.state_scale).T)
     opti.set_initial(U, Ug.T)
-    # the same IPOPT settings as the OCP: the comparison is about the formulation
+    # the OCP's tolerances and linear-solver settings, with IPOPT's default (monotone) barrier
+    # update: with the OCP's adaptive one this plain formulation stalls at a worse point
+    # ("Solved_To_Acceptable_Level", 0.7 deg away, dual infeasibility 1e11).
     opts = _ipopt_options(False)
+    opts.pop("ipopt.adaptive_mu_globalization")
+    opts["ipopt.mu_strategy"] = "monotone"
     plugin = {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}
     plugin["acceptable_iter"] = 0  # converge to tol, as the reference does
     opti.solver("ipopt", {"print_time": False}, plugin)

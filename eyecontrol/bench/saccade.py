@@ -9,12 +9,17 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
 - ``ocp`` warm: the same solve started from a neighbouring solution (the
   18 deg saccade), as the main-sequence sweep does;
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
-  multiple shooting unrolled, no map, no warm start), timed once.
+  multiple shooting unrolled, no map, no warm start), timed once;
+- ``sweep``: the default free-time main sequence over 6 amplitudes
+  (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
+  timed once as a batch; ``max_error`` is its largest duration error [%]
+  against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
+  within the issue's 30 %.
 
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
 runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
-(goal >= 20).
+(goal >= 20); cold over warm.
 """
 
 from __future__ import annotations
@@ -25,13 +30,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import EyeControlError
-from ..saccade import solve_saccade
+from ..saccade import main_sequence, reference_duration, solve_saccade
 from .baselines import opti_saccade
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
-SOLVERS = ("ocp", "opti")
+SOLVERS = ("ocp", "opti", "sweep")
+SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 AGREE_DEG = 1e-4
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
 
@@ -59,7 +65,7 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
             continue
         ref_u = _boundaries(ref)
-        ocp_median = None
+        ocp_median = warm_median = None
         if "ocp" in chosen:
             times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=budget, warmup=0)
             err = _error(_boundaries(res), ref_u)
@@ -78,8 +84,11 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                        budget_s=budget, warmup=0)
                 err = _error(_boundaries(res), ref_u)
                 med, p95, total = summarize(times)
+                warm_median = med
                 suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
                                            med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
+        if ocp_median and warm_median:
+            suite.ratios.append(Ratio(f"ocp cold / warm, K={K}", "ocp", "ocp-warm", ocp_median / warm_median, None))
         if "opti" in chosen and (quick or K <= 100):
             try:
                 base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
@@ -93,4 +102,21 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                        t, t, t, base["build_time_s"], int(ok), err))
             if ocp_median:
                 suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
+    if "sweep" in chosen:
+        _sweep(suite, quick)
     return suite
+
+
+def _sweep(suite: Suite, quick: bool) -> None:
+    K = 20 if quick else 50
+    amps = np.radians(SWEEP_DEG[::2] if quick else SWEEP_DEG)
+    case = f"main_sequence_{len(amps)}_K{K}"
+    try:
+        times, res = time_call(lambda: main_sequence(amps, DIRECTION, intervals=K), budget_s=0.0, warmup=0, min_reps=1)
+    except EyeControlError as exc:
+        suite.notes.append(f"{case}: the main-sequence sweep failed: {exc}")
+        return
+    err = np.abs(res.duration_s / reference_duration(amps) - 1)
+    med, p95, total = summarize(times)
+    suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, warm, {res.iterations} it", len(amps),
+                               med, p95, total, res.build_time_s, int(np.sum(err <= 0.3)), float(100 * err.max())))
