@@ -78,9 +78,10 @@ def test_20_deg_pulse_step(sac20):
     assert np.all(medial[mid] < 0.1 * r.drive[-1, 2])
     assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / 5.4e-3 * 1.01)
     assert np.all(r.drive >= 0) and np.all(r.drive <= N_MAX)
-    # the split controls are complementary: never both a rise and a fall of the drive
-    _, U, _ = build_problem(intervals=100).unpack(r.w)
-    assert np.max(np.minimum(U[:, :4], U[:, 4:])) < 1e-6
+    # the split controls are complementary: never both a rise and a fall of the drive (to the
+    # ~1e-5 N that IPOPT's interior point, stopped at mu >= 1e-9, leaves between a variable and its bound)
+    _, U, _ = build_problem(intervals=r.intervals, substeps=r.substeps).unpack(r.w)
+    assert np.max(np.minimum(U[:, :4], U[:, 4:])) < 1e-4
 
 
 def test_main_sequence_emerges(sweep):
@@ -106,7 +107,7 @@ def test_refinement_changes_duration_and_peak_little(sweep, sac20):
 
 @pytest.mark.parametrize("direction", [30.0, 135.0, 250.0])
 def test_oblique_directions_keep_torsion_small(direction):
-    r = solve_saccade(15 * DEG, direction * DEG, intervals=30)
+    r = solve_saccade(15 * DEG, direction * DEG, intervals=50)
     assert math.degrees(r.max_torsion) < SACCADE_TORSION_DEG
     assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
     assert abs(r.duration_s / human(15) - 1) < SACCADE_DURATION_REL

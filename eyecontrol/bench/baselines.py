@@ -68,9 +68,8 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
             cost += wk[k] * h / (3 * T_REF_S) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
             x = x_next
         opti.subject_to(X[:, k + 1] == x)
-        for F in (X[7:, k], X[7:, k + 1]):  # 0 <= N <= N_max on the whole interval
-            opti.subject_to(F - u[4:] >= 0)
-            opti.subject_to(F + u[:4] <= N_MAX)
+        opti.subject_to(X[7:, k + 1] - u[4:] >= 0)  # 0 <= N <= N_max on the whole interval
+        opti.subject_to(X[7:, k + 1] + u[:4] <= N_MAX)
     opti.minimize(cost)
     opti.subject_to(X[:, 0] == x0)
     opti.subject_to(X[1:4, K] == q1[1:])

@@ -6,8 +6,10 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
 - ``ocp`` cold: :func:`eyecontrol.saccade.solve_saccade` from its
   minimum-jerk guess (the problem is built once, outside the timing; its
   build time, compilation included, is ``build_s``);
-- ``ocp`` warm: the same solve started from a neighbouring solution (the
-  18 deg saccade), as the main-sequence sweep does;
+- ``ocp`` warm: the same solve given a neighbouring solution (the 18 deg
+  saccade) as ``warm_start``, as the main-sequence sweep does.  At a fixed
+  duration the warm start adds nothing (it carries the duration over, and
+  the path is rebuilt by inverse dynamics), so this ratio stays near 1;
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
   multiple shooting unrolled, no map, no warm start), timed once;
 - ``sweep``: the default free-time main sequence over 6 amplitudes

@@ -28,9 +28,9 @@ def main_sequence(
 ) -> MainSequenceResult:
     """Solve one free-time saccade per amplitude from primary position.
 
-    The amplitudes are solved in increasing order; each solve starts from
-    the previous solution, scaled to the new amplitude (``warm=True``).
-    The problem is built once and reused (same ``intervals`` and muscle).
+    The amplitudes are solved in increasing order; with ``warm=True`` each
+    solve starts at the previous optimum's duration, scaled along the human
+    main sequence (see :func:`solve_saccade`'s ``warm_start``).
 
     Parameters
     ----------

@@ -17,8 +17,12 @@ into its positive and negative parts, the controls ``P = (P+, P-) >= 0`` [N]
 ``dF/dt`` is linear in the controls.  The split is exact at the optimum:
 with ``tau_act > tau_deact``, raising both parts at a fixed ``dF/dt`` only
 raises ``N`` and the effort, so one of them is zero (the OCP never uses
-both).  ``F`` is linear in time over an interval, so the two linear path
-constraints hold on the whole interval when they hold at its two end nodes.
+both).  ``F`` is linear in time over an interval, and the two path
+constraints are needed at its end node only: while ``F`` falls, the end is
+where ``F - P-`` is least (and ``N <= F <= N_max`` throughout); while it
+rises, ``N > F >= 0`` and the end is where ``F + P+`` is largest.  Either
+way ``0 <= N <= N_max`` and the physical rate limits
+``-F / tau_deact <= dF/dt <= (N_max - F) / tau_act`` hold at every instant.
 The drive ``N`` is piecewise linear in time; its effort ``int N^2`` is
 integrated exactly per step.  This is the excitation-derivative formulation
 of De Groote et al., "Evaluation of direct collocation optimal control
@@ -78,6 +82,7 @@ __all__ = [
     "OMEGA_REF",
     "MAX_STEP_S",
     "FREE_DURATION_BOUNDS_S",
+    "FREE_DURATION_SPAN",
     "MAX_DURATION_S",
     "N_MAX",
     "MIN_INTERVALS",
@@ -92,7 +97,11 @@ OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
 # that mode is still damped, and the driven motion (time scale > 5 ms) is
 # integrated far better than the 1 % that interval refinement is held to.
 MAX_STEP_S = 0.5e-3
-FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.11 s)
+FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.09 s)
+# Free time is also bounded by this multiple of the human duration 2.2 A + 21 ms: the optima lie
+# within 0.8-1.1 of it, and a tighter bound needs fewer RK4 substeps (a smaller NLP).  A solve
+# whose duration reaches the bound is reported as not converged, never as an optimum.
+FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
@@ -180,10 +189,10 @@ class SaccadeProblem:
         return lbx, ubx
 
     def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
-        """``(lbg, ubg)``: defects and duration ties are equalities; per interval and end node,
-        ``F - P- >= 0`` (16 K rows: 8 K of these, then 8 K of ``F + P+ <= n_max``)."""
-        n_eq = self.ng - 16 * self.intervals
-        n = 8 * self.intervals
+        """``(lbg, ubg)``: defects and duration ties are equalities; at each interval's end node
+        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows)."""
+        n = 4 * self.intervals
+        n_eq = self.ng - 2 * n
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
         ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
         return lbg, ubg
@@ -207,11 +216,13 @@ def _ipopt_options(verbose: bool) -> dict:
         # the default filter globalization lets mu fall to 1e-11 before the nonconvex part is
         # settled, and IPOPT then stalls on large saccades (25-30 deg); the KKT-error test does not
         "ipopt.adaptive_mu_globalization": "kkt-error",
+        "ipopt.mu_min": 1e-9,  # with the default 1e-11 the barrier collapses early and IPOPT crawls
         # MUMPS's own (permuting) scaling costs ~0.3 s per factorisation of this banded KKT system
         # and buys nothing: the NLP is scaled by construction.
         "ipopt.mumps_permuting_scaling": 0,
         "ipopt.mumps_scaling": 0,
         "ipopt.mumps_pivtol": 1e-10,  # fewer delayed pivots: ~10x faster factorisations here
+        "ipopt.mumps_pivot_order": 0,  # AMD: ~1.5x faster than the automatic choice on this banded KKT
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
     }
@@ -316,14 +327,13 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     Uexp, Texp = U[:, expand], Ts[:, expand]
     tie = mode == "free"
 
-    # F - P- >= 0 and F + P+ <= N_max at both end nodes of every interval (rows of 4 muscles)
-    k = np.arange(K)
-    ends = np.r_[k * M, (k + 1) * M]  # node of each row block: starts, then ends
-    blocks = np.r_[k, k]
+    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles)
+    blocks = np.arange(K)
+    ends = (blocks + 1) * M
     F_cols = (nx * ends[:, None] + 7 + np.arange(4)).ravel()
     up_cols = (nX + NU * blocks[:, None] + np.arange(4)).ravel()
     down_cols = up_cols + 4
-    n_half = 8 * K
+    n_half = 4 * K
     lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
     lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
     lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]

@@ -56,7 +56,7 @@ from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
 from .holding import holding_state, least_effort_state
-from .ocp import FREE_DURATION_BOUNDS_S, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem, default_substeps
+from .ocp import FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem, default_substeps
 from .result import SaccadeResult, peak_of
 
 __all__ = [
@@ -72,7 +72,9 @@ __all__ = [
 DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0}
 MAX_AMPLITUDE_DEG = 40.0
 MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
-SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+# IPOPT's "Solved_To_Acceptable_Level" can stop a crawl far from the optimum (seen: 30 deg in 66 ms
+# instead of 80 ms), so only a full solve counts; anything else goes to the retry, then fails.
+SUCCESS = ("Solve_Succeeded",)
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -185,31 +187,6 @@ def _controls(problem: SaccadeProblem, F: np.ndarray, dt: float) -> np.ndarray:
     return np.concatenate([up, down], axis=1).reshape(K, 8)
 
 
-def _transport(problem: SaccadeProblem, prev: SaccadeResult, u0: np.ndarray, u1: np.ndarray, T: float,
-               holding: str) -> np.ndarray:
-    """A guess from an earlier solution, scaled and turned onto the new start and target.
-
-    The earlier path's displacement from its start is scaled by the ratio of
-    the amplitudes and turned by the change of direction; velocities scale
-    with amplitude over duration; drives and active states keep their
-    deviation from the static holding drives, scaled like the amplitude; the
-    controls follow the active states (:func:`_controls`).
-    """
-    Xp, Up, _ = problem.unpack(prev.w)
-    d_prev, d_new = prev.target_rotation_vector - prev.start_rotation_vector, u1 - u0
-    sigma = np.linalg.norm(d_new) / np.linalg.norm(d_prev)
-    turn = math.atan2(d_new[1], d_new[0]) - math.atan2(d_prev[1], d_prev[0])
-    c, s = math.cos(turn), math.sin(turn)
-    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    u_prev = quat_to_rotvec(Xp[:, :4])
-    u = u0 + sigma * (u_prev - prev.start_rotation_vector) @ Rz.T
-    omega = sigma * prev.duration_s / T * Xp[:, 4:7] @ Rz.T
-    _, F_prev_static = _rest(problem, u_prev, holding)
-    _, F_static = _rest(problem, u, holding)
-    F = np.clip(F_static + sigma * (Xp[:, 7:] - F_prev_static), 0.0, N_MAX)
-    return problem.pack(np.concatenate([rotvec_to_quat(u), omega, F], axis=1), _controls(problem, F, T / problem.n_steps), T)
-
-
 def _weights(weights: Mapping[str, float] | None) -> dict[str, float]:
     out = dict(DEFAULT_WEIGHTS)
     for key, value in (weights or {}).items():
@@ -253,7 +230,11 @@ def solve_saccade(
     muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
     params : plant parameters; the paper's preset by default.
     weights : cost weights overriding :data:`DEFAULT_WEIGHTS`.
-    warm_start : an earlier result (same ``intervals`` and muscle) to start from.
+    warm_start : an earlier result (same ``intervals`` and muscle): with free time
+        the first attempt starts at its duration, scaled along the human main
+        sequence to this amplitude.  Should an attempt fail, the solve retries
+        from the cold guess and then (free time) from the optimum at the
+        guessed duration; ``iterations`` counts them all.
     compile_steps : run the per-step Functions as native code (compiled once,
         cached on disk; see :func:`eyecontrol.saccade.ocp.build_problem`).
     verbose : IPOPT's log on stdout.
@@ -280,9 +261,13 @@ def solve_saccade(
         if not lo <= duration <= hi:
             raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
     w_cost = _weights(weights)
-    if (substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1
-            and duration is not None):
-        substeps = default_substeps(int(intervals), duration)
+    if duration is None:
+        T_bounds = (FREE_DURATION_BOUNDS_S[0],
+                    min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
+    else:
+        T_bounds = (duration, duration)
+    if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:
+        substeps = default_substeps(int(intervals), T_bounds[1])
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
                             verbose=bool(verbose))
@@ -296,54 +281,71 @@ def solve_saccade(
     if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
         raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall outside "
                            f"[0, {N_MAX:g}] N; choose a less eccentric start or target")
-    T_bounds = (duration, duration) if duration is not None else FREE_DURATION_BOUNDS_S
     T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
     lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
 
     t0 = time.perf_counter()
-    seed_iterations = 0
-    usable = (warm_start is not None and warm_start.intervals == problem.intervals
-              and warm_start.substeps == problem.substeps and warm_start.muscle == muscle)
-    if not usable and duration is None:
-        # Free final time from a cold guess is poorly conditioned; the same saccade at the
-        # guessed duration is not.  Solve that first and start the free-time solve from it.
-        try:
-            warm_start = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
-                                       duration=T_guess, intervals=intervals, substeps=problem.substeps,
-                                       muscle=muscle, params=params,
-                                       weights=w_cost, holding=holding, compile_steps=compile_steps, verbose=verbose)
-            usable = warm_start.substeps == problem.substeps
-            seed_iterations = warm_start.iterations
-        except EyeControlError:
-            usable = False
-    if usable:
-        if duration is None and warm_start.amplitude != amplitude:
-            T_guess = float(np.clip(warm_start.duration_s * reference_duration(amplitude)
-                                    / reference_duration(warm_start.amplitude), *T_bounds))
-        elif duration is None:
-            T_guess = float(np.clip(warm_start.duration_s, *T_bounds))
-        w0 = _transport(problem, warm_start, u0, u1, T_guess, holding)
-    else:
-        w0 = initial_guess(problem, u0, u1, T_guess)
     p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
-    w0 = np.clip(w0, lbx, ubx)
-    try:
-        lbg, ubg = problem.constraint_bounds()
-        sol = problem.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
-    except RuntimeError as exc:
-        raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
+    lbg, ubg = problem.constraint_bounds()
+
+    def run(w0: np.ndarray) -> tuple[dict, str, dict]:
+        try:
+            sol = problem.solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+        except RuntimeError as exc:
+            raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
+        stats = problem.solver.stats()
+        return sol, str(stats.get("return_status", "unknown")), stats
+
+    def guess_from(prev: SaccadeResult) -> np.ndarray:
+        """The inverse-dynamics guess at the earlier solution's duration, scaled along the main sequence.
+
+        Transporting the earlier path itself (scaled and turned onto the new target) was tried and
+        is a worse start than rebuilding it: the pulse does not scale with amplitude.
+        """
+        T = T_guess
+        if duration is None:
+            T = float(np.clip(prev.duration_s * reference_duration(amplitude) / reference_duration(prev.amplitude),
+                              *T_bounds))
+        return initial_guess(problem, u0, u1, T)
+
+    usable = (warm_start is not None and warm_start.intervals == problem.intervals
+              and warm_start.muscle == muscle)
+    # Attempts, until one solves: the warm start (if any), the inverse-dynamics guess, and (free
+    # time) the free solve started from the optimum at the guessed duration, a better-conditioned NLP.
+    attempts = [lambda: guess_from(warm_start)] if usable else []
+    attempts.append(lambda: initial_guess(problem, u0, u1, T_guess))
+    iterations = 0
+    for attempt in attempts:
+        sol, status, stats = run(attempt())
+        if status in SUCCESS:
+            break
+        iterations += int(stats.get("iter_count", 0))
+    if status not in SUCCESS and duration is None:
+        try:
+            seed = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
+                                 duration=T_guess, intervals=intervals, substeps=problem.substeps, muscle=muscle,
+                                 params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
+                                 verbose=verbose)
+            iterations += seed.iterations
+            sol, status, stats = run(guess_from(seed))
+        except EyeControlError as exc:
+            if exc.result is not None:
+                iterations += exc.result.iterations
+    extra_iterations = iterations if status in SUCCESS else iterations - int(stats.get("iter_count", 0))
     solve_time = time.perf_counter() - t0
-    stats = problem.solver.stats()
-    status = str(stats.get("return_status", "unknown"))
 
     result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
                      "fixed" if duration is not None else "free", build_time, solve_time)
-    result.iterations += seed_iterations
+    result.iterations += extra_iterations
+    if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
+        status = result.status = "Duration_At_Bound"
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
         result.converged = False
         cls = Infeasible if "Infeasible" in status else NotConverged
         hint = (" the duration may be too short for the drive bounds 0 <= N <= "
                 f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
+                f" the free duration reached its bound {T_bounds[1] * 1e3:.1f} ms (FREE_DURATION_SPAN times the "
+                "human duration); raise the time_weight" if status == "Duration_At_Bound" else
                 " try more intervals, another start or the default weights")
         raise cls(f"the saccade's NLP was not solved: IPOPT status {status} after {result.iterations} "
                   f"iterations;{hint}", status=status, result=result)
