@@ -204,13 +204,14 @@ def _scale(nx: int) -> np.ndarray:
     return s
 
 
-def _ipopt_options(verbose: bool) -> dict:
+def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
+    """IPOPT's settings; ``robust`` keeps MUMPS's default pivot tolerance (slower, steadier)."""
     return {
         "ipopt.print_level": 5 if verbose else 0,
         "print_time": bool(verbose),
         "ipopt.sb": "yes",
-        "ipopt.tol": 1e-8,
-        "ipopt.acceptable_tol": 1e-6,
+        "ipopt.tol": 1e-6,
+        "ipopt.acceptable_iter": 0,  # no early "acceptable" stop: only a full solve counts (solve.py)
         "ipopt.max_iter": 300,
         "ipopt.mu_strategy": "adaptive",
         # the default filter globalization lets mu fall to 1e-11 before the nonconvex part is
@@ -221,7 +222,9 @@ def _ipopt_options(verbose: bool) -> dict:
         # and buys nothing: the NLP is scaled by construction.
         "ipopt.mumps_permuting_scaling": 0,
         "ipopt.mumps_scaling": 0,
-        "ipopt.mumps_pivtol": 1e-10,  # fewer delayed pivots: ~10x faster factorisations here
+        # fewer delayed pivots: ~10x faster factorisations here, but now and then a factorisation
+        # too inaccurate to step on (Error_In_Step_Computation); the robust build keeps 1e-6
+        "ipopt.mumps_pivtol": 1e-6 if robust else 1e-10,
         "ipopt.mumps_pivot_order": 0,  # AMD: ~1.5x faster than the automatic choice on this banded KKT
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
@@ -262,7 +265,7 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
 
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
                   substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False) -> SaccadeProblem:
+                  verbose: bool = False, robust: bool = False) -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -283,6 +286,7 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     compile_steps : compile the three per-step Functions (cached on disk); they
         run in CasADi's virtual machine when False or when no C compiler is found.
     verbose : let IPOPT print its log.
+    robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
 
     Raises
     ------
@@ -303,12 +307,12 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     M = default_substeps(K) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
-    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose))
+    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
 
 
 @lru_cache(maxsize=16)
 def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool) -> SaccadeProblem:
+           verbose: bool, robust: bool = False) -> SaccadeProblem:
     t0 = time.perf_counter()
     plant = build_plant(params, muscle)
     fns, compiled = _step_functions(params, muscle, compile_steps)
@@ -361,7 +365,7 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     sigma = lam_f * wexp
     tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
-    opts = _ipopt_options(verbose)
+    opts = _ipopt_options(verbose, robust)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
     g = constraints(plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],

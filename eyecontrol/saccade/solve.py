@@ -288,12 +288,12 @@ def solve_saccade(
     p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
     lbg, ubg = problem.constraint_bounds()
 
-    def run(w0: np.ndarray) -> tuple[dict, str, dict]:
+    def run(w0: np.ndarray, solver=problem.solver) -> tuple[dict, str, dict]:
         try:
-            sol = problem.solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
+            sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
         except RuntimeError as exc:
             raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
-        stats = problem.solver.stats()
+        stats = solver.stats()
         return sol, str(stats.get("return_status", "unknown")), stats
 
     def guess_from(prev: SaccadeResult) -> np.ndarray:
@@ -310,10 +310,13 @@ def solve_saccade(
 
     usable = (warm_start is not None and warm_start.intervals == problem.intervals
               and warm_start.muscle == muscle)
-    # Attempts, until one solves: the warm start (if any), the inverse-dynamics guess, and (free
-    # time) the free solve started from the optimum at the guessed duration, a better-conditioned NLP.
+    # Attempts, until one solves: the warm start (if any), the inverse-dynamics guess (free time:
+    # also at 0.8 of the guessed duration), and (free time) the free solve started from the
+    # optimum at the guessed duration, a better-conditioned NLP.
     attempts = [lambda: guess_from(warm_start)] if usable else []
     attempts.append(lambda: initial_guess(problem, u0, u1, T_guess))
+    if duration is None:  # IPOPT's path is sensitive to the start: another duration is another path
+        attempts.append(lambda: initial_guess(problem, u0, u1, float(np.clip(0.8 * T_guess, *T_bounds))))
     iterations = 0
     for attempt in attempts:
         sol, status, stats = run(attempt())
@@ -331,6 +334,11 @@ def solve_saccade(
         except EyeControlError as exc:
             if exc.result is not None:
                 iterations += exc.result.iterations
+    if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
+        iterations += int(stats.get("iter_count", 0))
+        steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
+                               compile_steps=compile_steps, verbose=bool(verbose), robust=True)
+        sol, status, stats = run(initial_guess(problem, u0, u1, T_guess), steady.solver)
     extra_iterations = iterations if status in SUCCESS else iterations - int(stats.get("iter_count", 0))
     solve_time = time.perf_counter() - t0
 
