@@ -56,7 +56,8 @@ from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
 from .holding import holding_state, least_effort_state
-from .ocp import FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem, default_substeps
+from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem,
+                  default_substeps)
 from .result import SaccadeResult, peak_of
 
 __all__ = [
@@ -134,11 +135,6 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
     return u0, u1
 
 
-def _rest(problem: SaccadeProblem, u: np.ndarray, holding: str) -> tuple[np.ndarray, np.ndarray]:
-    """Holding tensions and drives at Listing orientations ``u`` (..., 3) (:mod:`.holding`)."""
-    return holding_state(problem.plant, u, holding)
-
-
 def _min_jerk(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
@@ -155,7 +151,7 @@ def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: fl
 
     Inverse dynamics: the torque ``J domega/dt + B omega + K u`` (eq. 10) is
     split among the muscles by least active state (:func:`.least_effort_state`),
-    and the drives follow from eq. (15), ``N = F + tau dF/dt``.  The guess
+    and the split controls follow from eq. (15) (:func:`_controls`).  The guess
     is nearly dynamically consistent and already has the pulse-step shape,
     so IPOPT starts close to feasibility.
     """
@@ -273,8 +269,8 @@ def solve_saccade(
                             verbose=bool(verbose))
     build_time = problem.build_time_s
 
-    f0, F0 = _rest(problem, u0, holding)
-    f1, F1 = _rest(problem, u1, holding)
+    f0, F0 = holding_state(problem.plant, u0, holding)
+    f1, F1 = holding_state(problem.plant, u1, holding)
     q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
     x_start = np.concatenate([q0, np.zeros(3), F0])
     x_end = np.concatenate([q1, np.zeros(3), F1])
@@ -330,16 +326,17 @@ def solve_saccade(
                                  params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
                                  verbose=verbose)
             iterations += seed.iterations
-            sol, status, stats = run(guess_from(seed))
+            sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
+            if status not in SUCCESS:
+                iterations += int(stats.get("iter_count", 0))
         except EyeControlError as exc:
             if exc.result is not None:
                 iterations += exc.result.iterations
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
-        iterations += int(stats.get("iter_count", 0))
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True)
         sol, status, stats = run(initial_guess(problem, u0, u1, T_guess), steady.solver)
-    extra_iterations = iterations if status in SUCCESS else iterations - int(stats.get("iter_count", 0))
+    extra_iterations = iterations  # of the attempts before the last, whose count the result carries
     solve_time = time.perf_counter() - t0
 
     result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
