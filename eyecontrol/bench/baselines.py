@@ -79,10 +79,10 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
     Xg, Ug, _ = ref.unpack(initial_guess(ref, u0, u1, duration))
     opti.set_initial(Xs, (Xg[::M] / ref.state_scale).T)
     opti.set_initial(U, Ug.T)
-    # the OCP's tolerances and linear-solver settings, with IPOPT's default (monotone) barrier
-    # update: with the OCP's adaptive one this plain formulation stalls at a worse point
-    # ("Solved_To_Acceptable_Level", 0.7 deg away, dual infeasibility 1e11).
-    opts = _ipopt_options(False)
+    # the OCP's tolerances with IPOPT's defaults otherwise: the monotone barrier update (with the
+    # OCP's adaptive one this plain formulation stalls 0.7 deg away, dual infeasibility 1e11) and
+    # MUMPS's default pivot tolerance (with the OCP's 1e-10 it can fail with Error_In_Step_Computation)
+    opts = _ipopt_options(False, robust=True)
     opts.pop("ipopt.adaptive_mu_globalization")
     opts["ipopt.mu_strategy"] = "monotone"
     plugin = {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}

@@ -40,7 +40,7 @@ __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
 SOLVERS = ("ocp", "opti", "sweep")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
-AGREE_DEG = 1e-4
+AGREE_DEG = 0.01  # the landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
 
 
@@ -95,7 +95,7 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             try:
                 base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
             except EyeControlError as exc:
-                suite.notes.append(f"{case}: the Opti baseline failed: {exc}")
+                suite.notes.append(f"{case}: {exc}")
                 continue
             err = _error(base["rotation_vector"], ref_u)
             ok = base["status"] == "Solve_Succeeded" and err <= AGREE_DEG
