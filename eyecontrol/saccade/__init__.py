@@ -3,8 +3,10 @@
 - :func:`solve_saccade`: one saccade from rest to rest (free or fixed duration).
 - :func:`main_sequence`: saccades over amplitudes, warm-started in turn.
 - :func:`build_problem`: the NLP, built once per (params, muscle, intervals, substeps, mode).
+- :func:`holding_state`: the static forces and drives that start and end a saccade.
 """
 
+from .holding import HOLDING_MODELS, REST_TONE_N, holding_state
 from .main_sequence import main_sequence
 from .ocp import N_MAX, SaccadeProblem, build_problem
 from .result import MainSequenceResult, SaccadeResult
@@ -21,4 +23,7 @@ __all__ = [
     "saccade_endpoints",
     "solve_saccade",
     "main_sequence",
+    "HOLDING_MODELS",
+    "REST_TONE_N",
+    "holding_state",
 ]
