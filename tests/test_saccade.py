@@ -139,6 +139,13 @@ def test_hill_muscle():
     np.testing.assert_allclose(r.forces[-1], r.holding_forces_target, atol=SACCADE_HOLDING_N)
 
 
+def test_free_duration_at_its_bound_is_not_an_optimum():
+    """Without a cost of time the optimum runs to the duration bound: reported, never returned."""
+    with pytest.raises(NotConverged, match="reached its bound") as info:
+        solve_saccade(10 * DEG, 90 * DEG, intervals=30, weights={"time_weight": 0.0})
+    assert info.value.status == "Duration_At_Bound" and not info.value.result.converged
+
+
 def test_problem_is_built_once():
     a = build_problem(intervals=50)
     b = build_problem(None, "linear", 50)

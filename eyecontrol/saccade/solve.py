@@ -352,7 +352,8 @@ def solve_saccade(
                 f" the free duration reached its bound {T_bounds[1] * 1e3:.1f} ms (FREE_DURATION_SPAN times the "
                 "human duration); raise the time_weight" if status == "Duration_At_Bound" else
                 " try more intervals, another start or the default weights")
-        raise cls(f"the saccade's NLP was not solved: IPOPT status {status} after {result.iterations} "
+        source = "status" if status == "Duration_At_Bound" else "IPOPT status"
+        raise cls(f"the saccade's NLP was not solved: {source} {status} after {result.iterations} "
                   f"iterations;{hint}", status=status, result=result)
     return result
 
