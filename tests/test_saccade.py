@@ -7,6 +7,7 @@ import pytest
 
 from eyecontrol import Infeasible, InvalidInput, NotConverged
 from eyecontrol.inverse import closed_form_forces
+from eyecontrol.params import PlantParams
 from eyecontrol.saccade import build_problem, main_sequence, saccade_endpoints, solve_saccade
 from eyecontrol.saccade.ocp import N_MAX
 from eyecontrol.saccade.result import peak_of
@@ -22,6 +23,7 @@ from tolerances import (
 )
 
 MAIN_SEQUENCE_DEG = [5, 10, 20, 30]
+TAU_DEACT = PlantParams.paper().linear.tau_deact
 
 DEG = math.pi / 180
 
@@ -76,7 +78,7 @@ def test_20_deg_pulse_step(sac20):
     # being linear in time over an interval, is at most h / tau_deact of its active state inside
     mid = slice(len(medial) // 10, len(medial) // 2)
     assert np.all(medial[mid] < 0.1 * r.drive[-1, 2])
-    assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / 5.4e-3 * 1.01)
+    assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / TAU_DEACT * 1.01)
     assert np.all(r.drive >= 0) and np.all(r.drive <= N_MAX)
     # the split controls are complementary: never both a rise and a fall of the drive (to the
     # ~1e-5 N that IPOPT's interior point, stopped at mu >= 1e-9, leaves between a variable and its bound)

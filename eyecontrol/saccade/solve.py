@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from functools import lru_cache
 
 import numpy as np
 
@@ -292,30 +293,25 @@ def solve_saccade(
         stats = solver.stats()
         return sol, str(stats.get("return_status", "unknown")), stats
 
-    def guess_from(prev: SaccadeResult) -> np.ndarray:
-        """The inverse-dynamics guess at the earlier solution's duration, scaled along the main sequence.
-
-        Transporting the earlier path itself (scaled and turned onto the new target) was tried and
-        is a worse start than rebuilding it: the pulse does not scale with amplitude.
-        """
-        T = T_guess
-        if duration is None:
-            T = float(np.clip(prev.duration_s * reference_duration(amplitude) / reference_duration(prev.amplitude),
-                              *T_bounds))
+    @lru_cache(maxsize=None)
+    def guess(T: float) -> np.ndarray:
         return initial_guess(problem, u0, u1, T)
 
-    usable = (warm_start is not None and warm_start.intervals == problem.intervals
-              and warm_start.muscle == muscle)
-    # Attempts, until one solves: the warm start (if any), the inverse-dynamics guess (free time:
-    # also at 0.8 of the guessed duration), and (free time) the free solve started from the
-    # optimum at the guessed duration, a better-conditioned NLP.
-    attempts = [lambda: guess_from(warm_start)] if usable else []
-    attempts.append(lambda: initial_guess(problem, u0, u1, T_guess))
-    if duration is None:  # IPOPT's path is sensitive to the start: another duration is another path
-        attempts.append(lambda: initial_guess(problem, u0, u1, float(np.clip(0.8 * T_guess, *T_bounds))))
+    # Attempts, until one solves, each from the inverse-dynamics guess at a duration: a warm
+    # start's duration scaled along the human main sequence (free time; transporting the earlier
+    # path itself was tried and is a worse start, the pulse does not scale with amplitude), the
+    # guessed duration, and (free time) 0.8 of it, since IPOPT's path is sensitive to the start.
+    # Then (free time) the free solve from the optimum at the guessed duration, a
+    # better-conditioned NLP, and last MUMPS's default pivot tolerance.
+    durations = [T_guess]
+    if duration is None:
+        if warm_start is not None and warm_start.intervals == problem.intervals and warm_start.muscle == muscle:
+            durations.insert(0, float(np.clip(warm_start.duration_s * reference_duration(amplitude)
+                                              / reference_duration(warm_start.amplitude), *T_bounds)))
+        durations.append(float(np.clip(0.8 * T_guess, *T_bounds)))
     iterations = 0
-    for attempt in attempts:
-        sol, status, stats = run(attempt())
+    for T in dict.fromkeys(durations):
+        sol, status, stats = run(guess(T))
         if status in SUCCESS:
             break
         iterations += int(stats.get("iter_count", 0))
@@ -335,7 +331,7 @@ def solve_saccade(
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True)
-        sol, status, stats = run(initial_guess(problem, u0, u1, T_guess), steady.solver)
+        sol, status, stats = run(guess(T_guess), steady.solver)
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
     solve_time = time.perf_counter() - t0
 
