@@ -121,3 +121,16 @@ def test_bad_heads():
         Head(left="paper")
     with pytest.raises(InvalidInput, match="unknown torsion rule"):
         fixation_orientations(H, [0, 0, 1], "l3")
+
+
+@given(st.lists(st.floats(-1, 1), min_size=3, max_size=3), st.floats(0.15, 5.0))
+@settings(max_examples=50, deadline=None)
+def test_both_lines_of_sight_pass_through_the_target(offset, scale):
+    from eyecontrol.binocular import closest_approach, lines_of_sight
+
+    target = np.array([0.2 * offset[0], 0.2 * offset[1], 0.2 + scale])
+    sight = lines_of_sight(H, target)
+    point, gap, s_left, s_right = closest_approach(H.centre("left"), sight["left"], H.centre("right"), sight["right"])
+    np.testing.assert_allclose(point, target, rtol=0, atol=1e-12 * (1 + scale))
+    assert gap < 1e-12 * (1 + scale)
+    np.testing.assert_allclose(s_left, np.linalg.norm(target - H.centre("left")), rtol=1e-12)

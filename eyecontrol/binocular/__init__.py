@@ -26,7 +26,7 @@ from .rules import (
     orient_eye,
     primary_turn,
 )
-from .targets import NEAR_POINT_M, check_targets, lines_of_sight, target_from_version, vergence_angle, version_of
+from .targets import NEAR_POINT_M, check_targets, closest_approach, lines_of_sight, target_from_version, vergence_angle, version_of
 
 __all__ = [
     "EYES",
@@ -45,6 +45,7 @@ __all__ = [
     "version_of",
     "lines_of_sight",
     "vergence_angle",
+    "closest_approach",
     "RULES",
     "L2_GAIN_DEFAULT",
     "EyeOrientation",

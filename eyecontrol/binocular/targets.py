@@ -29,6 +29,7 @@ __all__ = [
     "version_of",
     "lines_of_sight",
     "vergence_angle",
+    "closest_approach",
 ]
 
 # Nearest supported target, measured from the head origin [m].  The near point of convergence of
@@ -139,3 +140,28 @@ def vergence_angle(gaze_left: ArrayLike, gaze_right: ArrayLike) -> np.ndarray:
     """
     gl, gr = np.asarray(gaze_left, dtype=float), np.asarray(gaze_right, dtype=float)
     return np.arctan2(np.linalg.norm(np.cross(gl, gr), axis=-1), np.sum(gl * gr, axis=-1))
+
+
+def closest_approach(origin_a: ArrayLike, direction_a: ArrayLike, origin_b: ArrayLike,
+                     direction_b: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where two lines ``o + s d`` pass closest: the point nearest both, and the feet on each line.
+
+    Returns ``(point, gap, s_a, s_b)``: the midpoint of the shortest segment between
+    the lines (the point nearest both, in the least-squares sense), its length
+    ``gap`` [m], and the line parameters of its ends (with unit directions, the
+    distances along each line).  Shapes (..., 3), (...), (...), (...).  Parallel
+    lines have no nearest point: ``s_a = s_b = inf`` and the point is not finite.
+    """
+    oa, da = np.asarray(origin_a, dtype=float), np.asarray(direction_a, dtype=float)
+    ob, db = np.asarray(origin_b, dtype=float), np.asarray(direction_b, dtype=float)
+    w = oa - ob
+    a, b, c = np.sum(da * da, -1), np.sum(da * db, -1), np.sum(db * db, -1)
+    d, e = np.sum(da * w, -1), np.sum(db * w, -1)
+    den = a * c - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = den > 1e-300 * a * c
+        s_a = np.where(ok, (b * e - c * d) / np.where(ok, den, 1.0), np.inf)
+        s_b = np.where(ok, (a * e - b * d) / np.where(ok, den, 1.0), np.inf)
+        pa = oa + s_a[..., None] * da
+        pb = ob + s_b[..., None] * db
+    return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b
