@@ -99,3 +99,8 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- compiled Functions (eyecontrol.compiled)
+# Native code against CasADi's SX virtual machine: the same double operations (gcc -O2, no
+# fast-math) on O(1) values; libm's sin/exp may differ in the last ulp.
+COMPILED_ATOL = 1e-15
