@@ -10,7 +10,7 @@ can kill the process with a bus error, which no exception handler catches.
 Rules of the folder:
 
 - **Lock.**  A build of ``key`` holds ``fcntl.flock`` on ``.<key>.lock``; a
-  second process wants the same key waits for it (up to ``wait_s``, 600 s by
+  second process that wants the same key waits for it (up to ``wait_s``, 600 s by
   default: several times the longest compile the toolkit has, ~90 s) and then
   uses the verified result.  A process that dies releases its lock.  Lock
   files stay in place (removing one would race with its next user).
@@ -100,6 +100,8 @@ class Store:
             return path
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
+        except FileExistsError as exc:
+            raise StoreUnavailable(f"{self.folder} is a file, not a folder") from exc
         except OSError as exc:
             raise StoreUnavailable(f"{self.folder} cannot be created: {exc.strerror or exc}") from exc
         with self._locked(key, wait_s):

@@ -256,11 +256,13 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
     if not compiler_available():
         return fns, False
     try:
-        return fns.compiled(compile_function), True
+        native = fns.compiled(compile_function)
     except EyeControlError as exc:  # a broken compiler: the SX virtual machine still works
         warnings.warn(f"saccade step functions not compiled ({exc}); running them interpreted",
                       RuntimeWarning, stacklevel=3)
         return fns, False
+    # an unusable compile cache leaves a Function interpreted (compile_function warns)
+    return native, all(g.class_name() == "External" for g in (native.step, native.jac, native.hess))
 
 
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
