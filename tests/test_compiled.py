@@ -267,3 +267,11 @@ def test_store_a_waiter_gives_up_after_its_timeout(tmp_path):
         builder.join()
     assert len(calls) == 1
     assert Store(tmp_path).get_or_build("k.bin", _writer(calls)).read_bytes() == b"artifact" and len(calls) == 1
+
+
+def test_store_removes_the_leftovers_of_killed_builds_of_any_key(tmp_path):
+    stale = tmp_path / ".other.bin.999999.part"
+    stale.mkdir()
+    (stale / "other.bin").write_text("partial")
+    Store(tmp_path).get_or_build("k.bin", _writer([]))
+    assert sorted(os.listdir(tmp_path)) == [".k.bin.lock", ".other.bin.lock", "k.bin", "k.bin.json"]
