@@ -99,3 +99,11 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- binocular pixels (pinhole cameras on the eyes)
+# Project, then read back (triangulate, or one pixel and its depth): the acceptance, 1e-9 m.
+# Observed below 1e-13 m up to 10 m: round-off of unit rays amplified by distance/IPD (~160).
+PIXEL_ROUND_TRIP_M = 1e-9
+# Pixel coordinates of mirror-image points: f (up to 5000 px) times round-off of unit
+# vectors (~1e-15) is ~1e-11 px; 1e-9 px leaves a margin.
+PIXEL_PX = 1e-9

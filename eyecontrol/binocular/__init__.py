@@ -3,8 +3,10 @@
 - :mod:`.head`: :class:`Head` (two :class:`PlantParams` and the IPD), the frame, the mirror maps.
 - :mod:`.targets`: target points, version and distance, lines of sight, vergence.
 - :mod:`.rules`: Listing's law (L1) and its binocular extension (L2), per eye.
+- :mod:`.camera`: each eye as a pinhole camera; pixels to targets and back.
 """
 
+from .camera import PinholeCamera, PixelTarget, pixel_ray, project, target_from_pixels
 from .head import (
     EYES,
     IPD_DEFAULT_M,
@@ -26,7 +28,16 @@ from .rules import (
     orient_eye,
     primary_turn,
 )
-from .targets import NEAR_POINT_M, check_targets, closest_approach, lines_of_sight, target_from_version, vergence_angle, version_of
+from .targets import (
+    NEAR_POINT_M,
+    check_targets,
+    closest_approach,
+    lines_of_sight,
+    midline_target,
+    target_from_version,
+    vergence_angle,
+    version_of,
+)
 
 __all__ = [
     "EYES",
@@ -53,4 +64,10 @@ __all__ = [
     "primary_turn",
     "orient_eye",
     "fixation_orientations",
+    "midline_target",
+    "PinholeCamera",
+    "PixelTarget",
+    "project",
+    "pixel_ray",
+    "target_from_pixels",
 ]

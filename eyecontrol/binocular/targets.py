@@ -26,6 +26,7 @@ __all__ = [
     "NEAR_POINT_M",
     "check_targets",
     "target_from_version",
+    "midline_target",
     "version_of",
     "lines_of_sight",
     "vergence_angle",
@@ -109,6 +110,22 @@ def target_from_version(azimuth: ArrayLike, elevation: ArrayLike, distance: Arra
         raise InvalidInput(f"distance must be positive [m], got {fmt(float(d[d <= 0].flat[0]))}")
     ce = np.cos(el)
     return np.stack([ce * np.sin(az), np.sin(el), ce * np.cos(az)], -1) * d[..., None]
+
+
+def midline_target(head: Head, vergence: ArrayLike, elevation: ArrayLike = 0.0) -> np.ndarray:
+    """The point (..., 3) on the midline, at ``elevation`` [rad], whose lines of sight meet at ``vergence`` [rad].
+
+    Both globe centres lie ``ipd/2`` from the head origin on ``h1``, so a midline
+    point at distance ``D`` from the origin is seen under ``2 atan(ipd / (2 D))``
+    whatever its elevation: ``D = (ipd/2) / tan(vergence/2)``.
+    """
+    try:
+        verg = np.asarray(vergence, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"vergence must be a number [rad], got {vergence!r}") from None
+    if not np.all(np.isfinite(verg)) or np.any(verg <= 0) or np.any(verg >= math.pi):
+        raise InvalidInput("vergence must lie in (0, 180) deg: the lines of sight meet in front")
+    return target_from_version(0.0, elevation, head.ipd / 2.0 / np.tan(verg / 2.0))
 
 
 def version_of(point: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
