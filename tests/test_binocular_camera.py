@@ -24,7 +24,8 @@ from tolerances import GEOMETRY_ATOL, PIXEL_PX, PIXEL_ROUND_TRIP_M
 H = Head()
 CAM = PinholeCamera(800.0, 1280, 960)
 
-angles = st.floats(-25.0, 25.0).map(math.radians)
+# within +-20 deg and beyond 0.15 m every fixation lies within the 50 deg range (47.5 deg at worst)
+angles = st.floats(-20.0, 20.0).map(math.radians)
 distances = st.floats(0.15, 10.0)
 rules = st.sampled_from([("listing", 0.0), ("l2", 0.23), ("l2", 0.6)])
 focals = st.floats(100.0, 5000.0)

@@ -102,7 +102,8 @@ BENCH_SACCADE_MAX_ERROR = 0.01
 
 # --- binocular pixels (pinhole cameras on the eyes)
 # Project, then read back (triangulate, or one pixel and its depth): the acceptance, 1e-9 m.
-# Observed below 1e-13 m up to 10 m: round-off of unit rays amplified by distance/IPD (~160).
+# Observed up to 5e-13 m (triangulated) and 4e-15 m (pixel and depth) for points to 10 m:
+# round-off of the rays, amplified by distance/IPD (~160) when triangulating.
 PIXEL_ROUND_TRIP_M = 1e-9
 # Pixel coordinates of mirror-image points: f (up to 5000 px) times round-off of unit
 # vectors (~1e-15) is ~1e-11 px; 1e-9 px leaves a margin.

@@ -171,14 +171,16 @@ def closest_approach(origin_a: ArrayLike, direction_a: ArrayLike, origin_b: Arra
     """
     oa, da = np.asarray(origin_a, dtype=float), np.asarray(direction_a, dtype=float)
     ob, db = np.asarray(origin_b, dtype=float), np.asarray(direction_b, dtype=float)
-    w = oa - ob
-    a, b, c = np.sum(da * da, -1), np.sum(da * db, -1), np.sum(db * db, -1)
-    d, e = np.sum(da * w, -1), np.sum(db * w, -1)
-    den = a * c - b * b
+    # Cross products rather than the normal equations: at small vergence a c - b^2 cancels
+    # (~1e-10 m lost at 10 m); |da x db|^2 is the same number without the cancellation.
+    n = np.cross(da, db)
+    nn = np.sum(n * n, -1)
+    w = ob - oa
     with np.errstate(divide="ignore", invalid="ignore"):
-        ok = den > 1e-300 * a * c
-        s_a = np.where(ok, (b * e - c * d) / np.where(ok, den, 1.0), np.inf)
-        s_b = np.where(ok, (a * e - b * d) / np.where(ok, den, 1.0), np.inf)
+        ok = nn > 1e-300 * np.sum(da * da, -1) * np.sum(db * db, -1)
+        den = np.where(ok, nn, 1.0)
+        s_a = np.where(ok, np.sum(np.cross(w, db) * n, -1) / den, np.inf)
+        s_b = np.where(ok, np.sum(np.cross(w, da) * n, -1) / den, np.inf)
         pa = oa + s_a[..., None] * da
         pb = ob + s_b[..., None] * db
-    return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b
+        return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b
