@@ -40,7 +40,8 @@ def plot_top_view(orientation_or_result: object, head: Head, path: str | None = 
     looking down on the head with the face up the page, the subject's left eye is on
     the viewer's left.  The dashed lines are the primary directions, turned temporally
     by ``psi`` under L2.  A target farther than :data:`TOP_VIEW_DEPTH_M` is marked
-    at the top edge, halfway between where its lines of sight leave the view.  A batch draws its first case.
+    at the top edge, halfway between where its lines of sight leave the view.  A
+    batch draws its first case.
 
     Parameters
     ----------
