@@ -89,6 +89,9 @@ RANGES: dict[str, Range] = {
     # two eyes
     "ipd": Range(0.0, 0.2, "m", "interocular distance", lo_open=True),
     "distance": Range(0.0, 1e12, "m", "target distance", lo_open=True),
+    # the vergence that sets active pulleys: a few degrees of divergence (exophoria) to 90 deg, well beyond
+    # the 35 deg of the near point (0.10 m); each eye's own range is checked separately
+    "vergence": Range(-10.0, 90.0, "deg", "vergence of the pulley setting"),
     "l2_gain": Range(0.0, 1.0, "", "L2 gain (primary-position turn per degree of vergence)"),
     "focal_px": Range(0.0, 1e7, "px", "focal length", lo_open=True),
     "image_px": Range(1.0, 1e6, "px", "image size"),

@@ -99,3 +99,26 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- binocular direct problem (eight forces -> two equilibria -> fixation point)
+# Round trip fixate -> forces -> direct: the fixation point within 1e-6 m (the acceptance). The
+# orientations come back to ~1e-13 deg, and the depth error grows as d^2 / ipd times the vergence
+# error: at 10 m, 1e-13 deg of each eye moves the point by ~1e-10 m, far inside the bound.
+BINOCULAR_POINT_M = 1e-6
+# Orientations within ROUND_TRIP_DEG with the closed form or the exact QP, and within this with OSQP,
+# whose forces carry its own stopping tolerance (the acceptance; observed ~1e-13 deg once polished).
+BINOCULAR_OSQP_DEG = 1e-7
+# The joint 6-unknown solve against the decoupled fixed point (single-eye solves plus a scalar root in
+# psi): two formulations, each run to BINOCULAR_TIGHT_TOL [rad] in its scaled residual.  The scaled
+# Jacobians' inverses reach ~10, so the roots agree to ~1e-14 (observed 6e-15 over 200 random cases);
+# at the default tol 1e-12 they agree only to ~1e-11, which is why the comparison runs tighter.
+BINOCULAR_TIGHT_TOL = 1e-15
+BINOCULAR_JOINT_RAD = 1e-13
+# Vertical misalignment of fixated targets [rad]: each eye stops at the default tol 1e-12 of its scaled
+# residual, and with Jacobian inverses up to ~10 its line of sight is within ~1e-11 rad; the difference of
+# two elevations is then within ~2e-11 (observed 1.2e-12).  Exactly zero on the midline under L1, where
+# the two single-eye solves are bit-identical mirrors.
+BINOCULAR_VERTICAL_RAD = 1e-10
+# Mirror symmetry: the eye-frame solves are bit-identical, the joint solve and the closest approach
+# differ by round-off of O(1) rad angles and O(1) m points.
+BINOCULAR_MIRROR = 1e-12

@@ -3,8 +3,12 @@
 - :mod:`.head`: :class:`Head` (two :class:`PlantParams` and the IPD), the frame, the mirror maps.
 - :mod:`.targets`: target points, version and distance, lines of sight, vergence.
 - :mod:`.rules`: Listing's law (L1) and its binocular extension (L2), per eye.
+- :mod:`.alignment`: Helmholtz angles of lines of sight, horizontal vergence, vertical misalignment.
+- :mod:`.direct`: the binocular direct problem, eight forces to two equilibria and a fixation point.
 """
 
+from .alignment import helmholtz_angles, horizontal_vergence, vertical_misalignment
+from .direct import BinocularDirectResult, EyeEquilibrium, direct_binocular
 from .head import (
     EYES,
     IPD_DEFAULT_M,
@@ -53,4 +57,10 @@ __all__ = [
     "primary_turn",
     "orient_eye",
     "fixation_orientations",
+    "helmholtz_angles",
+    "horizontal_vergence",
+    "vertical_misalignment",
+    "EyeEquilibrium",
+    "BinocularDirectResult",
+    "direct_binocular",
 ]

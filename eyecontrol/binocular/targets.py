@@ -154,14 +154,15 @@ def closest_approach(origin_a: ArrayLike, direction_a: ArrayLike, origin_b: Arra
     """
     oa, da = np.asarray(origin_a, dtype=float), np.asarray(direction_a, dtype=float)
     ob, db = np.asarray(origin_b, dtype=float), np.asarray(direction_b, dtype=float)
-    w = oa - ob
-    a, b, c = np.sum(da * da, -1), np.sum(da * db, -1), np.sum(db * db, -1)
-    d, e = np.sum(da * w, -1), np.sum(db * w, -1)
-    den = a * c - b * b
+    # s_a = ((ob - oa) x db) . n / |n|^2 with n = da x db, and likewise s_b: cross products keep
+    # nearly parallel lines (far targets) accurate, where a c - b^2 of the dot products cancels
+    n = np.cross(da, db)
+    nn = np.sum(n * n, -1)
+    w = ob - oa
     with np.errstate(divide="ignore", invalid="ignore"):
-        ok = den > 1e-300 * a * c
-        s_a = np.where(ok, (b * e - c * d) / np.where(ok, den, 1.0), np.inf)
-        s_b = np.where(ok, (a * e - b * d) / np.where(ok, den, 1.0), np.inf)
+        ok = nn > 1e-300 * np.sum(da * da, -1) * np.sum(db * db, -1)
+        s_a = np.where(ok, np.sum(np.cross(w, db) * n, -1) / np.where(ok, nn, 1.0), np.inf)
+        s_b = np.where(ok, np.sum(np.cross(w, da) * n, -1) / np.where(ok, nn, 1.0), np.inf)
         pa = oa + s_a[..., None] * da
         pb = ob + s_b[..., None] * db
-    return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b
+        return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b

@@ -11,6 +11,7 @@ import numpy as np
 from ..direct import METHODS, MODELS, SOLVERS, DirectResult, solve_direct
 from ..errors import Infeasible, NotConverged
 from ..geometry import MUSCLES
+from ._direct_binocular import add_binocular, binocular_handler, binocular_requested
 from ._common import (
     CliError,
     add_common,
@@ -38,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Static direct problem: the eye orientation held by four muscle forces [N] "
         "(lateral superior medial inferior), by the paper's recursive algorithm (eqs. 17-21) or a "
         "Newton rootfind of the Listing model (eq. 16) or of the 3-D pulley model (eq. 5).")
-    src = p.add_mutually_exclusive_group(required=True)
+    src = p.add_mutually_exclusive_group()  # one of --forces, --input, --binocular: checked by handler
     src.add_argument("--forces", nargs="+", type=finite_float, metavar="F",
                      help="four forces in N: lateral superior medial inferior")
     src.add_argument("--input", metavar="CSV", help=f"batch input with columns {','.join(FORCE_COLUMNS)}")
@@ -52,6 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-iter", type=int, default=None, help="iteration limit (default 500 recursive, 50 newton)")
     p.add_argument("--theta-max", type=positive_float, default=50.0, metavar="DEG",
                    help="largest supported equilibrium angle in degrees (default 50)")
+    add_binocular(p)
     add_common(p)
     p.set_defaults(func=handler)
 
@@ -149,6 +151,10 @@ def _batch(args: argparse.Namespace) -> int:
 
 
 def handler(args: argparse.Namespace) -> int:
+    if binocular_requested(args):
+        return binocular_handler(args)
+    if args.forces is None and args.input is None:
+        raise CliError("one of --forces, --input or --binocular is required")
     if args.output and not args.input:
         raise CliError("--output needs --input CSV (batch mode)")
     return _batch(args) if args.input else _single(args)
