@@ -59,7 +59,7 @@ import numpy as np
 
 from ..direct import THETA_MAX_DEFAULT, DirectResult, direct_newton
 from ..direct._result import check_forces, pulley_torque
-from ..direct.newton import _residual
+from ..direct.newton import _mapped, _residual  # the single-eye pulley residual, and its cached map
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import casadi_geometry, listing_from_gaze, matrix_to_rotvec, rotvec_to_matrix
 from ..limits import RANGES, check, check_int, fmt
@@ -251,7 +251,7 @@ def _ca_quat_multiply(p: ca.SX, q: ca.SX) -> ca.SX:
 @lru_cache(maxsize=16)
 def _joint_rootfinder(left: PlantParams, right: PlantParams, gain: float, tol: float,
                       max_iter: int) -> ca.Function:
-    """``(x0 (6), f (8)) -> (x, psi, u' (6), gap (6))``: both eyes on active pulleys, solved at once.
+    """``(x0 (6), f (8)) -> (x, psi, gap (6))``: both eyes on active pulleys, solved at once.
 
     ``x`` holds the eye-frame rotation vectors of the left and the right eye; the
     residual of each eye is the single-eye pulley residual [rad] (:mod:`eyecontrol.direct.newton`)
@@ -269,15 +269,14 @@ def _joint_rootfinder(left: PlantParams, right: PlantParams, gain: float, tol: f
         gazes.append(g if eye == "left" else ca.DM(MIRROR) @ g)
     psi = gain * casadi_horizontal_vergence(*gazes)
     back = ca.vertcat(ca.cos(psi / 2), 0, -ca.sin(psi / 2), 0)  # the quaternion of Q^T = Rot_h2(-psi)
-    res, turned, gaps = [], [], []
+    res, gaps = [], []
     for k in range(2):
         u_turned = casadi_geometry(params[k]).quat_to_rotvec(_ca_quat_multiply(back, quats[k]))
         g_k, gap_k = _residual(params[k], "pulley")(u_turned, f[4 * k:4 * k + 4])
         res.append(g_k)
-        turned.append(u_turned)
         gaps.append(gap_k)
-    fn = ca.Function("binocular_residual", [x, f], [ca.vertcat(*res), psi, ca.vertcat(*turned), ca.vertcat(*gaps)],
-                     ["x", "f"], ["g", "psi", "u_turned", "gap"])
+    fn = ca.Function("binocular_residual", [x, f], [ca.vertcat(*res), psi, ca.vertcat(*gaps)], ["x", "f"],
+                     ["g", "psi", "gap"])
     # sparse LU, a step criterion well below tol: as the single-eye "newton" rootfinder
     opts = {"abstol": tol, "abstolStep": tol * 1e-3, "max_iter": max_iter, "error_on_fail": False,
             "linear_solver": "csparse"}
@@ -293,8 +292,7 @@ def _solve_joint(forces: dict[str, np.ndarray], head: Head, gain: float, tol: fl
     shape = forces["left"].shape[:-1]
     p = np.concatenate([forces["left"], forces["right"]], -1).reshape(-1, 8)
     n = p.shape[0]
-    solve = rf if n == 1 else rf.map(n, "thread", 2)
-    x, psi, _, gap = (np.array(a).T for a in solve(ca.DM.zeros(6, n), ca.DM(p.T)))
+    x, psi, gap = (np.array(a).T for a in _mapped(rf, n)(ca.DM.zeros(6, n), ca.DM(p.T)))
     iterations = int(rf.stats()["iter_count"]) - 1 if n == 1 else None  # newton counts its last check
     u = {eye: x[:, 3 * k:3 * k + 3].reshape(shape + (3,)) for k, eye in enumerate(EYES)}
     scaled = {eye: (np.max(np.abs(gap[:, 3 * k:3 * k + 3]), -1) / head.params(eye).K).reshape(shape)
@@ -306,11 +304,6 @@ def _solve_joint(forces: dict[str, np.ndarray], head: Head, gain: float, tol: fl
 def _turn(u_turned: np.ndarray, psi: np.ndarray) -> np.ndarray:
     """``rotvec(Q(psi) R(u'))``: an eye-frame rotation vector from its turned-frame one."""
     return matrix_to_rotvec(primary_turn(psi) @ rotvec_to_matrix(u_turned))
-
-
-def _gazes(u_eye: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Head-frame lines of sight ``R h3`` of eye-frame rotation vectors, by eye."""
-    return {eye: to_head_frame(eye, rotvec_to_matrix(u)[..., :, 2]) for eye, u in u_eye.items()}
 
 
 def _vergence_of_turn(g_turned: dict[str, np.ndarray], psi: np.ndarray) -> np.ndarray:
