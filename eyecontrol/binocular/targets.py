@@ -26,6 +26,7 @@ __all__ = [
     "NEAR_POINT_M",
     "check_targets",
     "target_from_version",
+    "midline_target",
     "version_of",
     "lines_of_sight",
     "vergence_angle",
@@ -111,6 +112,22 @@ def target_from_version(azimuth: ArrayLike, elevation: ArrayLike, distance: Arra
     return np.stack([ce * np.sin(az), np.sin(el), ce * np.cos(az)], -1) * d[..., None]
 
 
+def midline_target(head: Head, vergence: ArrayLike, elevation: ArrayLike = 0.0) -> np.ndarray:
+    """The point (..., 3) on the midline, at ``elevation`` [rad], whose lines of sight meet at ``vergence`` [rad].
+
+    Both globe centres lie ``ipd/2`` from the head origin on ``h1``, so a midline
+    point at distance ``D`` from the origin is seen under ``2 atan(ipd / (2 D))``
+    whatever its elevation: ``D = (ipd/2) / tan(vergence/2)``.
+    """
+    try:
+        verg = np.asarray(vergence, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"vergence must be a number [rad], got {vergence!r}") from None
+    if not np.all(np.isfinite(verg)) or np.any(verg <= 0) or np.any(verg >= math.pi):
+        raise InvalidInput("vergence must lie in (0, 180) deg: the lines of sight meet in front")
+    return target_from_version(0.0, elevation, head.ipd / 2.0 / np.tan(verg / 2.0))
+
+
 def version_of(point: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(azimuth, elevation, distance)`` [rad, rad, m] of points (..., 3) seen from the head origin.
 
@@ -154,15 +171,16 @@ def closest_approach(origin_a: ArrayLike, direction_a: ArrayLike, origin_b: Arra
     """
     oa, da = np.asarray(origin_a, dtype=float), np.asarray(direction_a, dtype=float)
     ob, db = np.asarray(origin_b, dtype=float), np.asarray(direction_b, dtype=float)
-    # s_a = ((ob - oa) x db) . n / |n|^2 with n = da x db, and likewise s_b: cross products keep
-    # nearly parallel lines (far targets) accurate, where a c - b^2 of the dot products cancels
+    # Cross products rather than the normal equations: at small vergence a c - b^2 cancels
+    # (~1e-10 m lost at 10 m); |da x db|^2 is the same number without the cancellation.
     n = np.cross(da, db)
     nn = np.sum(n * n, -1)
     w = ob - oa
     with np.errstate(divide="ignore", invalid="ignore"):
         ok = nn > 1e-300 * np.sum(da * da, -1) * np.sum(db * db, -1)
-        s_a = np.where(ok, np.sum(np.cross(w, db) * n, -1) / np.where(ok, nn, 1.0), np.inf)
-        s_b = np.where(ok, np.sum(np.cross(w, da) * n, -1) / np.where(ok, nn, 1.0), np.inf)
+        den = np.where(ok, nn, 1.0)
+        s_a = np.where(ok, np.sum(np.cross(w, db) * n, -1) / den, np.inf)
+        s_b = np.where(ok, np.sum(np.cross(w, da) * n, -1) / den, np.inf)
         pa = oa + s_a[..., None] * da
         pb = ob + s_b[..., None] * db
         return (pa + pb) / 2.0, np.linalg.norm(pa - pb, axis=-1), s_a, s_b
