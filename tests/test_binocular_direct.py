@@ -5,6 +5,7 @@ problem, and get the target and both orientations back.
 """
 
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
+import eyecontrol.binocular.direct as binocular_direct
 from eyecontrol import Infeasible, InvalidInput, NotConverged
 from eyecontrol.binocular import (
     Head,
@@ -289,3 +291,28 @@ def test_result_fields_and_to_dict():
     np.testing.assert_allclose(d["fixation_point"], [0.05, 0.1, 0.3], atol=BINOCULAR_POINT_M)
     with pytest.raises(InvalidInput, match="eye must be"):
         r.eye("cyclops")
+
+
+def test_the_independent_checks_are_enforced():
+    """A joint answer that the decoupled fixed point or its own residual does not confirm is not returned."""
+    _, f = fixation_forces(H, [0.05, 0.1, 0.3], "l2", "closed-form")
+    joint = binocular_direct._solve_joint
+
+    def off_by(delta):
+        def solve(*args, **kwargs):
+            u, psi, res, iterations, build = joint(*args, **kwargs)
+            return {eye: v + delta for eye, v in u.items()}, psi + delta, res, iterations, build
+        return solve
+
+    with mock.patch.object(binocular_direct, "_solve_joint", off_by(1e-7)):
+        with pytest.raises(NotConverged, match="the left eye: the equilibrium residual .* above tol") as info:
+            direct_binocular(f["left"], f["right"], H, pulleys="active")
+    assert info.value.result.converged is False and info.value.result.status == "not_converged"
+    with mock.patch.object(binocular_direct, "_solve_joint", off_by(math.nan)):
+        with pytest.raises(NotConverged, match="the left eye: the joint solve did not converge"):
+            direct_binocular(f["left"], f["right"], H, pulleys="active")
+    real = binocular_direct._decoupled_turn
+    with mock.patch.object(binocular_direct, "_decoupled_turn", lambda u, g: (real(u, g)[0] + 1e-8, real(u, g)[1])):
+        with pytest.raises(NotConverged, match="both eyes: the joint solution differs from the decoupled") as info:
+            direct_binocular(f["left"], f["right"], H, pulleys="active")
+    assert info.value.eye == "both" and info.value.status == "check_failed"

@@ -44,12 +44,12 @@ def helmholtz_angles(gaze: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
 
 def horizontal_vergence(gaze_left: ArrayLike, gaze_right: ArrayLike) -> np.ndarray:
     """``az_right - az_left`` [rad]: positive when the lines converge in front, smooth through zero."""
-    return helmholtz_angles(gaze_right)[0] - helmholtz_angles(gaze_left)[0]
+    return helmholtz_angles(gaze_right)[0] - helmholtz_angles(gaze_left)[0] + 0.0  # + 0.0: no -0 for parallel lines
 
 
 def vertical_misalignment(gaze_left: ArrayLike, gaze_right: ArrayLike) -> np.ndarray:
     """``el_left - el_right`` [rad]: zero when the lines meet, positive when the left eye looks higher."""
-    return helmholtz_angles(gaze_left)[1] - helmholtz_angles(gaze_right)[1]
+    return helmholtz_angles(gaze_left)[1] - helmholtz_angles(gaze_right)[1] + 0.0
 
 
 def casadi_horizontal_vergence(gaze_left: ca.SX | ca.MX, gaze_right: ca.SX | ca.MX) -> ca.SX | ca.MX:

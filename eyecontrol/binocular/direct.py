@@ -349,10 +349,12 @@ def _fixation(head: Head, gl: np.ndarray, gr: np.ndarray) -> dict[str, np.ndarra
         divergent = ~parallel & ((s_l <= 0) | (s_r <= 0))
     ok = ~parallel & ~divergent
     status = np.where(parallel, "parallel", np.where(divergent, "divergent", "finite"))
-    az, el, _ = version_of(np.where(ok[..., None], point, gl + gr))
+    aim = np.where(ok[..., None], point, gl + gr)
+    known = np.all(np.isfinite(aim), -1)  # not so only for the last iterate of a failed solve
+    az, el, _ = version_of(np.where(known[..., None], aim, [0.0, 0.0, 1.0]))
     return {"fixation_point": np.where(ok[..., None], point, np.nan), "fixation_status": status,
             "fixation_distance": np.where(ok, dist, np.inf), "fixation_gap": np.where(ok, gap, np.nan),
-            "version": np.stack([az, el], -1)}
+            "version": np.where(known[..., None], np.stack([az, el], -1), np.nan)}
 
 
 def _scaled_residual(u_turned: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.ndarray:
@@ -456,8 +458,8 @@ def _failure(o: EyeOrientation, residual: np.ndarray, joint_res: np.ndarray | No
     if joint_res is not None:
         bad = ~(joint_res <= limit) | ~np.isfinite(reach)
         if np.any(bad):
-            return NotConverged(f"the joint solve of both eyes did not converge{_first(bad)}: scaled residual "
-                                f"{fmt(float(np.nanmax(np.where(bad, joint_res, 0))))} rad above tol {fmt(tol)}; "
+            return NotConverged(f"the joint solve did not converge{_first(bad)}: this eye's scaled residual is "
+                                f"{fmt(float(np.max(np.where(bad, joint_res, 0))))} rad, above tol {fmt(tol)}; "
                                 "try more iterations or a looser tol", status="not_converged")
     if np.any(reach > theta_max):
         return Infeasible(f"the equilibrium lies outside the supported range{_first(reach > theta_max)}: "
@@ -465,7 +467,7 @@ def _failure(o: EyeOrientation, residual: np.ndarray, joint_res: np.ndarray | No
                           f"{fmt(math.degrees(theta_max))} deg; lower the forces' imbalance", status="out_of_range")
     bad = ~(residual <= limit)
     if np.any(bad):
-        return NotConverged(f"the equilibrium residual (eq. 5 in numpy) is {fmt(float(np.nanmax(residual)))} rad"
+        return NotConverged(f"the equilibrium residual (eq. 5 in numpy) is {fmt(float(np.max(residual)))} rad"
                             f"{_first(bad)}, above tol {fmt(tol)}", status="not_converged")
     return None
 
