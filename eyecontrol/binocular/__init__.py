@@ -4,9 +4,13 @@
 - :mod:`.targets`: target points, version and distance, lines of sight, vergence.
 - :mod:`.rules`: Listing's law (L1) and its binocular extension (L2), per eye.
 - :mod:`.camera`: each eye as a pinhole camera; pixels to targets and back.
+- :mod:`.alignment`: Helmholtz angles of lines of sight, horizontal vergence, vertical misalignment.
+- :mod:`.direct`: the binocular direct problem, eight forces to two equilibria and a fixation point.
 """
 
+from .alignment import helmholtz_angles, horizontal_vergence, vertical_misalignment
 from .camera import PinholeCamera, PixelTarget, pixel_ray, project, target_from_pixels
+from .direct import BinocularDirectResult, EyeEquilibrium, direct_binocular
 from .head import (
     EYES,
     IPD_DEFAULT_M,
@@ -70,4 +74,10 @@ __all__ = [
     "project",
     "pixel_ray",
     "target_from_pixels",
+    "helmholtz_angles",
+    "horizontal_vergence",
+    "vertical_misalignment",
+    "EyeEquilibrium",
+    "BinocularDirectResult",
+    "direct_binocular",
 ]
