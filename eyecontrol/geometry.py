@@ -225,7 +225,8 @@ def listing_from_gaze(gaze: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     g = np.asarray(gaze, dtype=float)
     g = g / np.linalg.norm(g, axis=-1, keepdims=True)
-    theta = np.arccos(np.clip(g[..., 2], -1.0, 1.0))
+    # atan2 keeps full precision near primary gaze, where arccos(g_z) loses half the digits (~1e-8 rad)
+    theta = np.arctan2(np.hypot(g[..., 0], g[..., 1]), g[..., 2])
     alpha = np.arctan2(g[..., 0], -g[..., 1])
     return np.where(theta < _SMALL, 0.0, alpha), theta
 

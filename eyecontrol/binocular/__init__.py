@@ -3,8 +3,10 @@
 - :mod:`.head`: :class:`Head` (two :class:`PlantParams` and the IPD), the frame, the mirror maps.
 - :mod:`.targets`: target points, version and distance, lines of sight, vergence.
 - :mod:`.rules`: Listing's law (L1) and its binocular extension (L2), per eye.
+- :mod:`.fixate`: both eyes' orientations and forces for a target, on fixed or active pulleys.
 """
 
+from .fixate import PULLEYS, BinocularFixation, EyeStatics, NotHoldable, fixate
 from .head import (
     EYES,
     IPD_DEFAULT_M,
@@ -53,4 +55,9 @@ __all__ = [
     "primary_turn",
     "orient_eye",
     "fixation_orientations",
+    "PULLEYS",
+    "NotHoldable",
+    "EyeStatics",
+    "BinocularFixation",
+    "fixate",
 ]

@@ -7,6 +7,8 @@
   active-set enumeration.
 - :func:`equilibrium_matrix`, :func:`torque`, :func:`equilibrium_residual`:
   the torque balance of eq. (24) in the half-angle plane.
+- :func:`pulley_forces`, :func:`least_residual_forces`: any orientation, torsion included, on
+  the 3-D pulley model with fixed pulleys (eq. 5), and what is left over when it cannot be held.
 - :func:`compare_methods`, :func:`co_contraction_index`: closed form against QP on a grid.
 - :func:`validate_listing_angles`: the shared check of ``(alpha, theta)``.
 """
@@ -15,6 +17,7 @@ from .closed_form import HOMOGENEOUS_WEIGHT, closed_form_forces
 from .compare import CCI_DEFINITION, Comparison, co_contraction_index, compare_methods
 from .equilibrium import equilibrium_matrix, equilibrium_residual, torque
 from .exact import qp_forces_exact, solve_box_qp
+from .pulley import PulleyInverseResult, least_residual_forces, pulley_equilibrium, pulley_forces
 from .qp import EXACT, OSQPSession, available_qp_solvers, qp_forces, resolve_qp_solver
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles, validate_theta_max
@@ -30,6 +33,10 @@ __all__ = [
     "EXACT",
     "available_qp_solvers",
     "resolve_qp_solver",
+    "PulleyInverseResult",
+    "pulley_equilibrium",
+    "pulley_forces",
+    "least_residual_forces",
     "equilibrium_matrix",
     "equilibrium_residual",
     "torque",
