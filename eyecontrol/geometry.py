@@ -228,7 +228,7 @@ def listing_from_gaze(gaze: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # atan2 keeps full precision near primary gaze, where arccos(g_z) loses half the digits (~1e-8 rad)
     theta = np.arctan2(np.hypot(g[..., 0], g[..., 1]), g[..., 2])
     alpha = np.arctan2(g[..., 0], -g[..., 1])
-    return np.where(theta < _SMALL, 0.0, alpha), theta
+    return np.where(theta > 0, alpha, 0.0), theta  # the axis is exact whenever the gaze has turned
 
 
 def n_omega(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
