@@ -99,3 +99,26 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- binocular fixation (fixate, the pulley-model inverse)
+# A target at 1e8 m: the vergence is 2 atan(0.0315 / 1e8) = 3.6e-8 deg and each eye turns 1.8e-8 deg, so both
+# are "at primary" below 1e-6 deg, and their forces move by ~1e-10 N: within 1e-8 N of the single-eye primary
+# forces (the numbers).
+FIXATE_FAR_VERGENCE_DEG = 1e-6
+FIXATE_FAR_FORCE_N = 1e-8
+# L2 torsion against R = Q R_L(Q^T g) written independently with scipy's rotations: round-off on ~0.4 deg
+# through a few rotation compositions (the 1e-9 deg).
+L2_TORSION_DEG = 1e-9
+# Mirrored targets through a qpsolvers backend: the two QPs differ in their data by round-off only, and an
+# iterative solver run to 1e-10 (OSQP, polished) or an active-set one answers them alike to far below QP_FORCE_ATOL.
+MIRROR_SWAP_BACKEND_N = 1e-12
+# L2 on fixed pulleys at 14 deg of vergence and +-20 deg elevation, gain 0.23: the share of |K u| that
+# no f >= 0 supplies (measured 3.80 % at 14.00 deg, 3.89 % for the 0.25 m target of 14.36 deg; the
+# issue's range).
+L2_FIXED_RESIDUAL_SHARE = (0.027, 0.04)
+# The same orientations: the smallest singular value of the torque directions over the largest is ~1e-2
+# (torsion 0.56 deg); 1e-3 tells "spans 3-D" from the round-off rank 2 (~1e-16) of a Listing orientation.
+PULLEY_RANK3_MIN_RATIO = 1e-3
+# The torque residual of a qpsolvers backend's forces: QP_FORCE_ATOL on the rows divided by r, times r
+# (DAQP leaves ~1e-10 N, 1.3e-12 N m, at a target 1e8 m away).
+QP_TORQUE_RESIDUAL_NM = 0.011 * QP_FORCE_ATOL
