@@ -208,7 +208,8 @@ def _fixed_statics(params: PlantParams, o: EyeOrientation, method: str, solver: 
         held = pulley_forces(u, params, solver="exact" if method == "closed-form" else solver,
                              theta_max=theta_max, **opts)
     except Infeasible as exc:  # its message names the orientation (= target) index of a batch
-        raise _wrap(exc, o.eye, exc.result, None) from exc
+        hint = "; on active pulleys (pulleys='active') the eye holds it" if exc.status == "not holdable" else ""
+        raise _wrap(exc, o.eye, exc.result, None, hint) from exc
     if method == "qp":
         return held
     if np.any(held.torque_rank == 3):
@@ -220,9 +221,9 @@ def _fixed_statics(params: PlantParams, o: EyeOrientation, method: str, solver: 
     return closed_form_forces(alpha, theta, params, theta_max=theta_max)
 
 
-def _wrap(exc: Infeasible, eye: str, best: Any, index: int | None) -> NotHoldable:
+def _wrap(exc: Infeasible, eye: str, best: Any, index: int | None, hint: str = "") -> NotHoldable:
     where = f" (target {index})" if index is not None else ""
-    return NotHoldable(f"the {eye} eye{where}: {exc}", eye=eye,
+    return NotHoldable(f"the {eye} eye{where}: {exc}{hint}", eye=eye,
                        residual_torque_Nm=float(np.ravel(best.residual_torque_Nm)[0]),
                        residual_share=float(np.ravel(best.residual_share)[0]), status=exc.status or "infeasible",
                        result=best)

@@ -1,0 +1,289 @@
+"""``eyecontrol fixate``: both eyes' orientations and muscle forces for a 3-D target."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..binocular import (
+    EYES,
+    IPD_DEFAULT_M,
+    L2_GAIN_DEFAULT,
+    PULLEYS,
+    RULES,
+    BinocularFixation,
+    Head,
+    NotHoldable,
+    fixate,
+    fixation_orientations,
+    target_from_version,
+)
+from ..errors import InvalidInput
+from ..geometry import MUSCLES
+from ..inverse import THETA_MAX_DEG, validate_theta_max
+from ..limits import check
+from ..results import to_jsonable
+from ._common import (
+    CliError,
+    add_common,
+    check_writable,
+    emit,
+    finite_float,
+    format_table,
+    log,
+    plant_from_args,
+    positive_float,
+    read_csv,
+    write_csv,
+)
+from .inverse import METHODS, _qp_options
+
+TARGET_COLUMNS = ("x_m", "y_m", "z_m")
+
+
+def _eye_columns(eye: str) -> list[str]:
+    return [f"{eye}_{c}" for c in (
+        "rotation_vector_x_deg", "rotation_vector_y_deg", "rotation_vector_z_deg", "gaze_x", "gaze_y", "gaze_z",
+        "alpha_deg", "theta_deg", "torsion_deg", *(f"{m}_N" for m in MUSCLES), "residual_torque_Nm")]
+
+
+OUTPUT_COLUMNS = [*TARGET_COLUMNS, "vergence_deg", "version_azimuth_deg", "version_elevation_deg",
+                  "cyclovergence_deg", *_eye_columns("left"), *_eye_columns("right")]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "fixate", help="both eyes' orientations and muscle forces for a 3-D target",
+        description="Both eyes fixate a target point (head frame: h1 to the subject's left, h2 up, h3 forward; "
+        "metres from the head origin, midway between the globe centres). Each eye's torsion follows "
+        "--rule: listing (L1) or l2 (the primary direction turns temporally by --l2-gain x vergence). "
+        "On --pulleys active (the default under l2) the pulleys and the orbit's rest turn with it and the "
+        "eye holds L2 exactly; on fixed pulleys the torsion must be held through the 3-D pulley model "
+        "(eq. 5), which the four recti cannot do with f >= 0 (exit 3, not holdable).")
+    p.add_argument("--target", nargs=3, type=finite_float, metavar=("X", "Y", "Z"), help="target point in m")
+    p.add_argument("--version-deg", nargs=2, type=finite_float, metavar=("AZ", "EL"),
+                   help="target direction from the head origin: azimuth (towards +h1, the subject's left) and "
+                   "elevation (up) in degrees; needs --distance")
+    p.add_argument("--distance", type=positive_float, metavar="M", help="target distance from the head origin, m")
+    p.add_argument("--pixel-left", nargs=2, type=finite_float, metavar=("U", "V"),
+                   help="the target's pixel in the left eye's image (with --from, and --depth or --pixel-right)")
+    p.add_argument("--pixel-right", nargs=2, type=finite_float, metavar=("U", "V"),
+                   help="the target's pixel in the right eye's image")
+    p.add_argument("--depth", type=positive_float, metavar="M",
+                   help="with one pixel: the target's depth along that eye's optical axis, m")
+    p.add_argument("--from", dest="from_point", nargs=3, type=finite_float, metavar=("X", "Y", "Z"),
+                   help="the point fixated now (where the cameras look), m; needed by pixel targets")
+    p.add_argument("--focal-px", type=positive_float, metavar="F", help="pixel targets: focal length in px")
+    p.add_argument("--image", nargs=2, type=positive_float, metavar=("W", "H"),
+                   help="pixel targets: image width and height in px (principal point at the centre)")
+    p.add_argument("--input", metavar="CSV", help="batch input with columns " + ",".join(TARGET_COLUMNS))
+    p.add_argument("--output", metavar="CSV", help="batch output: the targets plus vergence_deg, version, "
+                   "cyclovergence and per eye (left_, right_) orientation, forces and residual")
+    p.add_argument("--rule", default="listing", choices=RULES, help="torsion rule (default listing)")
+    p.add_argument("--l2-gain", type=finite_float, metavar="G",
+                   help=f"l2: primary-position turn per unit vergence (default {L2_GAIN_DEFAULT:g})")
+    p.add_argument("--pulleys", choices=PULLEYS, help="fixed or active (default: active under l2, fixed under "
+                   "listing, where the two are the same)")
+    p.add_argument("--ipd", type=finite_float, default=IPD_DEFAULT_M, metavar="M",
+                   help=f"interocular distance in m (default {IPD_DEFAULT_M:g})")
+    p.add_argument("--method", default="closed-form", choices=METHODS, help="default closed-form")
+    p.add_argument("--tone", type=finite_float, metavar="N", help="qp: tonic level in N (default 0)")
+    p.add_argument("--fmin", type=finite_float, metavar="N", help="qp: lower force bound in N (default 0)")
+    p.add_argument("--fmax", type=finite_float, metavar="N", help="qp: upper force bound in N (default none)")
+    p.add_argument("--solver", metavar="NAME", help="qp: a qpsolvers backend (default osqp) or 'exact'")
+    p.add_argument("--theta-max", type=positive_float, default=THETA_MAX_DEG, metavar="DEG",
+                   help=f"largest supported rotation of either eye in degrees (default {THETA_MAX_DEG:g})")
+    p.add_argument("--plot", metavar="PATH", help="write a top view of the head, the lines of sight and the target")
+    add_common(p)
+    p.set_defaults(func=handler)
+
+
+def _source(args: argparse.Namespace) -> str:
+    given = [name for name, on in (("--target", args.target), ("--version-deg", args.version_deg),
+                                   ("--pixel-left/--pixel-right", args.pixel_left or args.pixel_right),
+                                   ("--input", args.input)) if on]
+    if len(given) != 1:
+        what = "none" if not given else " and ".join(given)
+        raise CliError("give one target: --target X Y Z, --version-deg AZ EL --distance M, --pixel-left/"
+                       f"--pixel-right U V (with --from and --depth), or --input CSV; got {what}")
+    source = given[0]
+    stray = {"--distance": (args.distance, "--version-deg"), "--depth": (args.depth, "a pixel target"),
+             "--from": (args.from_point, "a pixel target"), "--focal-px": (args.focal_px, "a pixel target"),
+             "--image": (args.image, "a pixel target"), "--output": (args.output, "--input CSV (batch mode)")}
+    wanted = {"--version-deg": ("--distance",), "--pixel-left/--pixel-right": ("--depth", "--from", "--focal-px",
+                                                                               "--image"),
+              "--input": ("--output",)}.get(source, ())
+    for flag, (value, owner) in stray.items():
+        if value is not None and flag not in wanted:
+            raise CliError(f"{flag} goes with {owner}, not with {source}")
+    if source == "--version-deg" and args.distance is None:
+        raise CliError("--version-deg needs --distance M (from the head origin)")
+    if source.startswith("--pixel"):
+        missing = [f for f, v in (("--from", args.from_point), ("--focal-px", args.focal_px),
+                                  ("--image", args.image)) if v is None]
+        if missing:
+            raise CliError(f"a pixel target needs {', '.join(missing)}")
+    if source == "--input" and args.plot:
+        raise CliError("--plot draws the top view of one target; it does not go with --input")
+    return source
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """Every number and name checked before any solve: the keyword arguments of :func:`fixate`."""
+    if args.l2_gain is not None and args.rule != "l2":
+        raise CliError("--l2-gain applies only to --rule l2")
+    opts: dict[str, Any] = {"rule": args.rule, "pulleys": args.pulleys, "method": args.method,
+                            "theta_max": validate_theta_max(math.radians(args.theta_max))}
+    if args.rule == "l2":
+        opts["l2_gain"] = check("l2_gain", L2_GAIN_DEFAULT if args.l2_gain is None else args.l2_gain, "--l2-gain")
+    for name in ("tone", "fmin", "fmax"):
+        if getattr(args, name) is not None:
+            check(name, getattr(args, name), f"--{name}")
+    return {**opts, **_qp_options(args)}
+
+
+def _check_plot(path: str | None) -> Callable[..., Any] | None:
+    if not path:
+        return None
+    check_writable(path)
+    try:
+        from ..plots.binocular import plot_top_view
+    except ImportError:
+        raise CliError("--plot needs eyecontrol.plots.binocular (the top view), which this installation lacks") \
+            from None
+    from matplotlib.figure import Figure
+
+    ext = path.rsplit(".", 1)[-1].lower() if "." in path else ""
+    supported = Figure().canvas.get_supported_filetypes()
+    if ext not in supported:
+        raise CliError(f"cannot write plot {path}: unknown image format {ext or '(none)'!r}; "
+                       f"use one of {', '.join(sorted(supported))}")
+    return plot_top_view
+
+
+def _pixel_target(args: argparse.Namespace, head: Head, opts: dict[str, Any]) -> np.ndarray:
+    try:
+        from ..binocular.camera import PinholeCamera, target_from_pixels
+    except ImportError:
+        raise CliError("pixel targets need eyecontrol.binocular.camera, which this installation lacks") from None
+    width, height = (check("image_px", v, "--image") for v in args.image)
+    camera = PinholeCamera(check("focal_px", args.focal_px, "--focal-px"), width, height)
+    current = fixation_orientations(head, args.from_point, opts["rule"], l2_gain=opts.get("l2_gain", 0.0),
+                                    theta_max=opts["theta_max"])
+    found = target_from_pixels(head, current, camera, pixel_left=args.pixel_left, pixel_right=args.pixel_right,
+                               depth=args.depth)
+    return np.asarray(getattr(found, "point", found), dtype=float)  # a point (3,), or a result holding it
+
+
+def _table(r: BinocularFixation) -> str:
+    o = r.orientation
+    head = (f"target ({', '.join(f'{x:.6g}' for x in r.target)}) m: vergence {math.degrees(o.vergence):.6g} deg, "
+            f"version ({', '.join(f'{math.degrees(x):.6g}' for x in o.version)}) deg, cyclovergence "
+            f"{math.degrees(o.cyclovergence):.6g} deg; rule {r.rule}"
+            + (f" (gain {r.l2_gain:g})" if r.rule == "l2" else "") + f", pulleys {r.pulleys}")
+    rows = []
+    for eye in EYES:
+        s = r.eye(eye)
+        e = s.orientation
+        rows.append([eye, math.degrees(e.alpha), math.degrees(e.theta), math.degrees(e.torsion), *s.forces,
+                     float(s.residual_torque_Nm)])
+    table = format_table(["eye", "alpha_deg", "theta_deg", "torsion_deg", *(f"{m}_N" for m in MUSCLES),
+                          "residual_torque_Nm"], rows)
+    return f"{head}\n{table}\nmethod {r.method} ({r.solver}), status {r.status}"
+
+
+def _rows(r: BinocularFixation) -> np.ndarray:
+    o = r.orientation
+    cols = [r.target, np.degrees(o.vergence)[:, None], np.degrees(o.version), np.degrees(o.cyclovergence)[:, None]]
+    for eye in EYES:
+        s = r.eye(eye)
+        e = s.orientation
+        cols += [np.degrees(e.rotation_vector), e.gaze, *(np.degrees(a)[:, None] for a in (e.alpha, e.theta,
+                                                                                             e.torsion)),
+                 s.forces, s.residual_torque_Nm[:, None]]
+    return np.column_stack(cols)
+
+
+def _locate(path: str, targets: np.ndarray, lines: np.ndarray, solve: Callable[[np.ndarray], Any]) -> None:
+    """Re-run the rows one by one to name the line of the first one that fails."""
+    for target, line in zip(targets, lines):
+        try:
+            solve(target)
+        except InvalidInput as exc:
+            raise CliError(f"{path}: line {line}: {exc}") from None
+        except NotHoldable as exc:
+            raise NotHoldable(f"{path}: line {line}: {exc}", eye=exc.eye, residual_torque_Nm=exc.residual_torque_Nm,
+                              residual_share=exc.residual_share, status=exc.status, result=exc.result) from None
+
+
+def _batch(args: argparse.Namespace, head: Head, opts: dict[str, Any]) -> int:
+    data, lines = read_csv(args.input, TARGET_COLUMNS, with_lines=True)
+    try:
+        r = fixate(data, head, **opts)
+    except InvalidInput:
+        _locate(args.input, data, lines, lambda t: fixation_orientations(
+            head, t, opts["rule"], l2_gain=opts.get("l2_gain", 0.0), theta_max=opts["theta_max"]))
+        raise
+    except NotHoldable:
+        _locate(args.input, data, lines, lambda t: fixate(t, head, **opts))
+        raise
+    rows = _rows(r)
+    if args.output:
+        write_csv(args.output, OUTPUT_COLUMNS, rows)
+    payload = {"input": args.input, "output": args.output, "n": int(len(data)), **r.to_dict()}
+    table = (f"wrote {len(data)} rows to {args.output} (rule {r.rule}, pulleys {r.pulleys}, method {r.method}, "
+             f"{r.solver}); largest residual torque {r.residual:.3g} N m") if args.output \
+        else format_table(OUTPUT_COLUMNS, rows)
+    emit(args, payload, table)
+    return 0
+
+
+def _not_holdable(args: argparse.Namespace, exc: NotHoldable) -> int:
+    """Exit 3 naming the eye; with --json the status, the eye and the residual torque as JSON."""
+    message = str(exc).strip().splitlines()[0]
+    log(f"eyecontrol fixate: error: {message}")
+    if args.json:
+        print(json.dumps(to_jsonable({"error": message, "exit_code": 3, "status": exc.status, "converged": False,
+                                      "eye": exc.eye, "residual_torque_Nm": exc.residual_torque_Nm,
+                                      "residual_share": exc.residual_share})))
+    return 3
+
+
+def handler(args: argparse.Namespace) -> int:
+    source = _source(args)
+    opts = _options(args)
+    ipd = check("ipd", args.ipd, "--ipd")
+    check_writable(args.output)
+    plot = _check_plot(args.plot)
+    head = Head.symmetric(plant_from_args(args), ipd=ipd)
+    try:
+        if source == "--input":
+            return _batch(args, head, opts)
+        if source == "--target":
+            target = np.array(args.target)
+        elif source == "--version-deg":
+            distance = check("distance", args.distance, "--distance")
+            target = target_from_version(math.radians(args.version_deg[0]), math.radians(args.version_deg[1]),
+                                         distance)
+        else:
+            target = _pixel_target(args, head, opts)
+        r = fixate(target, head, **opts)
+    except NotHoldable as exc:
+        return _not_holdable(args, exc)
+    payload = r.to_dict()
+    if source.startswith("--pixel"):
+        payload["pixels"] = {"from_m": args.from_point, "pixel_left": args.pixel_left,
+                             "pixel_right": args.pixel_right, "depth_m": args.depth, "focal_px": args.focal_px,
+                             "image_px": args.image}
+    if plot is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(plot(r, head, path=args.plot))
+        log(f"wrote {args.plot}")
+    emit(args, payload, _table(r))
+    return 0
