@@ -294,3 +294,22 @@ def test_to_dict_has_the_command_line_keys():
 def test_bad_input(kwargs, match):
     with pytest.raises((InvalidInput, ImportError), match=match):
         fixate(**kwargs)
+
+
+def test_along_a_depth_sweep_the_medial_recti_take_over(tmp_path):
+    from eyecontrol.plots.binocular_forces import plot_depth_sweep
+
+    d = np.geomspace(10.0, 0.15, 25)
+    targets = np.column_stack([np.zeros_like(d), np.zeros_like(d), d])
+    closed, least = fixate(targets), fixate(targets, method="qp", solver="exact")
+    for eye in ("left", "right"):
+        f = closed.eye(eye).forces
+        assert np.all(np.diff(f[:, 2]) > 0) and np.all(np.diff(f[:, 0]) < 0)  # nearer: medial up, lateral down
+        g = least.eye(eye).forces
+        assert np.all(g[:, 0] == 0.0) and np.all(np.diff(g[:, 2]) > 0)
+    fig = plot_depth_sweep(closed, path=str(tmp_path / "sweep.png"))
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 8 and (tmp_path / "sweep.png").stat().st_size > 1000
+    np.testing.assert_array_equal(lines[4].get_ydata(), closed.left.forces[::-1, 2])  # medial, left, by distance
+    with pytest.raises(ValueError, match="1-D batch"):
+        plot_depth_sweep(fixate([0.0, 0.0, 1.0]))
