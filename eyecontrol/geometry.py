@@ -222,13 +222,14 @@ def listing_from_gaze(gaze: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The Listing orientation ``(alpha, theta)`` [rad] that looks along ``gaze``.
 
     ``gaze`` (..., 3) need not be normalised.  At primary gaze alpha is 0.
+    ``theta = atan2(|g x h3|, g . h3)`` is exact near primary, where ``arccos(g3)``
+    would round small angles to multiples of about 1.5e-8 rad.
     """
     g = np.asarray(gaze, dtype=float)
-    g = g / np.linalg.norm(g, axis=-1, keepdims=True)
-    # atan2 keeps full precision near primary gaze, where arccos(g_z) loses half the digits (~1e-8 rad)
-    theta = np.arctan2(np.hypot(g[..., 0], g[..., 1]), g[..., 2])
+    across = np.hypot(g[..., 0], g[..., 1])
+    theta = np.arctan2(across, g[..., 2])
     alpha = np.arctan2(g[..., 0], -g[..., 1])
-    return np.where(theta > 0, alpha, 0.0), theta  # the axis is exact whenever the gaze has turned
+    return np.where(across == 0, 0.0, alpha), theta
 
 
 def n_omega(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +45,7 @@ from ..limits import THETA_MAX_DEG, fmt
 from ..params import PlantParams
 from ..results import SolveResult
 from .exact import check_qp_settings, solve_box_qp
-from .qp import _BOUND_SLACK_N, EXACT, SOLVER_SETTINGS, _prepare, _problem, _qpsolvers, _status, resolve_qp_solver
+from .qp import EXACT, SOLVER_SETTINGS, _prepare, _problem, _qpsolvers, resolve_qp_solver, solve_one
 from .validation import validate_theta_max
 
 __all__ = [
@@ -193,20 +192,10 @@ def _backend(name: str, rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np
     feasible = np.ones(rows.shape[0], dtype=bool)
     iterations, statuses = 0, set()
     for k in range(rows.shape[0]):
-        problem = _problem(rows[k, :rank[k]], c[k, :rank[k]], tone, lo, hi, sparse)
-        error: Exception | None = None
-        solution = None
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                solution = _qpsolvers().solve_problem(problem, name, **opts)
-        except Exception as exc:  # noqa: BLE001 - a backend's own error, wrapped below
-            error = exc
-        status, iters = _status(solution)
+        x, _, status, iters, error = solve_one(name, _problem(rows[k, :rank[k]], c[k, :rank[k]], tone, lo, hi,
+                                                             sparse), opts, lo, hi)
         iterations = max(iterations, iters)
-        x = None if solution is None or not solution.found else solution.x
-        if x is not None and np.all(np.isfinite(x)) and np.all(x >= lo - _BOUND_SLACK_N) \
-                and np.all(x <= hi + _BOUND_SLACK_N):
+        if x is not None:
             f[k] = np.clip(x, lo, hi)
             statuses.add(status)
             continue

@@ -27,7 +27,7 @@ from .exact import binding_bound_message, check_qp_settings, qp_forces_exact, so
 from .result import InverseResult
 from .validation import THETA_MAX_DEG, validate_listing_angles
 
-__all__ = ["qp_forces", "available_qp_solvers", "resolve_qp_solver", "SOLVER_SETTINGS", "EXACT", "OSQPSession"]
+__all__ = ["qp_forces", "available_qp_solvers", "resolve_qp_solver", "solve_one", "SOLVER_SETTINGS", "EXACT", "OSQPSession"]
 
 EXACT = "exact"  # the built-in batched active-set solver, offered next to the qpsolvers backends
 
@@ -132,6 +132,29 @@ def _status(solution: Any) -> tuple[str, int]:
     return ("optimal" if solution is not None and solution.found else "failed"), 0
 
 
+def solve_one(name: str, problem: Any, opts: dict[str, Any], fmin: float,
+              fmax: float) -> tuple[np.ndarray | None, Any, str, int, Exception | None]:
+    """One backend solve of a qpsolvers ``problem``, its own errors caught.
+
+    Returns the forces (None unless found, finite and within the bounds), the
+    solution, its status, its iterations and the backend's exception, if any.
+    """
+    error: Exception | None = None
+    solution = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            solution = _qpsolvers().solve_problem(problem, name, **opts)
+    except Exception as exc:  # noqa: BLE001 - a backend's own error, wrapped by the caller
+        error = exc
+    status, iters = _status(solution)
+    x = None if solution is None or not solution.found else solution.x
+    if x is not None and (not np.all(np.isfinite(x)) or np.any(x < fmin - _BOUND_SLACK_N)
+                          or np.any(x > fmax + _BOUND_SLACK_N)):
+        x, status = None, f"{status}, answer outside the bounds"
+    return x, solution, status, iters, error
+
+
 def qp_forces(
     alpha: ArrayLike,
     theta: ArrayLike,
@@ -190,22 +213,10 @@ def qp_forces(
     iterations, statuses, solve = 0, set(), 0.0
     for k in range(n):
         t1 = time.perf_counter()
-        problem = _problem(As[k], bs[k], tone, fmin, fmax, sparse)
-        error: Exception | None = None
-        solution = None
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                solution = _qpsolvers().solve_problem(problem, name, **opts)
-        except Exception as exc:  # noqa: BLE001 - a backend's own error, wrapped below
-            error = exc
+        x, solution, status, iters, error = solve_one(name, _problem(As[k], bs[k], tone, fmin, fmax, sparse), opts,
+                                                      fmin, fmax)
         solve += time.perf_counter() - t1
-        status, iters = _status(solution)
         iterations = max(iterations, iters)
-        x = None if solution is None or not solution.found else solution.x
-        if x is not None and (not np.all(np.isfinite(x)) or np.any(x < fmin - _BOUND_SLACK_N)
-                              or np.any(x > fmax + _BOUND_SLACK_N)):
-            x, status = None, f"{status}, answer outside the bounds"
         if x is None:
             _fail(name, status, error, As[k], bs[k], float(a.ravel()[k]), float(t.ravel()[k]), tone, fmin, fmax)
         statuses.add(status)
