@@ -313,3 +313,18 @@ def test_along_a_depth_sweep_the_medial_recti_take_over(tmp_path):
     np.testing.assert_array_equal(lines[4].get_ydata(), closed.left.forces[::-1, 2])  # medial, left, by distance
     with pytest.raises(ValueError, match="1-D batch"):
         plot_depth_sweep(fixate([0.0, 0.0, 1.0]))
+
+
+def test_moved_pulleys_are_solved_through_the_pulley_model():
+    back = PlantParams(pulley_shift=(0.0, 0.0, -0.001))  # the right eye's pulleys 1 mm further back
+    r = fixate([0.0, 0.0, 0.4], Head(right=back), method="qp", solver="exact")
+    u = r.right.orientation.rotation_vector_eye
+    np.testing.assert_allclose(r.right.forces, pulley_forces(u, back, solver="exact").forces, atol=1e-15)
+    assert r.right.residual_torque_Nm < TORQUE_RESIDUAL_NM
+    assert not np.allclose(r.right.forces, r.left.forces, atol=1e-6)  # the shift does change the forces
+    # 1 mm up: the torque directions leave the half-angle plane, and the recti cannot hold a Listing orientation
+    with pytest.raises(NotHoldable, match="the right eye: not holdable") as info:
+        fixate([0.0, 0.0, 0.4], Head(right=PlantParams(pulley_shift=(0.0, 0.001, 0.0))), method="qp")
+    assert "active pulleys" not in str(info.value)
+    with pytest.raises(InvalidInput, match="closed form .* assumes mirror pulleys, and the right eye's are moved"):
+        fixate([0.0, 0.0, 0.4], Head(right=back))

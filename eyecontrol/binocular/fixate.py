@@ -23,6 +23,11 @@ which single-eye problem it is depends on the torsion rule and the pulleys:
     cannot hold it with ``f >= 0`` except in the horizontal plane of regard
     (no torsion there): :class:`NotHoldable`, with the residual torque.
 
+An eye whose pulleys are moved from the mirror positions (``PlantParams.pulleys``
+or ``pulley_shift``) is solved through the 3-D pulley model under every rule
+(``method="qp"`` only): the half-angle model (eq. 7) behind the closed form and
+the two-row QP assumes mirror pulleys.
+
 Every eye's ``residual_torque_Nm`` is recomputed from its forces through the
 3-D pulley model (eq. 5) in the frame its pulleys live in: an independent
 check of every method.
@@ -200,16 +205,14 @@ def _listing_statics(params: PlantParams, o: EyeOrientation, method: str, solver
         raise _wrap(exc, o.eye, best, k if o.alpha.ndim else None) from exc
 
 
-def _fixed_statics(params: PlantParams, o: EyeOrientation, method: str, solver: str, opts: dict,
-                   theta_max: float) -> Any:
-    """The L2 orientation on head-fixed pulleys: the 3-D pulley model (eq. 5)."""
-    u = o.rotation_vector_eye
+def _pulley_statics(params: PlantParams, o: EyeOrientation, u: np.ndarray, method: str, solver: str, opts: dict,
+                    theta_max: float, hint: str) -> Any:
+    """The orientation ``u`` (frame of the eye's pulleys) through the 3-D pulley model (eq. 5)."""
     try:
         held = pulley_forces(u, params, solver="exact" if method == "closed-form" else solver,
                              theta_max=theta_max, **opts)
     except Infeasible as exc:  # its message names the orientation (= target) index of a batch
-        hint = "; on active pulleys (pulleys='active') the eye holds it" if exc.status == "not holdable" else ""
-        raise _wrap(exc, o.eye, exc.result, None, hint) from exc
+        raise _wrap(exc, o.eye, exc.result, None, hint if exc.status == "not holdable" else "") from exc
     if method == "qp":
         return held
     if np.any(held.torque_rank == 3):
@@ -233,9 +236,8 @@ def _check_residual(eye: str, residual: np.ndarray, params: PlantParams) -> None
     tol = holding_tolerance(params)
     if np.any(residual > tol):
         raise NotConverged(f"the {eye} eye's forces leave {float(residual.max()):.3e} N m of torque in the 3-D "
-                           f"pulley model (eq. 5), above the {tol:.1e} N m a held orientation allows (are its "
-                           "pulleys away from the mirror positions that eq. (7) assumes? use pulleys='fixed', "
-                           "rule='l2' with l2_gain=0 and method='qp' for the 3-D model)", status="residual check")
+                           f"pulley model (eq. 5), above the {tol:.1e} N m a held orientation allows",
+                           status="residual check")
 
 
 def fixate(
@@ -276,7 +278,8 @@ def fixate(
     ------
     InvalidInput
         A bad target (behind the eyes, inside a globe, nearer than the near point,
-        beyond either eye's range), rule, method, pulley setting or bound.
+        beyond either eye's range), rule, method, pulley setting or bound; the
+        closed form for an eye with moved pulleys.
     NotHoldable
         An eye cannot hold its orientation: not at all with ``f >= 0`` (status
         ``"not holdable"``, L2 on fixed pulleys) or not within ``[fmin, fmax]``
@@ -292,17 +295,25 @@ def fixate(
         raise InvalidInput(f"unknown pulley setting {pulleys!r}; expected one of {', '.join(PULLEYS)}")
     pulleys = pulleys or ("active" if rule == "l2" else "fixed")
     backend, opts = _settings(method, solver, tone, fmin, fmax)
+    moved = [eye for eye in EYES if not head.params(eye).is_mirror]
+    if method == "closed-form" and moved:
+        raise InvalidInput(f"the closed form (Section 4.2) assumes mirror pulleys, and the {' and '.join(moved)} "
+                           f"eye's are moved: use method='qp' (the 3-D pulley model, eq. 5)")
     t0 = time.perf_counter()
     orientation = fixation_orientations(head, target, rule, l2_gain=l2_gain, theta_max=theta_max)
     t1 = time.perf_counter()
-    three_d = rule == "l2" and pulleys == "fixed"
     eyes, iterations, build, solve = {}, 0, t1 - t0, 0.0
     for eye in EYES:
         params, o = head.params(eye), orientation.eye(eye)
-        solve_eye = _fixed_statics if three_d else _listing_statics
-        inv = solve_eye(params, o, method, backend, opts, theta_max)
-        # the independent check: eq. (5) in the frame of the eye's pulleys (turned by Q when they are active)
-        u = o.rotation_vector_eye if three_d else listing_rotvec(o.alpha, o.theta)
+        # the orientation in the frame of the eye's pulleys: head-fixed, or turned by Q when they are active
+        fixed = rule == "l2" and pulleys == "fixed"
+        u = o.rotation_vector_eye if fixed else listing_rotvec(o.alpha, o.theta)
+        if fixed or not params.is_mirror:  # torsion, or moved pulleys: the half-angle model (eq. 7) does not apply
+            hint = "; on active pulleys (pulleys='active') the eye holds it" if fixed and params.is_mirror else ""
+            inv = _pulley_statics(params, o, u, method, backend, opts, theta_max, hint)
+        else:
+            inv = _listing_statics(params, o, method, backend, opts, theta_max)
+        # the independent check of every method: eq. (5)
         residual = np.linalg.norm(pulley_torque(u, inv.forces, params) - params.K * u, axis=-1)
         _check_residual(eye, residual, params)
         eyes[eye] = EyeStatics(eye=eye, orientation=o, forces=inv.forces, residual_torque_Nm=residual, inverse=inv)
