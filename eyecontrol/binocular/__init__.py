@@ -6,11 +6,13 @@
 - :mod:`.camera`: each eye as a pinhole camera; pixels to targets and back.
 - :mod:`.alignment`: Helmholtz angles of lines of sight, horizontal vergence, vertical misalignment.
 - :mod:`.direct`: the binocular direct problem, eight forces to two equilibria and a fixation point.
+- :mod:`.fixate`: both eyes' orientations and forces for a target, on fixed or active pulleys.
 """
 
 from .alignment import helmholtz_angles, horizontal_vergence, vertical_misalignment
 from .camera import PinholeCamera, PixelTarget, pixel_ray, project, target_from_pixels
 from .direct import BinocularDirectResult, EyeEquilibrium, direct_binocular
+from .fixate import PULLEYS, BinocularFixation, EyeStatics, NotHoldable, fixate
 from .head import (
     EYES,
     IPD_DEFAULT_M,
@@ -80,4 +82,9 @@ __all__ = [
     "EyeEquilibrium",
     "BinocularDirectResult",
     "direct_binocular",
+    "PULLEYS",
+    "NotHoldable",
+    "EyeStatics",
+    "BinocularFixation",
+    "fixate",
 ]
