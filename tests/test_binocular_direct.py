@@ -18,6 +18,7 @@ from eyecontrol import Infeasible, InvalidInput, NotConverged
 from eyecontrol.binocular import (
     Head,
     direct_binocular,
+    fixate,
     fixation_orientations,
     horizontal_vergence,
     primary_turn,
@@ -26,7 +27,7 @@ from eyecontrol.binocular import (
 )
 from eyecontrol.direct import direct_newton
 from eyecontrol.geometry import matrix_to_rotvec, pulley_points, rotvec_to_matrix
-from eyecontrol.inverse import closed_form_forces, qp_forces, qp_forces_exact
+from eyecontrol.inverse import closed_form_forces
 from tolerances import (
     BINOCULAR_JOINT_RAD,
     BINOCULAR_MIRROR,
@@ -39,23 +40,16 @@ from tolerances import (
 
 H = Head()
 EYES = ("left", "right")
-INVERSE = {
-    "closed-form": lambda a, t, p: closed_form_forces(a, t, p).forces,
-    "exact": lambda a, t, p: qp_forces_exact(a, t, p).forces,
-    "osqp": lambda a, t, p: qp_forces(a, t, p, solver="osqp").forces,
-}
+METHODS = {"closed-form": {}, "exact": {"method": "qp", "solver": "exact"},
+           "osqp": {"method": "qp", "solver": "osqp"}}
 ORIENTATION_DEG = {"closed-form": ROUND_TRIP_DEG, "exact": ROUND_TRIP_DEG, "osqp": BINOCULAR_OSQP_DEG}
 RULES = {"listing": "fixed", "l2": "active"}  # L1 on fixed pulleys, L2 on active pulleys
 
 
 def fixation_forces(head, target, rule, method):
-    """Both eyes' orientations for ``target`` and the forces that hold them: what ``fixate`` computes.
-
-    Each eye's statics is the single-eye inverse at its Listing coordinates about its own (turned)
-    primary position, with its own parameters.
-    """
-    b = fixation_orientations(head, target, rule)
-    return b, {eye: INVERSE[method](b.eye(eye).alpha, b.eye(eye).theta, head.params(eye)) for eye in EYES}
+    """Fixate ``target``: both eyes' orientations and the forces that hold them."""
+    r = fixate(target, head, rule=rule, **METHODS[method])
+    return r.orientation, {eye: r.eye(eye).forces for eye in EYES}
 
 
 # targets 0.15 m to 10 m from the head origin, up to 30 deg from straight ahead, in every direction
@@ -66,7 +60,7 @@ targets = st.builds(
 
 
 @settings(max_examples=60, deadline=None)
-@given(targets, st.sampled_from(sorted(INVERSE)), st.sampled_from(sorted(RULES)))
+@given(targets, st.sampled_from(sorted(METHODS)), st.sampled_from(sorted(RULES)))
 def test_round_trip_returns_the_target_and_both_orientations(target, method, rule):
     b, f = fixation_forces(H, target, rule, method)
     r = direct_binocular(f["left"], f["right"], H, pulleys=RULES[rule])

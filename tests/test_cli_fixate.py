@@ -1,7 +1,6 @@
 """``eyecontrol fixate``: JSON keys, the table, batch CSV, and every bad-input row of the exit-code table."""
 
 import csv
-import importlib.util
 import json
 import math
 
@@ -12,10 +11,6 @@ from eyecontrol.binocular import fixate
 from eyecontrol.cli import main
 from tolerances import L2_FIXED_RESIDUAL_SHARE, TORQUE_RESIDUAL_NM
 
-HAS_CAMERA = importlib.util.find_spec("eyecontrol.binocular.camera") is not None
-HAS_TOP_VIEW = importlib.util.find_spec("eyecontrol.plots.binocular") is not None
-needs_camera = pytest.mark.skipif(not HAS_CAMERA, reason="eyecontrol.binocular.camera is not built yet")
-needs_top_view = pytest.mark.skipif(not HAS_TOP_VIEW, reason="eyecontrol.plots.binocular is not built yet")
 
 
 def run(capsys, *argv):
@@ -166,7 +161,6 @@ def test_output_paths_are_checked_before_any_solve(capsys, tmp_path):
     assert code == 2 and "--plot draws the top view of one target" in err
 
 
-@needs_top_view
 def test_plot_writes_the_top_view(capsys, tmp_path):
     path = tmp_path / "top.png"
     code, _, err = run(capsys, "--target", "0.05", "0", "0.4", "--plot", str(path))
@@ -176,23 +170,15 @@ def test_plot_writes_the_top_view(capsys, tmp_path):
     assert code == 2 and "unknown image format" in err
 
 
-@pytest.mark.skipif(HAS_TOP_VIEW, reason="eyecontrol.plots.binocular exists")
-def test_plot_without_the_top_view_module_is_a_clear_error(capsys, tmp_path):
-    code, out, err = run(capsys, "--target", "0.05", "0", "0.4", "--plot", str(tmp_path / "top.png"))
-    assert code == 2 and "--plot needs eyecontrol.plots.binocular" in err and out == ""
-
-
 PIXEL = ["--from", "0", "0", "0.5", "--focal-px", "500", "--image", "640", "480"]
 
 
-@needs_camera
 def test_the_principal_point_of_both_images_is_the_current_fixation_point(capsys):
     code, out, err = run(capsys, "--pixel-left", "320", "240", "--pixel-right", "320", "240", *PIXEL, "--json")
     assert code == 0, err
     np.testing.assert_allclose(json.loads(out)["target_m"], [0.0, 0.0, 0.5], atol=1e-9)
 
 
-@needs_camera
 def test_one_pixel_and_a_depth_give_a_target_and_its_forces(capsys):
     from eyecontrol.binocular import Head, fixation_orientations
     from eyecontrol.binocular.camera import PinholeCamera, project
@@ -210,7 +196,6 @@ def test_one_pixel_and_a_depth_give_a_target_and_its_forces(capsys):
     np.testing.assert_allclose(d["left"]["forces_N"], fixate(target).left.forces, atol=1e-9)
 
 
-@needs_camera
 def test_a_pixel_outside_the_image_exits_2(capsys):
     code, out, err = run(capsys, "--pixel-left", "700", "240", "--depth", "0.4", *PIXEL)
     assert code == 2 and "outside" in err and out == ""

@@ -19,8 +19,10 @@ from ..binocular import (
     BinocularFixation,
     Head,
     NotHoldable,
+    PinholeCamera,
     fixate,
     fixation_orientations,
+    target_from_pixels,
     target_from_version,
 )
 from ..errors import InvalidInput
@@ -151,12 +153,9 @@ def _check_plot(path: str | None) -> Callable[..., Any] | None:
     if not path:
         return None
     check_writable(path)
-    try:
-        from ..plots.binocular import plot_top_view
-    except ImportError:
-        raise CliError("--plot needs eyecontrol.plots.binocular (the top view), which this installation lacks") \
-            from None
     from matplotlib.figure import Figure
+
+    from ..plots.binocular import plot_top_view
 
     ext = path.rsplit(".", 1)[-1].lower() if "." in path else ""
     supported = Figure().canvas.get_supported_filetypes()
@@ -167,17 +166,13 @@ def _check_plot(path: str | None) -> Callable[..., Any] | None:
 
 
 def _pixel_target(args: argparse.Namespace, head: Head, opts: dict[str, Any]) -> np.ndarray:
-    try:
-        from ..binocular.camera import PinholeCamera, target_from_pixels
-    except ImportError:
-        raise CliError("pixel targets need eyecontrol.binocular.camera, which this installation lacks") from None
     width, height = (check("image_px", v, "--image") for v in args.image)
     camera = PinholeCamera(check("focal_px", args.focal_px, "--focal-px"), width, height)
     current = fixation_orientations(head, args.from_point, opts["rule"], l2_gain=opts.get("l2_gain", 0.0),
                                     theta_max=opts["theta_max"])
     found = target_from_pixels(head, current, camera, pixel_left=args.pixel_left, pixel_right=args.pixel_right,
                                depth=args.depth)
-    return np.asarray(getattr(found, "point", found), dtype=float)  # a point (3,), or a result holding it
+    return found.point
 
 
 def _table(r: BinocularFixation) -> str:
