@@ -76,12 +76,16 @@ RANGES: dict[str, Range] = {
     "fmin": Range(0.0, MAX_FORCE_N, "N", "a lower force bound"),
     "fmax": Range(0.0, math.inf, "N", "an upper force bound (inf: none)"),
     # rotation angles [deg]
+    "alpha": Range(-360.0, 360.0, "deg", "the direction angle of a Listing axis, one turn either way"),
     "theta": Range(0.0, THETA_MAX_DEG, "deg", "the supported oculomotor range"),
     "theta_max": Range(0.0, THETA_MAX_LIMIT_DEG, "deg", "the half-angle model's reach", lo_open=True),
     # saccade grid: fewer than 5 intervals cannot shape a pulse; 1000 already takes minutes and GBs
     "intervals": Range(5, 1000, "", "control intervals"),
-    "amplitude": Range(0.0, THETA_MAX_DEG, "deg", "saccade amplitude", lo_open=True),
-    "saccade_duration": Range(0.005, 1.0, "s", "saccade duration"),
+    # saccades: as eyecontrol.saccade.solve (MAX_AMPLITUDE_DEG, MAX_ECCENTRICITY_DEG) and .ocp
+    # (FREE_DURATION_BOUNDS_S[0], MAX_DURATION_S)
+    "amplitude": Range(0.0, 40.0, "deg", "saccade amplitude", lo_open=True),
+    "eccentricity": Range(0.0, 45.0, "deg", "a saccade's start and target stay within the oculomotor range"),
+    "saccade_duration": Range(0.005, 0.5, "s", "saccade duration"),
     "sim_duration": Range(0.0, 60.0, "s", "simulated time", lo_open=True),
     "points": Range(2, 100_000, "", "output samples"),
     # compare: the theta grid's step [deg]; its point count is checked separately

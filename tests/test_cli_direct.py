@@ -46,7 +46,7 @@ def test_table_output(capsys):
 @pytest.mark.parametrize(
     "forces, message",
     [(["1", "2", "3"], "needs 4 forces"), (["1", "2", "3", "4", "5"], "needs 4 forces"),
-     (["0.1", "-0.2", "0.1", "0.1"], "non-negative"), (["0.1", "nan", "0.1", "0.1"], "finite"),
+     (["0.1", "-0.2", "0.1", "0.1"], "--forces = -0.2 is outside the supported range [0, 100] N"), (["0.1", "nan", "0.1", "0.1"], "finite"),
      (["0.1", "inf", "0.1", "0.1"], "finite")],
 )
 def test_bad_forces_exit_2(capsys, forces, message):
@@ -77,7 +77,8 @@ def test_not_converged_exit_3(capsys):
 
 
 def test_theta_max_option(capsys):
-    assert main(["direct", "--forces", "0.9", "0", "0", "0.8", "--theta-max", "120"]) == 0
+    assert main(["direct", "--forces", "0.6", "0.1", "0.1", "0.6"]) == 3  # theta = 73 deg
+    assert main(["direct", "--forces", "0.6", "0.1", "0.1", "0.6", "--theta-max", "90"]) == 0
     assert main(["direct", "--forces", *FIG14, "--theta-max", "15"]) == 3
 
 

@@ -66,7 +66,7 @@ def test_batch_csv_round_trip(capsys, tmp_path):
     (["--alpha", "0", "--theta", "55"], r"outside the supported range \[0, 50\] deg"),
     (["--alpha", "0", "--theta", "-1"], "outside the supported range"),
     (["--alpha", "0", "--theta", "70", "--theta-max", "60"], r"outside the supported range \[0, 60\] deg"),
-    (["--alpha", "0", "--theta", "10", "--theta-max", "120"], r"theta_max must lie in \(0, 90\] deg"),
+    (["--alpha", "0", "--theta", "10", "--theta-max", "120"], r"--theta-max = 120 is outside the supported range \(0, 90\] deg"),
     (["--alpha", "0", "--theta", "10", "--method", "newton"], "invalid choice: 'newton'"),
     (["--alpha", "0", "--theta", "10", "--method", "qp", "--solver", "nosuch"],
      r"unknown or uninstalled QP solver 'nosuch'; installed: .*osqp"),
@@ -138,7 +138,7 @@ def test_compare_table_and_bad_input(capsys):
     code, out, _ = run(capsys, "compare", "--theta-max", "10", "--step", "5")
     assert code == 0 and "mean co-contraction" in out and "co-contraction index = 2 [min" in out
     code, _, err = run(capsys, "compare", "--theta-max", "60")
-    assert code == 2 and "beyond the supported range" in err
+    assert code == 2 and "--theta-max = 60 is outside the supported range [0, 50] deg" in err
     code, _, err = run(capsys, "compare", "--step", "-1")
     assert code == 2
 

@@ -26,6 +26,7 @@ import math
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from ..fileio import atomic_write
 from ..results import to_jsonable
 from .core import ROW_FIELDS, BenchRow, Suite
 
@@ -146,15 +147,15 @@ def to_markdown(payload: dict[str, Any], *, title: str = "eyecontrol bench") -> 
 
 
 def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` (the caller checked that it is writable)."""
-    with open(path, "w", encoding="utf-8") as handle:
+    """Write ``text`` to ``path`` atomically (the caller checked that it is writable)."""
+    with atomic_write(path) as handle:
         handle.write(text if text.endswith("\n") else text + "\n")
 
 
 def write_csv(path: str, payload: dict[str, Any] | Sequence[BenchRow]) -> None:
     """The rows as CSV, one column per field of ``ROW_FIELDS``, full precision."""
     rows = payload["rows"] if isinstance(payload, dict) else [r.as_dict() for r in payload]
-    with open(path, "w", newline="", encoding="utf-8") as handle:
+    with atomic_write(path, newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(ROW_FIELDS)
         for r in rows:

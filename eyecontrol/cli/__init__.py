@@ -2,8 +2,17 @@
 
 Each command lives in its own module with ``register(subparsers)``; the
 module list below is the single place where commands are declared, so
-``--help`` lists only commands that exist.  Exit codes: 0 ok, 2 bad input,
-3 infeasible or not converged; an unexpected error prints one line and gives 1.
+``--help`` lists only commands that exist.
+
+Exit codes:
+
+- 0 ok;
+- 2 bad input (also an output that cannot be written, stdout included);
+- 3 infeasible or not converged;
+- 130 Ctrl-C (SIGINT), 143 SIGTERM: the work stops, nothing more is written to
+  stdout and no file appears under its final name;
+- 141 stdout closed by its reader (``| head``): quietly, like other Unix tools;
+- 1 an unexpected error (one line, no traceback).
 """
 
 from __future__ import annotations
@@ -16,10 +25,13 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..errors import EyeControlError
-from ._common import CliError, fail
+from . import _signals
+from ._common import CliError, StdoutError, fail, log, reset_stdout, silence_stdout
 
 # Command modules, in the order --help shows them.
 COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "bench")
+# A closed stdout ends the command as SIGPIPE would end a C tool: 128 + 13, without a word.
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,6 +47,8 @@ class _Parser(argparse.ArgumentParser):
             r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        # "argument --tol: value = 1e+300 is outside ..." reads "--tol = 1e+300 is outside ..."
+        message = re.sub(r"^argument ([^:]+): value = ", r"\1 = ", message)
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -58,7 +72,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit code."""
+    """Entry point of the console script; returns the exit code (see the module docstring)."""
+    reset_stdout()
+    with _signals.installed():
+        try:
+            code = _run(argv)
+            _signals.check()
+            sys.stdout.flush()
+            return code
+        except BrokenPipeError:
+            silence_stdout()
+            return EXIT_BROKEN_PIPE
+        except StdoutError as exc:
+            silence_stdout()
+            log(f"eyecontrol: error: {exc}")
+            return 2
+        except (_signals.Interrupted, KeyboardInterrupt):
+            log("eyecontrol: interrupted")
+            return _signals.exit_code()
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -69,13 +103,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except CliError as exc:
-        return fail(str(exc), exc.exit_code, args, status=exc.status)
-    except EyeControlError as exc:
-        return fail(str(exc), exc.exit_code, args, status=exc.status, result=exc.result)
-    except KeyboardInterrupt:
-        return fail("interrupted", 130, args)
     except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback
+        _signals.check()  # a solver that swallowed Ctrl-C and then failed: the signal decides
+        if isinstance(exc, (BrokenPipeError, StdoutError)):
+            raise
+        if isinstance(exc, CliError):
+            return fail(str(exc), exc.exit_code, args, status=exc.status)
+        if isinstance(exc, EyeControlError):
+            return fail(str(exc), exc.exit_code, args, status=exc.status, result=exc.result)
         return fail(f"internal error: {type(exc).__name__}: {exc}", 1, args)
 
 

@@ -1,35 +1,45 @@
-"""Shared plumbing of the commands: parsing, validation, output, CSV."""
+"""Shared plumbing of the commands: numbers and their ranges, output paths, stdout, CSV."""
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import math
 import os
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
+from ..fileio import atomic_write, check_output_path, csv_cell, same_file
+from ..limits import RANGES, Range, check, check_int
 from ..params import PRESETS, PlantParams, preset
 from ..results import to_jsonable
+from . import _signals
 
 __all__ = [
     "CliError",
+    "StdoutError",
     "fail",
+    "fail_batch",
     "finite_float",
-    "positive_float",
-    "nonnegative_float",
+    "number",
+    "add_number",
     "add_common",
     "plant_from_args",
     "emit",
+    "write_stdout",
+    "silence_stdout",
     "format_table",
     "read_csv",
     "write_csv",
-    "check_writable",
+    "check_outputs",
     "check_forces",
+    "require_finite",
     "log",
 ]
 
@@ -43,25 +53,94 @@ class CliError(Exception):
         self.status = status
 
 
+class StdoutError(Exception):
+    """Standard output cannot be written (a full disk, an I/O error; a closed pipe is a BrokenPipeError)."""
+
+
+# --- stdout: one JSON object at most, flushed as it is written --------------------------------------------
+
+_stdout_used = False
+
+
+def write_stdout(text: str) -> None:
+    """Write ``text`` and a newline to stdout and flush it, unless a signal arrived meanwhile.
+
+    Raises
+    ------
+    BrokenPipeError
+        The reader went away (the caller exits quietly).
+    StdoutError
+        Any other write error.
+    """
+    global _stdout_used
+    _signals.check()
+    _stdout_used = True  # even a failed write counts: never a second object after it
+    try:
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise StdoutError(f"cannot write to stdout: {exc.strerror or exc}") from None
+
+
+def reset_stdout() -> None:
+    global _stdout_used
+    _stdout_used = False
+
+
+def silence_stdout() -> None:
+    """Point stdout at the null device, so that the interpreter's last flush cannot fail after a write error."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, fd)
+    finally:
+        os.close(null)
+
+
 def log(message: str) -> None:
-    """Logs and progress go to stderr."""
-    print(message, file=sys.stderr)
+    """Logs and progress go to stderr (and nowhere when stderr is closed)."""
+    if sys.stderr is None:
+        return
+    try:
+        print(message, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def fail(message: str, code: int, args: argparse.Namespace | None = None, *,
          status: str | None = None, result: Any = None) -> int:
-    """Print a one-line error on stderr (and a JSON error object with ``--json``)."""
+    """Print a one-line error on stderr (and a JSON error object with ``--json``, unless stdout was used)."""
     command = getattr(args, "command", None) or ""
     first_line = str(message).strip().splitlines()[0] if str(message).strip() else "error"
     log(f"eyecontrol {command}: error: {first_line}".replace("  ", " "))
-    if args is not None and getattr(args, "json", False):
+    if args is not None and getattr(args, "json", False) and not _stdout_used:
         payload: dict[str, Any] = {"error": first_line, "exit_code": code, "status": status,
                                    "converged": False}
         if result is not None:
             payload["last_iterate"] = result.to_dict() if hasattr(result, "to_dict") else result
-        print(json.dumps(to_jsonable(payload)))
+        write_stdout(json.dumps(to_jsonable(payload)))
     return code
 
+
+def fail_batch(args: argparse.Namespace, error: Any, bad_lines: Sequence[int], payload: dict[str, Any]) -> int:
+    """The exit of a batch with failed rows (every row already written with its status): name the first line."""
+    shown = ", ".join(map(str, bad_lines[:10])) + (" ..." if len(bad_lines) > 10 else "")
+    written = f"; every row is written to {args.output} with its status" if args.output else ""
+    return fail(f"{args.input}: line {bad_lines[0]}: {error} ({len(bad_lines)} failing row(s): line(s) {shown})"
+                f"{written}", error.exit_code, args, status=error.status, result=payload)
+
+
+def emit(args: argparse.Namespace, payload: dict[str, Any], table: str) -> None:
+    """Write ``payload`` as JSON with ``--json``, else the readable ``table``."""
+    write_stdout(json.dumps(to_jsonable(payload)) if getattr(args, "json", False) else table)
+
+
+# --- numbers -----------------------------------------------------------------------------------------------
 
 def finite_float(text: str) -> float:
     """argparse type: a finite number."""
@@ -74,20 +153,30 @@ def finite_float(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    value = finite_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
+def number(limit: str, *, integer: bool = False, rng: Range | None = None) -> Callable[[str], float | int]:
+    """argparse type: a number inside ``limits.RANGES[limit]`` (or ``rng``), checked as it is parsed."""
+    def parse(text: str) -> float | int:
+        if integer:
+            try:
+                value: float | int = int(text)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        else:
+            value = finite_float(text)
+        try:
+            return check_int(limit, value, "value") if integer else check(limit, value, "value", rng=rng)
+        except InvalidInput as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    parse.__name__ = limit
+    return parse
 
 
-def nonnegative_float(text: str) -> float:
-    """argparse type: a finite number >= 0."""
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {text!r}")
-    return value
+def add_number(parser: Any, *flags: str, limit: str, help: str, integer: bool = False,
+               rng: Range | None = None, **kwargs: Any) -> None:
+    """``parser.add_argument`` for a number checked against its range, which the help text states."""
+    r = rng if rng is not None else RANGES[limit]
+    parser.add_argument(*flags, type=number(limit, integer=integer, rng=rng),
+                        help=f"{help}; range {r.describe()}", **kwargs)
 
 
 def add_common(parser: argparse.ArgumentParser) -> None:
@@ -102,23 +191,124 @@ def plant_from_args(args: argparse.Namespace) -> PlantParams:
 
 
 def check_forces(values: Sequence[float], what: str = "--forces") -> np.ndarray:
-    """Four finite, non-negative forces [N], or a CliError."""
+    """Four forces [N], each within ``RANGES["force"]``, or a CliError."""
     f = np.asarray(values, dtype=float)
     if f.shape != (4,):
         raise CliError(f"{what} needs 4 forces (lateral superior medial inferior) in N, got {len(values)}")
-    if not np.all(np.isfinite(f)):
-        raise CliError(f"{what} must be finite numbers, got {list(values)}")
     if np.any(f < 0):
         raise CliError(f"{what} must be non-negative (muscles only pull), got {list(values)}")
+    for x in f:
+        check("force", float(x), what)
     return f
 
 
-def emit(args: argparse.Namespace, payload: dict[str, Any], table: str) -> None:
-    """Write ``payload`` as JSON with ``--json``, else the readable ``table``."""
-    if getattr(args, "json", False):
-        print(json.dumps(to_jsonable(payload)))
-    else:
-        print(table)
+def require_finite(what: str, value: Any) -> None:
+    """Exit 3 rather than report success when a result holds a non-finite number."""
+    if not np.all(np.isfinite(np.asarray(value, dtype=float))):
+        raise CliError(f"{what} is not finite; no trustworthy result", exit_code=3, status="non_finite")
+
+
+# --- files -------------------------------------------------------------------------------------------------
+
+def check_outputs(outputs: Mapping[str, str | None], inputs: Mapping[str, str | None] | None = None,
+                  plots: Sequence[str] = ("--plot",)) -> None:
+    """Every output path writable, none an input or another output, every plot of a known format.
+
+    Called before any work, so that a typo costs no solve.
+    """
+    given = [(flag, path) for flag, path in outputs.items() if path]
+    for i, (flag, path) in enumerate(given):
+        check_output_path(path, flag, inputs)
+        if flag in plots:
+            from ..plots._save import plot_format
+
+            plot_format(path)
+        for other, path2 in given[:i]:
+            if same_file(path, path2):
+                raise CliError(f"{other} and {flag} name the same file {path}; give each its own")
+
+
+def read_csv(path: str, columns: Sequence[str], *, with_lines: bool = False) -> Any:
+    """Read the named numeric ``columns`` of a CSV file, shape (rows, len(columns)).
+
+    With ``with_lines``, also return each row's line number in the file (blank
+    lines are skipped, so later messages must use these, not row indices).
+
+    The file is UTF-8, with or without a byte-order mark.  Every problem is a
+    :class:`CliError` that names the file and the line: a missing file, a byte
+    that is not UTF-8, missing or duplicated columns, a short row, an
+    unparsable or non-finite number.
+    """
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except OSError as exc:
+        raise CliError(f"cannot read {path}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise CliError(f"{path}: line {line}: byte 0x{raw[exc.start]:02x} is not UTF-8; "
+                       "save the file as UTF-8") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        rows, lines = _read_rows(path, reader, columns)
+    except csv.Error as exc:
+        raise CliError(f"{path}: line {reader.line_num}: {exc}") from None
+    if not rows:
+        raise CliError(f"{path}: no data rows after the header")
+    data = np.array(rows, dtype=float)
+    return (data, np.array(lines)) if with_lines else data
+
+
+def _read_rows(path: str, reader: Any, columns: Sequence[str]) -> tuple[list[list[float]], list[int]]:
+    header = next(reader, None)
+    if header is None:
+        raise CliError(f"{path}: the file is empty; expected a header {','.join(columns)}")
+    header = [h.strip() for h in header]
+    seen: set[str] = set()
+    for name in header:
+        if name and name in seen:
+            raise CliError(f"{path}: line 1: column {name!r} appears more than once; keep one copy")
+        seen.add(name)
+    missing = [c for c in columns if c not in header]
+    if missing:
+        raise CliError(f"{path}: line 1: missing column(s) {','.join(missing)}; "
+                       f"expected a header with {','.join(columns)}, got {','.join(header)}")
+    index = [header.index(c) for c in columns]
+    rows, lines = [], []
+    for row in reader:
+        line = reader.line_num
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) != len(header):
+            raise CliError(f"{path}: line {line}: expected {len(header)} fields, got {len(row)}")
+        values = []
+        for i, name in zip(index, columns):
+            text = row[i].strip()
+            try:
+                value = float(text)
+            except ValueError:
+                raise CliError(f"{path}: line {line}: {name} is not a number: {text!r}") from None
+            if not math.isfinite(value):
+                raise CliError(f"{path}: line {line}: {name} must be finite, got {text!r}")
+            values.append(value)
+        rows.append(values)
+        lines.append(line)
+    return rows, lines
+
+
+def write_csv(path: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    """Write a CSV table atomically (a temporary file renamed over ``path``); a write error exits 2."""
+    _signals.check()
+    try:
+        with atomic_write(path, newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(header)
+            writer.writerows([csv_cell(v) for v in row] for row in rows)
+            _signals.check()
+    except OSError as exc:
+        raise CliError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def _fmt(value: Any) -> str:
@@ -134,79 +324,3 @@ def format_table(headers: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
-
-
-def read_csv(path: str, columns: Sequence[str], *, with_lines: bool = False) -> Any:
-    """Read the named numeric ``columns`` of a CSV file, shape (rows, len(columns)).
-
-    With ``with_lines``, also return each row's line number in the file (blank
-    lines are skipped, so later messages must use these, not row indices).
-
-    Every problem is a :class:`CliError` that names the file and the line:
-    a missing file, missing columns, a short row, an unparsable or
-    non-finite number.
-    """
-    try:
-        handle = open(path, newline="")
-    except OSError as exc:
-        raise CliError(f"cannot read {path}: {exc.strerror}") from None
-    with handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise CliError(f"{path}: the file is empty; expected a header {','.join(columns)}")
-        header = [h.strip() for h in header]
-        missing = [c for c in columns if c not in header]
-        if missing:
-            raise CliError(f"{path}: line 1: missing column(s) {','.join(missing)}; "
-                           f"expected a header with {','.join(columns)}, got {','.join(header)}")
-        index = [header.index(c) for c in columns]
-        rows, lines = [], []
-        for row in reader:
-            line = reader.line_num
-            if not row or all(not c.strip() for c in row):
-                continue
-            if len(row) != len(header):
-                raise CliError(f"{path}: line {line}: expected {len(header)} fields, got {len(row)}")
-            values = []
-            for i, name in zip(index, columns):
-                text = row[i].strip()
-                try:
-                    value = float(text)
-                except ValueError:
-                    raise CliError(f"{path}: line {line}: {name} is not a number: {text!r}") from None
-                if not math.isfinite(value):
-                    raise CliError(f"{path}: line {line}: {name} must be finite, got {text!r}")
-                values.append(value)
-            rows.append(values)
-            lines.append(line)
-    if not rows:
-        raise CliError(f"{path}: no data rows after the header")
-    data = np.array(rows, dtype=float)
-    return (data, np.array(lines)) if with_lines else data
-
-
-def check_writable(path: str | None) -> None:
-    """Fail early (exit 2) when ``path`` cannot be written."""
-    if not path:
-        return
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise CliError(f"cannot write {path}: folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise CliError(f"cannot write {path}: it is a folder")
-    if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
-        raise CliError(f"cannot write {path}: permission denied")
-
-
-def write_csv(path: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Write a CSV table; an unwritable path is a CliError (exit 2)."""
-    check_writable(path)
-    try:
-        with open(path, "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(header)
-            for row in rows:
-                writer.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
-    except OSError as exc:
-        raise CliError(f"cannot write {path}: {exc.strerror}") from None

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 
 from ..bench import SUITES
 from ..bench.report import to_markdown, write_csv, write_text
 from ..bench.runner import check_solvers, payload, run_suites, select_suites
 from ..results import to_jsonable
-from ._common import CliError, check_writable, log
+from . import _signals
+from ._common import CliError, check_outputs, log, write_stdout
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,44 +43,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=handler)
 
 
-def _check_plot_path(path: str | None) -> None:
-    if not path:
-        return
-    check_writable(path)
-    from matplotlib.figure import Figure
+def _plot(data: dict, path: str) -> None:
+    import matplotlib.pyplot as plt
 
-    ext = os.path.splitext(path)[1].lstrip(".").lower()
-    supported = Figure().canvas.get_supported_filetypes()
-    if ext not in supported:
-        raise CliError(f"cannot write plot {path}: unknown image format {ext or '(none)'!r}; "
-                       f"use one of {', '.join(sorted(supported))}")
+    from ..plots.bench import plot_latency
+
+    plt.close(plot_latency(data, path))
 
 
 def handler(args: argparse.Namespace) -> int:
     names = select_suites(args.suite)
     solvers = check_solvers(args.solver, names)
-    for path in (args.output, args.csv):
-        check_writable(path)
-    _check_plot_path(args.plot)
+    check_outputs({"--output": args.output, "--csv": args.csv, "--plot": args.plot})
 
     run = run_suites(names, quick=args.quick, solvers=solvers, progress=not args.no_progress)
     data = payload(run)
     report = to_markdown(data)
-    try:
-        if args.output:
-            write_text(args.output, report)
-        if args.csv:
-            write_csv(args.csv, data)
-        if args.plot:
-            import matplotlib.pyplot as plt
+    _signals.check()
+    for path, write in ((args.output, lambda p: write_text(p, report)), (args.csv, lambda p: write_csv(p, data)),
+                        (args.plot, lambda p: _plot(data, p))):
+        if path:
+            try:
+                write(path)
+            except OSError as exc:
+                raise CliError(f"cannot write {path}: {exc.strerror or exc}") from None
 
-            from ..plots.bench import plot_latency
-
-            plt.close(plot_latency(data, args.plot))
-    except OSError as exc:
-        raise CliError(f"cannot write {exc.filename}: {exc.strerror}") from None
-
-    print(json.dumps(to_jsonable(data)) if args.json else report)
+    write_stdout(json.dumps(to_jsonable(data)) if args.json else report)
     failed = [r for s in run.suites for r in s.failures]
     for row in failed:
         log(f"eyecontrol bench: FAIL {row.suite} {row.label}: found {row.found}/{row.n}, "

@@ -16,17 +16,19 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..inverse import CCI_DEFINITION, THETA_MAX_DEG, compare_methods
+from ..inverse import CCI_DEFINITION, compare_methods
+from ..limits import fmt
+from . import _signals
 from ._common import (
     CliError,
     add_common,
-    check_writable,
+    add_number,
+    check_outputs,
     emit,
     format_table,
     log,
-    nonnegative_float,
     plant_from_args,
-    positive_float,
+    require_finite,
     write_csv,
 )
 
@@ -37,13 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Compare the paper's closed-form inverse (Section 4.2) with the least-effort QP "
         "(exact batched solver) over alpha = 0, 15, ..., 345 deg and theta = 0..--theta-max. "
         + CCI_DEFINITION + ".")
-    p.add_argument("--theta-max", type=nonnegative_float, default=40.0, metavar="DEG",
-                   help="largest theta of the grid in degrees (default 40, at most 50)")
-    p.add_argument("--step", type=positive_float, default=5.0, metavar="DEG", help="theta step in degrees (default 5)")
-    p.add_argument("--tone", type=nonnegative_float, default=0.0, metavar="N", help="QP tonic level in N (default 0)")
-    p.add_argument("--fmin", type=nonnegative_float, default=0.0, metavar="N", help="QP lower force bound in N (default 0)")
-    p.add_argument("--fmax", type=nonnegative_float, default=math.inf, metavar="N",
-                   help="QP upper force bound in N (default none)")
+    add_number(p, "--theta-max", limit="theta", default=40.0, metavar="DEG",
+               help="largest theta of the grid in degrees (default 40)")
+    add_number(p, "--step", limit="step", default=5.0, metavar="DEG", help="theta step in degrees (default 5)")
+    add_number(p, "--tone", limit="tone", default=0.0, metavar="N", help="QP tonic level in N (default 0)")
+    add_number(p, "--fmin", limit="fmin", default=0.0, metavar="N", help="QP lower force bound in N (default 0)")
+    add_number(p, "--fmax", limit="fmax", default=math.inf, metavar="N", help="QP upper force bound in N (default none)")
     p.add_argument("--csv", metavar="PATH", help="write the per-point table")
     p.add_argument("--plot", metavar="PATH", help="write polar maps of each muscle's force, both methods, difference")
     add_common(p)
@@ -51,25 +52,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def handler(args: argparse.Namespace) -> int:
-    if args.theta_max > THETA_MAX_DEG:
-        raise CliError(f"--theta-max {args.theta_max:g} deg is beyond the supported range [0, {THETA_MAX_DEG:g}] deg")
     if args.fmin > args.fmax:
-        raise CliError(f"--fmin {args.fmin:g} N is larger than --fmax {args.fmax:g} N; expected fmin <= fmax")
-    check_writable(args.csv)
-    check_writable(args.plot)
+        raise CliError(f"--fmin {fmt(args.fmin)} N is larger than --fmax {fmt(args.fmax)} N; expected fmin <= fmax")
+    check_outputs({"--csv": args.csv, "--plot": args.plot})
     c = compare_methods(math.radians(args.theta_max), math.radians(args.step), args.tone, plant_from_args(args),
                         fmin=args.fmin, fmax=args.fmax)
+    s = c.summary()
+    for method in ("closed_form", "qp"):
+        require_finite(f"the {method.replace('_', ' ')} residual torque", s[method]["max_residual_torque_Nm"])
     rows = c.rows()
     columns = c.columns()
     if args.csv:
         write_csv(args.csv, columns, rows)
         log(f"wrote {len(rows)} rows to {args.csv}")
+    _signals.check()
     if args.plot:
         from ..plots.inverse import plot_comparison
 
         plot_comparison(c, args.plot)
         log(f"wrote {args.plot}")
-    s = c.summary()
     payload = {
         "theta_max_deg": args.theta_max, "step_deg": args.step, "alpha_step_deg": 15.0, "tone_N": args.tone,
         "fmin_N": args.fmin, "fmax_N": args.fmax if math.isfinite(args.fmax) else None,

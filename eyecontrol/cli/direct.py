@@ -11,18 +11,20 @@ import numpy as np
 from ..direct import METHODS, MODELS, SOLVERS, DirectResult, solve_direct
 from ..errors import Infeasible, NotConverged
 from ..geometry import MUSCLES
+from ..limits import check
 from ._common import (
     CliError,
     add_common,
+    add_number,
     check_forces,
-    check_writable,
+    check_outputs,
     emit,
     fail,
-    finite_float,
+    fail_batch,
     format_table,
     plant_from_args,
-    positive_float,
     read_csv,
+    require_finite,
     write_csv,
 )
 
@@ -39,8 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(lateral superior medial inferior), by the paper's recursive algorithm (eqs. 17-21) or a "
         "Newton rootfind of the Listing model (eq. 16) or of the 3-D pulley model (eq. 5).")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--forces", nargs="+", type=finite_float, metavar="F",
-                     help="four forces in N: lateral superior medial inferior")
+    add_number(src, "--forces", limit="force", nargs="+", metavar="F",
+               help="four forces in N: lateral superior medial inferior")
     src.add_argument("--input", metavar="CSV", help=f"batch input with columns {','.join(FORCE_COLUMNS)}")
     p.add_argument("--output", metavar="CSV", help="batch output: the input columns plus the orientation")
     p.add_argument("--method", default="newton", choices=METHODS, help="solver (default newton)")
@@ -48,10 +50,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="listing: eq. (16), 2 unknowns; pulley: 3-D equilibrium with eq. (5), "
                    "no Listing assumption (newton only). Default listing")
     p.add_argument("--solver", default="newton", choices=SOLVERS, help="CasADi rootfinder for --method newton")
-    p.add_argument("--tol", type=positive_float, default=1e-12, help="stopping tolerance (default 1e-12)")
-    p.add_argument("--max-iter", type=int, default=None, help="iteration limit (default 500 recursive, 50 newton)")
-    p.add_argument("--theta-max", type=positive_float, default=50.0, metavar="DEG",
-                   help="largest supported equilibrium angle in degrees (default 50)")
+    add_number(p, "--tol", limit="tol", default=1e-12, help="stopping tolerance (default 1e-12)")
+    add_number(p, "--max-iter", limit="max_iter", integer=True, default=None,
+               help="iteration limit (default 500 recursive, 50 newton)")
+    add_number(p, "--theta-max", limit="theta_max", default=50.0, metavar="DEG",
+               help="largest supported equilibrium angle in degrees (default 50)")
     add_common(p)
     p.set_defaults(func=handler)
 
@@ -60,10 +63,6 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     if args.method == "recursive" and args.model != "listing":
         raise CliError("--method recursive solves the listing model only (eqs. 17-21); "
                        "use --method newton for --model pulley")
-    if args.max_iter is not None and args.max_iter < 1:
-        raise CliError(f"--max-iter must be a positive integer, got {args.max_iter}")
-    if args.theta_max >= 180.0:
-        raise CliError(f"--theta-max must be below 180 degrees, got {args.theta_max}")
     opts: dict[str, Any] = {"tol": args.tol, "theta_max": math.radians(args.theta_max)}
     if args.max_iter is not None:
         opts["max_iter"] = args.max_iter
@@ -96,12 +95,14 @@ def _rows(r: DirectResult) -> list[list[Any]]:
 
 def _single(args: argparse.Namespace) -> int:
     forces = check_forces(args.forces)
+    opts = _options(args)
     try:
-        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model,
-                         **_options(args))
+        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model, **opts)
     except (NotConverged, Infeasible) as exc:
         return fail(str(exc), exc.exit_code, args, status=exc.status,
                     result=_payload(exc.result) if exc.result is not None else None)
+    require_finite("the equilibrium's residual torque", r.residual)
+    require_finite("the orientation", r.rotation_vector)
     deg = np.degrees
     table = format_table(
         ["quantity", "value"],
@@ -115,20 +116,27 @@ def _single(args: argparse.Namespace) -> int:
 
 
 def _batch(args: argparse.Namespace) -> int:
-    check_writable(args.output)
+    check_outputs({"--output": args.output}, {"--input": args.input})
+    opts = _options(args)
     forces, lines = read_csv(args.input, FORCE_COLUMNS, with_lines=True)
     for line, row in zip(lines, forces):
         if np.any(row < 0):
             raise CliError(f"{args.input}: line {line}: forces must be non-negative (muscles only pull), "
                            f"got {row.tolist()}")
+        for name, x in zip(FORCE_COLUMNS, row):
+            try:
+                check("force", x, name)
+            except ValueError as exc:
+                raise CliError(f"{args.input}: line {line}: {exc}") from None
     failure = None
     try:
-        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model,
-                         **_options(args))
+        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model, **opts)
     except (NotConverged, Infeasible) as exc:
         if exc.result is None:
             raise
         failure, r = exc, exc.result
+    if failure is None:
+        require_finite("the equilibria's residual torques", r.residuals)
     rows = [list(f) + row for f, row in zip(forces.tolist(), _rows(r))]
     header = list(FORCE_COLUMNS) + list(RESULT_COLUMNS)
     if args.output:
@@ -137,14 +145,9 @@ def _batch(args: argparse.Namespace) -> int:
                "converged": r.converged, "status": r.status, "residual": r.residual,
                "rows": [dict(zip(header, row)) for row in rows]}
     if failure is not None:
-        bad = [str(lines[i]) for i in np.flatnonzero(~r.converged_mask)]
-        return fail(f"{failure} - input line(s) {', '.join(bad[:10])}{' ...' if len(bad) > 10 else ''}"
-                    f"{'; all rows written to ' + args.output + ' with their status' if args.output else ''}",
-                    failure.exit_code, args, status=failure.status, result=payload)
-    if args.output and not args.json:
-        print(f"wrote {len(rows)} rows to {args.output}")
-    else:
-        emit(args, payload, format_table(header, rows))
+        return fail_batch(args, failure, [int(lines[i]) for i in np.flatnonzero(~r.converged_mask)], payload)
+    emit(args, payload, f"wrote {len(rows)} rows to {args.output}" if args.output
+         else format_table(header, rows))
     return 0
 
 

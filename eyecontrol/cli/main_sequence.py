@@ -1,33 +1,50 @@
-"""``eyecontrol main-sequence``: optimal saccades over a range of amplitudes."""
+"""``eyecontrol main-sequence``: optimal saccades over a range of amplitudes.
+
+With ``--csv`` the rows stream to ``<csv>.partial`` as the saccades finish and
+the file is renamed to ``<csv>`` when the sweep is done; a rerun with the same
+settings resumes from the ``.partial`` and solves only the amplitudes missing
+from it (:class:`eyecontrol.fileio.PartialCsv`).
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 import numpy as np
 
-from ..saccade import main_sequence, reference_duration
-from ._common import add_common, check_writable, emit, finite_float, format_table, plant_from_args, write_csv
-from .saccade import MUSCLE_CHOICES, _intervals
+from ..errors import EyeControlError
+from ..fileio import PartialCsv
+from ..saccade import main_sequence, reference_duration, saccade_endpoints
+from ._common import (
+    add_common,
+    add_number,
+    check_outputs,
+    emit,
+    fail,
+    format_table,
+    log,
+    plant_from_args,
+    require_finite,
+)
+from . import _signals
+from .saccade import add_saccade_options
 
 COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "acceleration_fraction", "status",
-           "iterations", "solve_time_s")
+           "iterations", "solve_time_s", "reference_duration_s")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("main-sequence", help="optimal saccades over a range of amplitudes",
                        description="Free-time optimal saccades from primary position, one per amplitude, "
                        "each warm-started from the previous; compares duration with the human main "
-                       "sequence D = 2.2 A + 21 ms.")
-    p.add_argument("--amplitudes", nargs="+", type=finite_float, required=True, metavar="A",
-                   help="amplitudes [deg], each in (0, 40]")
-    p.add_argument("--direction", type=finite_float, default=0.0,
-                   help="angle alpha [deg] of the Listing-plane direction (eq. 41); default 0")
-    p.add_argument("--intervals", type=_intervals, default=100, help="control intervals (>= 5, default 100)")
-    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help="muscle model (default linear)")
+                       "sequence D = 2.2 A + 21 ms. With --csv, finished rows are kept in <csv>.partial "
+                       "until the sweep is done, and a rerun with the same settings resumes from it.")
+    add_number(p, "--amplitudes", limit="amplitude", nargs="+", required=True, metavar="A", help="amplitudes [deg]")
+    add_saccade_options(p)
     p.add_argument("--plot", metavar="PATH", help="write duration and peak velocity against amplitude")
-    p.add_argument("--csv", metavar="PATH", help="write one row per amplitude")
+    p.add_argument("--csv", metavar="PATH", help="write one row per amplitude (streamed to PATH.partial)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_common(p)
     p.set_defaults(func=run)
@@ -36,13 +53,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _progress_bar(total: int, enabled: bool):
     """A tqdm bar on stderr when tqdm is installed, else one plain line per saccade."""
     if not enabled:
-        return None, lambda: None
+        return lambda i, res: None, lambda: None
     try:
         from tqdm import tqdm
     except ImportError:
         def plain(i: int, res) -> None:
-            print(f"main-sequence: {i + 1}/{total} {np.degrees(res.amplitude):g} deg "
-                  f"{res.duration_s * 1e3:.1f} ms", file=sys.stderr)
+            log(f"main-sequence: {i + 1}/{total} {np.degrees(res.amplitude):g} deg {res.duration_s * 1e3:.1f} ms")
         return plain, lambda: None
     bar = tqdm(total=total, desc="main-sequence", unit="saccade", file=sys.stderr, leave=False)
 
@@ -52,29 +68,71 @@ def _progress_bar(total: int, enabled: bool):
     return update, bar.close
 
 
+def _row(amplitude_deg: float, res) -> list[Any]:
+    return [amplitude_deg, res.duration_s, float(np.degrees(res.peak_velocity)), res.acceleration_fraction,
+            res.status, res.iterations, res.solve_time_s, float(reference_duration(np.radians(amplitude_deg)))]
+
+
+def _typed(cell: str) -> Any:
+    """A cell read back from a ``.partial``: int, float or text."""
+    for kind in (int, float):
+        try:
+            return kind(cell)
+        except ValueError:
+            pass
+    return cell
+
+
 def run(args: argparse.Namespace) -> int:
-    check_writable(args.plot)
-    check_writable(args.csv)
-    amps = np.radians(np.asarray(args.amplitudes, dtype=float))
-    update, close = _progress_bar(len(amps), not args.no_progress)
+    amplitudes = [float(a) for a in args.amplitudes]
+    for a in amplitudes:  # every target, before the first solve
+        saccade_endpoints(np.radians(a), np.radians(args.direction))
+    check_outputs({"--csv": args.csv, "--plot": args.plot})
+    settings = {"command": "main-sequence", "direction_deg": args.direction, "intervals": args.intervals,
+                "muscle": args.muscle, "preset": args.preset}
+    sweep = PartialCsv(args.csv, COLUMNS, ("amplitude_deg",), settings) if args.csv else None
+    done = sweep.resume() if sweep else {}
+    keys = [PartialCsv.key([a]) for a in amplitudes]
+    todo = list(dict.fromkeys(a for a, k in zip(amplitudes, keys) if k not in done))
+    if sweep and len(todo) < len(set(keys)):
+        log(f"main-sequence: resuming from {sweep.partial}: {len(set(keys)) - len(todo)} of {len(set(keys))} "
+            "amplitudes done")
+    rows: dict[tuple[str, ...], list[Any]] = {k: [_typed(c) for c in done[k]] for k in keys if k in done}
+    by_radians = {float(np.radians(a)): a for a in todo}
+    update, close = _progress_bar(len(todo), not args.no_progress)
+
+    def finished(i: int, res) -> None:
+        row = _row(by_radians[float(res.amplitude)], res)
+        if sweep:
+            sweep.add(row)
+        rows[PartialCsv.key(row[:1])] = row
+        update(i, res)
+
+    res = None
     try:
-        res = main_sequence(amps, np.radians(args.direction), intervals=args.intervals, muscle=args.muscle,
-                            params=plant_from_args(args), progress=update)
+        if todo:
+            res = main_sequence(np.radians(todo), np.radians(args.direction), intervals=args.intervals,
+                                muscle=args.muscle, params=plant_from_args(args), progress=finished)
+    except EyeControlError as exc:
+        kept = f"; the finished rows are kept in {sweep.partial}: rerun to resume" if sweep else ""
+        return fail(f"{exc}{kept}", exc.exit_code, args, status=exc.status, result=exc.result)
     finally:
         close()
-    rows = res.rows()
-    for row, a in zip(rows, res.amplitudes):
-        row["reference_duration_s"] = float(reference_duration(a))
-    if args.csv:
-        write_csv(args.csv, list(COLUMNS) + ["reference_duration_s"],
-                  [[row[c] for c in COLUMNS] + [row["reference_duration_s"]] for row in rows])
+        if sweep:
+            sweep.close()
+    table_rows = [rows[k] for k in keys]
+    for row in table_rows:
+        require_finite(f"the saccade of {row[0]} deg", row[1:4])
+    _signals.check()
+    if sweep:
+        sweep.commit(keys)
     if args.plot:
-        from ..plots.saccade import plot_main_sequence
+        from ..plots.saccade import plot_main_sequence_rows
 
-        plot_main_sequence(res, path=args.plot)
-    payload = {"direction_deg": args.direction, "rows": rows, "status": res.status,
-               "converged": res.converged, "build_time_s": res.build_time_s, "solve_time_s": res.solve_time_s}
-    table = format_table(list(COLUMNS) + ["reference_duration_s"],
-                         [[row[c] for c in COLUMNS] + [row["reference_duration_s"]] for row in rows])
-    emit(args, payload, table)
+        columns = np.array([row[:3] for row in table_rows], dtype=float).T
+        plot_main_sequence_rows(*columns, path=args.plot)
+    payload = {"direction_deg": args.direction, "rows": [dict(zip(COLUMNS, row)) for row in table_rows],
+               "status": "ok", "converged": True, "resumed": len(set(keys)) - len(todo),
+               "build_time_s": res.build_time_s if res else 0.0, "solve_time_s": res.solve_time_s if res else 0.0}
+    emit(args, payload, format_table(list(COLUMNS), table_rows))
     return 0

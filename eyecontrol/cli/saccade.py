@@ -6,30 +6,19 @@ import argparse
 
 import numpy as np
 
-from ..saccade import solve_saccade
-from ._common import CliError, add_common, check_writable, emit, finite_float, format_table, plant_from_args
+from ..saccade import saccade_endpoints, solve_saccade
+from . import _signals
+from ._common import add_common, add_number, check_outputs, emit, format_table, plant_from_args, require_finite
 
 MUSCLE_CHOICES = ("linear", "hill")
 
 
-def _intervals(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    return value
-
-
 def add_saccade_options(p: argparse.ArgumentParser) -> None:
     """Options shared by ``saccade`` and ``main-sequence``."""
-    p.add_argument("--direction", type=finite_float, default=0.0,
-                   help="angle alpha [deg] of the Listing-plane direction v = (cos a, sin a, 0) (eq. 41); "
-                   "default 0")
-    p.add_argument("--from-alpha", type=finite_float, default=0.0, help="start orientation alpha [deg]")
-    p.add_argument("--from-theta", type=finite_float, default=0.0, help="start orientation theta [deg]")
-    p.add_argument("--intervals", type=_intervals, default=100, help="control intervals (>= 5, default 100)")
+    add_number(p, "--direction", limit="alpha", default=0.0,
+               help="angle alpha [deg] of the Listing-plane direction v = (cos a, sin a, 0) (eq. 41); default 0")
+    add_number(p, "--intervals", limit="intervals", integer=True, default=100, help="control intervals (default 100)")
     p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help="muscle model (default linear)")
-    p.add_argument("--verbose", action="store_true", help="IPOPT's log on stdout")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,24 +27,28 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "at the start to rest at the target Listing orientation, with free final time "
                        "(or --duration). From a start other than primary, the target lies at angular "
                        "distance --amplitude along v(--direction) in Listing's plane.")
-    p.add_argument("--amplitude", type=finite_float, required=True, help="saccade amplitude [deg], in (0, 40]")
+    add_number(p, "--amplitude", limit="amplitude", required=True, help="saccade amplitude [deg]")
     add_saccade_options(p)
-    p.add_argument("--duration", type=finite_float, default=None,
-                   help="fixed duration [s] (default: free final time)")
+    add_number(p, "--from-alpha", limit="alpha", default=0.0, help="start orientation alpha [deg]")
+    add_number(p, "--from-theta", limit="eccentricity", default=0.0, help="start orientation theta [deg]")
+    add_number(p, "--duration", limit="saccade_duration", default=None,
+               help="fixed duration [s] (default: free final time)")
+    p.add_argument("--verbose", action="store_true", help="IPOPT's log on stdout")
     p.add_argument("--plot", metavar="PATH", help="write orientation, speed, forces and drives against time")
     add_common(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    check_writable(args.plot)
-    if args.duration is not None and args.duration <= 0:
-        raise CliError(f"--duration must be positive, got {args.duration:g} s")
-    res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction),
-                        from_alpha=np.radians(args.from_alpha), from_theta=np.radians(args.from_theta),
+    start = {"from_alpha": np.radians(args.from_alpha), "from_theta": np.radians(args.from_theta)}
+    saccade_endpoints(np.radians(args.amplitude), np.radians(args.direction), **start)  # the target, before any work
+    check_outputs({"--plot": args.plot})
+    res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
                         duration=args.duration, intervals=args.intervals, muscle=args.muscle,
                         params=plant_from_args(args), verbose=args.verbose)
+    require_finite("the saccade's residual", res.residual)
     payload = res.summary()
+    _signals.check()
     if args.plot:
         from ..plots.saccade import plot_saccade
 

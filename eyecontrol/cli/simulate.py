@@ -8,17 +8,17 @@ import numpy as np
 
 from ..geometry import MUSCLES, listing_from_rotvec, listing_rotvec
 from ..muscles import MUSCLE_MODELS
-from ..simulate import MAX_DURATION_S, simulate
+from ..simulate import simulate
+from . import _signals
 from ._common import (
-    CliError,
     add_common,
+    add_number,
     check_forces,
-    check_writable,
+    check_outputs,
     emit,
-    finite_float,
     format_table,
     plant_from_args,
-    positive_float,
+    require_finite,
 )
 
 
@@ -27,15 +27,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Integrate the plant (eq. 10) from rest under constant muscle tensions "
                        "(--forces) or constant neural drives through a muscle model (--drives).")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--forces", nargs="+", type=finite_float, metavar="F",
-                     help="4 tensions [N]: lateral superior medial inferior")
-    src.add_argument("--drives", nargs="+", type=finite_float, metavar="N",
-                     help="4 neural drives [N] through --muscle")
+    add_number(src, "--forces", limit="force", nargs="+", metavar="F",
+               help="4 tensions [N]: lateral superior medial inferior")
+    add_number(src, "--drives", limit="force", nargs="+", metavar="N", help="4 neural drives [N] through --muscle")
     p.add_argument("--muscle", default="linear", choices=MUSCLE_MODELS, help="muscle model for --drives")
-    p.add_argument("--duration", type=positive_float, default=3.0, help="simulated time [s] (default 3)")
-    p.add_argument("--points", type=int, default=301, help="output samples (default 301)")
-    p.add_argument("--from-alpha", type=finite_float, default=0.0, help="start orientation alpha [deg]")
-    p.add_argument("--from-theta", type=finite_float, default=0.0, help="start orientation theta [deg]")
+    add_number(p, "--duration", limit="sim_duration", default=3.0, help="simulated time [s] (default 3)")
+    add_number(p, "--points", limit="points", integer=True, default=301, help="output samples (default 301)")
+    add_number(p, "--from-alpha", limit="alpha", default=0.0, help="start orientation alpha [deg]")
+    add_number(p, "--from-theta", limit="theta", default=0.0, help="start orientation theta [deg]")
     p.add_argument("--plot", metavar="PATH", help="write a Figure 13-like plot")
     add_common(p)
     p.set_defaults(func=run)
@@ -44,17 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     values = check_forces(args.forces if args.forces is not None else args.drives,
                           "--forces" if args.forces is not None else "--drives")
-    if args.duration > MAX_DURATION_S:
-        raise CliError(f"--duration must be at most {MAX_DURATION_S:g} s, got {args.duration:g}")
-    if not 2 <= args.points <= 100_000:
-        raise CliError(f"--points must be between 2 and 100000, got {args.points}")
-    if not 0 <= args.from_theta <= 90:
-        raise CliError(f"--from-theta must be in [0, 90] deg, got {args.from_theta:g}")
-    check_writable(args.plot)
+    check_outputs({"--plot": args.plot})
     u0 = listing_rotvec(np.deg2rad(args.from_alpha), np.deg2rad(args.from_theta))
     kw = {"forces": values} if args.forces is not None else {"drives": values, "muscle": args.muscle}
     res = simulate(**kw, duration=args.duration, params=plant_from_args(args),
                    initial_rotation_vector=u0, n_points=args.points)
+    require_finite("the simulated orientation", res.rotation_vector)
     alpha, theta, _ = listing_from_rotvec(res.final_rotation_vector)
     final = np.rad2deg(res.final_rotation_vector)
     payload = {
@@ -78,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     }
     if res.active_state is not None:
         payload["active_state_N"] = res.active_state
+    _signals.check()
     if args.plot:
         from ..plots.simulate import plot_simulation
 

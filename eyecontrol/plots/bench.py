@@ -10,6 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..bench.report import row_ok
+from ._save import save_figure
 
 __all__ = ["plot_latency"]
 
@@ -70,6 +71,4 @@ def plot_latency(payload: dict[str, Any], path: str | None = None) -> Figure:
         ax.set_title(suite, fontsize=9, loc="left")
     if rows:
         axes[-1, 0].set_xlabel("median time per solve [s] (whisker: p95)")
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)

@@ -9,17 +9,12 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..direct import DirectResult, PulleySweep
+from ._save import save_figure
 
 __all__ = ["plot_fig14", "plot_convergence", "plot_pulley_sweep"]
 
 # Figure 14 of the paper: theta [deg] at the printed steps.
 FIG14_PAPER = {1: 9.7299, 2: 14.6904, 3: 17.2352, 20: 20.0000}
-
-
-def _save(fig: Figure, path: str | None) -> Figure:
-    if path:
-        fig.savefig(path, dpi=150)
-    return fig
 
 
 def plot_fig14(result: DirectResult, path: str | None = None) -> Figure:
@@ -46,7 +41,7 @@ def plot_fig14(result: DirectResult, path: str | None = None) -> Figure:
     f = ", ".join(f"{x:.4f}" for x in result.forces)
     ax.set_title(f"Recursive algorithm, f = [{f}] N", fontsize=9)
     ax.legend(loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=150)
 
 
 def plot_convergence(errors: Mapping[str, np.ndarray], path: str | None = None) -> Figure:
@@ -68,7 +63,7 @@ def plot_convergence(errors: Mapping[str, np.ndarray], path: str | None = None) 
     ax.set_ylim(bottom=floor)
     ax.grid(True, which="major", lw=0.3)
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=150)
 
 
 def plot_pulley_sweep(sweep: PulleySweep, path: str | None = None) -> Figure:
@@ -89,4 +84,4 @@ def plot_pulley_sweep(sweep: PulleySweep, path: str | None = None) -> Figure:
     ax.set_ylabel(r"torsion $u_z$ [deg]")
     ax.set_title("Listing's law against pulley misplacement", fontsize=9)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=150)

@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 
 from ..geometry import MUSCLES
 from ..inverse.compare import Comparison, co_contraction_index
+from ._save import save_figure
 
 __all__ = ["plot_comparison", "plot_force_profiles"]
 
@@ -59,9 +60,7 @@ def plot_comparison(comparison: Comparison, path: str | None = None) -> Figure:
         fig.colorbar(mesh, ax=axes[r, :].tolist(), shrink=0.8, label=unit)
     fig.suptitle("Muscle forces over Listing orientations: angle α [deg] of the axis v = (cos α, sin α, 0), "
                  "radius θ [deg]", fontsize=11)
-    if path:
-        fig.savefig(path, dpi=110)
-    return fig
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_force_profiles(comparison: Comparison, alpha_deg: Sequence[float] = (0.0, 45.0, 90.0),
@@ -104,6 +103,4 @@ def plot_force_profiles(comparison: Comparison, alpha_deg: Sequence[float] = (0.
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7)
     ax.set_title("effort and co-contraction")
-    if path:
-        fig.savefig(path, dpi=110)
-    return fig
+    return save_figure(fig, path, dpi=110)

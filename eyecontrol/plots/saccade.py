@@ -10,8 +10,9 @@ import numpy as np
 from ..geometry import MUSCLES
 from ..saccade.result import MainSequenceResult, SaccadeResult
 from ..saccade.solve import reference_duration
+from ._save import save_figure
 
-__all__ = ["plot_saccade", "plot_main_sequence"]
+__all__ = ["plot_saccade", "plot_main_sequence", "plot_main_sequence_rows"]
 
 
 def plot_saccade(result: SaccadeResult, path: str | None = None) -> "matplotlib.figure.Figure":
@@ -46,25 +47,32 @@ def plot_saccade(result: SaccadeResult, path: str | None = None) -> "matplotlib.
         ax.set_xlabel("time [ms]")
     fig.suptitle(f"Optimal saccade: {np.degrees(result.amplitude):g} deg, direction "
                  f"{np.degrees(result.direction):g} deg ({result.muscle} muscles)")
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_main_sequence(result: MainSequenceResult, path: str | None = None) -> "matplotlib.figure.Figure":
     """Duration and peak velocity against amplitude, with the human ``D = 2.2 A + 21`` ms."""
-    amp = np.degrees(result.amplitudes)
+    return plot_main_sequence_rows(np.degrees(result.amplitudes), result.duration_s,
+                                   np.degrees(result.peak_velocity), path)
+
+
+def plot_main_sequence_rows(amplitude_deg: np.ndarray, duration_s: np.ndarray, peak_velocity_deg_s: np.ndarray,
+                            path: str | None = None) -> "matplotlib.figure.Figure":
+    """:func:`plot_main_sequence` from the columns of its table (e.g. rows resumed from a file)."""
+    amp = np.asarray(amplitude_deg, dtype=float)
+    duration_s = np.asarray(duration_s, dtype=float)
+    peak = np.asarray(peak_velocity_deg_s, dtype=float)
     order = np.argsort(amp)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9.6, 3.8), layout="constrained")
     grid = np.linspace(0.0, max(amp.max(), 1.0) * 1.05, 50)
     ax1.plot(grid, reference_duration(np.radians(grid)) * 1e3, "k--", label="human: 2.2 A + 21 ms")
     ax1.fill_between(grid, 0.7 * reference_duration(np.radians(grid)) * 1e3,
                      1.3 * reference_duration(np.radians(grid)) * 1e3, color="0.85", label="+-30 %")
-    ax1.plot(amp[order], result.duration_s[order] * 1e3, "o-", label="model")
+    ax1.plot(amp[order], duration_s[order] * 1e3, "o-", label="model")
     ax1.set_xlabel("amplitude [deg]")
     ax1.set_ylabel("duration [ms]")
     ax1.legend(loc="upper left", fontsize=8)
-    ax2.plot(amp[order], np.degrees(result.peak_velocity[order]), "o-")
+    ax2.plot(amp[order], peak[order], "o-")
     ax2.set_xlabel("amplitude [deg]")
     ax2.set_ylabel("peak velocity [deg/s]")
     for ax in (ax1, ax2):
@@ -72,6 +80,4 @@ def plot_main_sequence(result: MainSequenceResult, path: str | None = None) -> "
         ax.set_xlim(left=0)
         ax.set_ylim(bottom=0)
     fig.suptitle("Main sequence")
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..simulate import SimulationResult
+from ._save import save_figure
 
 __all__ = ["plot_simulation"]
 
@@ -27,6 +28,4 @@ def plot_simulation(result: SimulationResult, path: str | None = None) -> "matpl
     ax.set_title("Eye orientation under constant muscle forces")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="center right")
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
