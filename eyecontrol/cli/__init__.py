@@ -20,13 +20,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import re
+import signal
 import sys
 from collections.abc import Sequence
 
 from .._version import __version__
 from ..errors import EyeControlError
 from . import _signals
-from ._common import CliError, StdoutError, fail, log, reset_stdout, silence_stdout
+from ._common import CliError, StdoutError, fail, flush_stdout, log, reset_stdout, silence_stdout, write_stdout
 
 # Command modules, in the order --help shows them.
 COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "bench")
@@ -45,6 +46,14 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(
             r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+    def _print_message(self, message: str, file=None) -> None:  # type: ignore[no-untyped-def, override]
+        # --help and --version: through the same stdout path as results (argparse hides write errors)
+        if message:
+            if file is None or file is sys.stderr:
+                log(message.rstrip("\n"))
+            else:
+                write_stdout(message.rstrip("\n"))
 
     def error(self, message: str) -> None:  # type: ignore[override]
         # "argument --tol: value = 1e+300 is outside ..." reads "--tol = 1e+300 is outside ..."
@@ -78,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             code = _run(argv)
             _signals.check()
-            sys.stdout.flush()
+            flush_stdout()
             return code
         except BrokenPipeError:
             silence_stdout()
@@ -88,8 +97,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             log(f"eyecontrol: error: {exc}")
             return 2
         except (_signals.Interrupted, KeyboardInterrupt):
-            log("eyecontrol: interrupted")
-            return _signals.exit_code()
+            code = _signals.exit_code()
+            log(f"eyecontrol: interrupted by {signal.Signals(code - 128).name}")
+            return code
 
 
 def _run(argv: Sequence[str] | None) -> int:

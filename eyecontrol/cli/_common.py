@@ -33,6 +33,7 @@ __all__ = [
     "plant_from_args",
     "emit",
     "write_stdout",
+    "flush_stdout",
     "silence_stdout",
     "format_table",
     "read_csv",
@@ -75,8 +76,22 @@ def write_stdout(text: str) -> None:
     global _stdout_used
     _signals.check()
     _stdout_used = True  # even a failed write counts: never a second object after it
+    if sys.stdout is None:
+        raise StdoutError("cannot write to stdout: it is closed")
     try:
         sys.stdout.write(text + "\n")
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise StdoutError(f"cannot write to stdout: {exc.strerror or exc}") from None
+    flush_stdout()
+
+
+def flush_stdout() -> None:
+    """Flush stdout; the errors as in :func:`write_stdout`."""
+    if sys.stdout is None:
+        return
+    try:
         sys.stdout.flush()
     except BrokenPipeError:
         raise

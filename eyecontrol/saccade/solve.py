@@ -77,6 +77,12 @@ MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor ran
 # IPOPT's "Solved_To_Acceptable_Level" can stop a crawl far from the optimum (seen: 30 deg in 66 ms
 # instead of 80 ms), so only a full solve counts; anything else goes to the retry, then fails.
 SUCCESS = ("Solve_Succeeded",)
+# IPOPT statuses of a solve stopped from outside.  CasADi catches the exception that a Python signal
+# handler raises inside IPOPT's callbacks (Ctrl-C's KeyboardInterrupt, or a handler's own exception),
+# warns "KeyboardInterruptException" and returns one of these instead; every evaluation error of this
+# NLP is caught as an evaluation failure, so nothing else gets here.  Retrying would swallow the
+# interrupt, so it is raised again as KeyboardInterrupt.
+INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -289,9 +295,14 @@ def solve_saccade(
         try:
             sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
         except RuntimeError as exc:
+            if "KeyboardInterrupt" in str(exc):
+                raise KeyboardInterrupt("the saccade's solve was interrupted") from exc
             raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
         stats = solver.stats()
-        return sol, str(stats.get("return_status", "unknown")), stats
+        status = str(stats.get("return_status", "unknown"))
+        if status in INTERRUPTED:
+            raise KeyboardInterrupt(f"the saccade's solve was interrupted (IPOPT status {status})")
+        return sol, status, stats
 
     @lru_cache(maxsize=None)
     def guess(T: float) -> np.ndarray:
