@@ -27,6 +27,8 @@ __all__ = [
     "fail",
     "fail_batch",
     "finite_float",
+    "positive_float",
+    "nonnegative_float",
     "number",
     "add_number",
     "add_common",
@@ -39,6 +41,7 @@ __all__ = [
     "read_csv",
     "write_csv",
     "check_outputs",
+    "check_writable",
     "check_forces",
     "require_finite",
     "log",
@@ -168,6 +171,22 @@ def finite_float(text: str) -> float:
     return value
 
 
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0 (prefer :func:`number`, which also bounds it)."""
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0 (prefer :func:`number`, which also bounds it)."""
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {text!r}")
+    return value
+
+
 def number(limit: str, *, integer: bool = False, rng: Range | None = None) -> Callable[[str], float | int]:
     """argparse type: a number inside ``limits.RANGES[limit]`` (or ``rng``), checked as it is parsed."""
     def parse(text: str) -> float | int:
@@ -241,6 +260,12 @@ def check_outputs(outputs: Mapping[str, str | None], inputs: Mapping[str, str | 
         for other, path2 in given[:i]:
             if same_file(path, path2):
                 raise CliError(f"{other} and {flag} name the same file {path}; give each its own")
+
+
+def check_writable(path: str | None, what: str = "output") -> None:
+    """Fail early (exit 2) when ``path`` cannot be written; :func:`check_outputs` also refuses inputs."""
+    if path:
+        check_output_path(path, what)
 
 
 def read_csv(path: str, columns: Sequence[str], *, with_lines: bool = False) -> Any:
