@@ -31,8 +31,6 @@ from ._common import CliError, StdoutError, fail, flush_stdout, log, reset_stdou
 
 # Command modules, in the order --help shows them.
 COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "bench")
-# A closed stdout ends the command as SIGPIPE would end a C tool: 128 + 13, without a word.
-EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,6 +57,10 @@ class _Parser(argparse.ArgumentParser):
         # "argument --tol: value = 1e+300 is outside ..." reads "--tol = 1e+300 is outside ..."
         message = re.sub(r"^argument ([^:]+): value = ", r"\1 = ", message)
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# A closed stdout ends the command as SIGPIPE would end a C tool: 128 + 13, without a word.
+EXIT_BROKEN_PIPE = 141
 
 
 def build_parser() -> argparse.ArgumentParser:
