@@ -255,6 +255,8 @@ def solve_saccade(
         drive bounds ``0 <= N <= N_MAX``.
     NotConverged
         Any other IPOPT failure; ``.result`` holds the last iterate.
+    KeyboardInterrupt
+        A signal handler raised during IPOPT (Ctrl-C): the solve stops, with no retry.
     """
     params = params or PlantParams.paper()
     u0, u1 = saccade_endpoints(amplitude, direction, from_alpha, from_theta)
