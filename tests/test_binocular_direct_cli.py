@@ -83,7 +83,7 @@ GOOD = ["--forces-left", "0.7", "0.7", "0.8", "0.7", "--forces-right", "0.7", "0
 @pytest.mark.parametrize("args, message", [
     (["--forces-left", "1", "1", "1", "--forces-right", "1", "1", "1", "1"], "--forces-left needs 4 forces"),
     (["--forces-left", "1", "1", "1", "1", "--forces-right", "1", "1", "1", "1", "1"], "--forces-right needs 4"),
-    (["--forces-left", "1", "-1", "1", "1", "--forces-right", "1", "1", "1", "1"], "non-negative"),
+    (["--forces-left", "1", "-1", "1", "1", "--forces-right", "1", "1", "1", "1"], "--forces-left = -1 is outside the supported range [0, 100] N"),
     (["--forces-left", "1", "nan", "1", "1", "--forces-right", "1", "1", "1", "1"], "finite"),
     (["--forces-left", "1", "1", "1", "1", "--forces-right", "1", "1", "inf", "1"], "finite"),
     (["--forces-left", "1", "1", "1", "1"], "needs --forces-left F F F F and --forces-right"),

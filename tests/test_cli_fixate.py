@@ -126,7 +126,7 @@ def test_a_bad_csv_row_names_its_line_and_writes_nothing(capsys, tmp_path):
     (["--version-deg", "0"], "expected 2 arguments"),
     (["--target", "0", "0", "1", "--ipd", "0"], "--ipd = 0 is outside the supported range"),
     (["--target", "0", "0", "1", "--ipd", "-0.06"], "--ipd = -0.06 is outside"),
-    (["--pixel-left", "1", "2", "--depth", "-1", "--from", "0", "0", "1"], "expected a positive number"),
+    (["--pixel-left", "1", "2", "--depth", "-1", "--from", "0", "0", "1"], "--depth = -1 is outside the supported range"),
     (["--target", "1.0", "0", "0.3"], "the left eye would have to turn"),
     (["--target", "0.22", "0", "0.2"], "the right eye would have to turn"),
     (["--target", "0", "0", "1", "--method", "closed-form", "--tone", "0.2"], "--tone applies only to --method qp"),
@@ -142,7 +142,7 @@ def test_a_bad_csv_row_names_its_line_and_writes_nothing(capsys, tmp_path):
     (["--target", "0", "0", "1", "--output", "x.csv"], "--output goes with --input"),
     (["--pixel-left", "1", "2", "--depth", "1"], "a pixel target needs --from, --focal-px, --image"),
     (["--target", "0", "0", "1", "--pulleys", "loose"], "invalid choice"),
-    (["--target", "0", "0", "1", "--theta-max", "95"], "theta_max must lie in"),
+    (["--target", "0", "0", "1", "--theta-max", "95"], "--theta-max = 95 is outside the supported range (0, 90] deg"),
 ])
 def test_bad_input_exits_2(capsys, argv, match):
     code, out, err = run(capsys, *argv)

@@ -12,7 +12,7 @@ from ..binocular import Head
 from ..binocular.direct import PULLEYS, BinocularDirectResult, EyeEquilibrium, direct_binocular
 from ..errors import Infeasible, NotConverged
 from ..limits import check
-from ._common import CliError, check_forces, emit, fail, finite_float, format_table, plant_from_args
+from ._common import CliError, add_number, check_forces, emit, fail, format_table, plant_from_args
 
 __all__ = ["add_binocular", "binocular_requested", "binocular_handler"]
 
@@ -26,16 +26,16 @@ def add_binocular(p: argparse.ArgumentParser) -> None:
     g.add_argument("--binocular", action="store_true",
                    help="both eyes from eight forces: the fixation point, vergence, version, vertical misalignment")
     for eye in ("left", "right"):
-        g.add_argument(f"--forces-{eye}", nargs="+", type=finite_float, metavar="F",
+        add_number(g, f"--forces-{eye}", limit="force", nargs="+", metavar="F",
                        help=f"the {eye} eye's four forces in N: lateral superior medial inferior")
     g.add_argument("--pulleys", choices=PULLEYS, default=None,
                    help="fixed: head-fixed pulleys, the eyes decouple (default); active: pulleys and orbital "
                    "rest turn temporally by l2_gain x vergence, both eyes solved jointly (default with --vergence-deg)")
-    g.add_argument("--l2-gain", type=finite_float, default=None, metavar="G",
+    add_number(g, "--l2-gain", limit="l2_gain", default=None, metavar="G",
                    help="turn of the active pulleys per unit vergence (default 0.23, Steffen et al. 2000)")
-    g.add_argument("--vergence-deg", type=finite_float, default=None, metavar="V",
+    add_number(g, "--vergence-deg", limit="vergence", default=None, metavar="V",
                    help="set the active pulleys for this vergence instead of the solution's own")
-    g.add_argument("--ipd", type=finite_float, default=None, metavar="M",
+    add_number(g, "--ipd", limit="ipd", default=None, metavar="M",
                    help="distance between the globe centres in m (default 0.063)")
 
 

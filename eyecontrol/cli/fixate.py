@@ -33,13 +33,13 @@ from ..results import to_jsonable
 from ._common import (
     CliError,
     add_common,
-    check_writable,
+    add_number,
+    check_outputs,
     emit,
     finite_float,
     format_table,
     log,
     plant_from_args,
-    positive_float,
     read_csv,
     write_csv,
 )
@@ -71,34 +71,34 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--version-deg", nargs=2, type=finite_float, metavar=("AZ", "EL"),
                    help="target direction from the head origin: azimuth (towards +h1, the subject's left) and "
                    "elevation (up) in degrees; needs --distance")
-    p.add_argument("--distance", type=positive_float, metavar="M", help="target distance from the head origin, m")
+    add_number(p, "--distance", limit="distance", metavar="M", help="target distance from the head origin, m")
     p.add_argument("--pixel-left", nargs=2, type=finite_float, metavar=("U", "V"),
                    help="the target's pixel in the left eye's image (with --from, and --depth or --pixel-right)")
     p.add_argument("--pixel-right", nargs=2, type=finite_float, metavar=("U", "V"),
                    help="the target's pixel in the right eye's image")
-    p.add_argument("--depth", type=positive_float, metavar="M",
+    add_number(p, "--depth", limit="distance", metavar="M",
                    help="with one pixel: the target's depth along that eye's optical axis, m")
     p.add_argument("--from", dest="from_point", nargs=3, type=finite_float, metavar=("X", "Y", "Z"),
                    help="the point fixated now (where the cameras look), m; needed by pixel targets")
-    p.add_argument("--focal-px", type=positive_float, metavar="F", help="pixel targets: focal length in px")
-    p.add_argument("--image", nargs=2, type=positive_float, metavar=("W", "H"),
+    add_number(p, "--focal-px", limit="focal_px", metavar="F", help="pixel targets: focal length in px")
+    add_number(p, "--image", limit="image_px", nargs=2, metavar=("W", "H"),
                    help="pixel targets: image width and height in px (principal point at the centre)")
     p.add_argument("--input", metavar="CSV", help="batch input with columns " + ",".join(TARGET_COLUMNS))
     p.add_argument("--output", metavar="CSV", help="batch output: the targets plus vergence_deg, version, "
                    "cyclovergence and per eye (left_, right_) orientation, forces and residual")
     p.add_argument("--rule", default="listing", choices=RULES, help="torsion rule (default listing)")
-    p.add_argument("--l2-gain", type=finite_float, metavar="G",
+    add_number(p, "--l2-gain", limit="l2_gain", metavar="G",
                    help=f"l2: primary-position turn per unit vergence (default {L2_GAIN_DEFAULT:g})")
     p.add_argument("--pulleys", choices=PULLEYS, help="fixed or active (default: active under l2, fixed under "
                    "listing, where the two are the same)")
-    p.add_argument("--ipd", type=finite_float, default=IPD_DEFAULT_M, metavar="M",
+    add_number(p, "--ipd", limit="ipd", default=IPD_DEFAULT_M, metavar="M",
                    help=f"interocular distance in m (default {IPD_DEFAULT_M:g})")
     p.add_argument("--method", default="closed-form", choices=METHODS, help="default closed-form")
-    p.add_argument("--tone", type=finite_float, metavar="N", help="qp: tonic level in N (default 0)")
-    p.add_argument("--fmin", type=finite_float, metavar="N", help="qp: lower force bound in N (default 0)")
-    p.add_argument("--fmax", type=finite_float, metavar="N", help="qp: upper force bound in N (default none)")
+    add_number(p, "--tone", limit="tone", metavar="N", help="qp: tonic level in N (default 0)")
+    add_number(p, "--fmin", limit="fmin", metavar="N", help="qp: lower force bound in N (default 0)")
+    add_number(p, "--fmax", limit="fmax", metavar="N", help="qp: upper force bound in N (default none)")
     p.add_argument("--solver", metavar="NAME", help="qp: a qpsolvers backend (default osqp) or 'exact'")
-    p.add_argument("--theta-max", type=positive_float, default=THETA_MAX_DEG, metavar="DEG",
+    add_number(p, "--theta-max", limit="theta_max", default=THETA_MAX_DEG, metavar="DEG",
                    help=f"largest supported rotation of either eye in degrees (default {THETA_MAX_DEG:g})")
     p.add_argument("--plot", metavar="PATH", help="write a top view of the head, the lines of sight and the target")
     add_common(p)
@@ -147,22 +147,6 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         if getattr(args, name) is not None:
             check(name, getattr(args, name), f"--{name}")
     return {**opts, **_qp_options(args)}
-
-
-def _check_plot(path: str | None) -> Callable[..., Any] | None:
-    if not path:
-        return None
-    check_writable(path)
-    from matplotlib.figure import Figure
-
-    from ..plots.binocular import plot_top_view
-
-    ext = path.rsplit(".", 1)[-1].lower() if "." in path else ""
-    supported = Figure().canvas.get_supported_filetypes()
-    if ext not in supported:
-        raise CliError(f"cannot write plot {path}: unknown image format {ext or '(none)'!r}; "
-                       f"use one of {', '.join(sorted(supported))}")
-    return plot_top_view
 
 
 def _pixel_target(args: argparse.Namespace, head: Head, opts: dict[str, Any]) -> np.ndarray:
@@ -253,8 +237,7 @@ def handler(args: argparse.Namespace) -> int:
     source = _source(args)
     opts = _options(args)
     ipd = check("ipd", args.ipd, "--ipd")
-    check_writable(args.output)
-    plot = _check_plot(args.plot)
+    check_outputs({"--output": args.output, "--plot": args.plot}, {"--input": args.input})
     head = Head.symmetric(plant_from_args(args), ipd=ipd)
     try:
         if source == "--input":
@@ -275,10 +258,12 @@ def handler(args: argparse.Namespace) -> int:
         payload["pixels"] = {"from_m": args.from_point, "pixel_left": args.pixel_left,
                              "pixel_right": args.pixel_right, "depth_m": args.depth, "focal_px": args.focal_px,
                              "image_px": args.image}
-    if plot is not None:
+    if args.plot:
         import matplotlib.pyplot as plt
 
-        plt.close(plot(r, head, path=args.plot))
+        from ..plots.binocular import plot_top_view
+
+        plt.close(plot_top_view(r, head, path=args.plot))
         log(f"wrote {args.plot}")
     emit(args, payload, _table(r))
     return 0

@@ -14,6 +14,7 @@ from ..binocular.head import EYES, Head
 from ..binocular.rules import L2_GAIN_DEFAULT, BinocularOrientation, fixation_orientations
 from ..binocular.targets import midline_target
 from ..errors import InvalidInput
+from ._save import save_figure
 
 __all__ = ["plot_top_view", "plot_l2_torsion"]
 
@@ -96,9 +97,7 @@ def plot_top_view(orientation_or_result: object, head: Head, path: str | None = 
     ax.set_title(f"Top view, globes to scale ({o.rule}{case})\nvergence {verg:.2f}°, version az {az:.1f}°, "
                  f"el {el:.1f}°", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
 
 
 def _degrees(values: Sequence[float], name: str) -> np.ndarray:
@@ -142,6 +141,4 @@ def plot_l2_torsion(head: Head, vergences_deg: Sequence[float], elevations_deg: 
     ax.set_ylabel("torsion [deg]  (+ intorsion)")
     ax.set_title(f"L2 torsion of midline targets, gain {l2_gain:g}", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)

@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 
 from ..binocular.fixate import BinocularFixation
 from ..geometry import MUSCLES
+from ._save import save_figure
 
 __all__ = ["plot_depth_sweep"]
 
@@ -46,6 +47,4 @@ def plot_depth_sweep(sweep: BinocularFixation, path: str | None = None) -> Figur
     av.plot(d, np.degrees(np.asarray(sweep.vergence)[order]), color="0.2")
     av.set_xlabel("target distance from the head origin [m]")
     av.set_ylabel("vergence [deg]")
-    if path:
-        fig.savefig(path, dpi=150)
-    return fig
+    return save_figure(fig, path, dpi=150)
