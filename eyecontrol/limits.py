@@ -93,6 +93,16 @@ RANGES: dict[str, Range] = {
     "focal_px": Range(0.0, 1e7, "px", "focal length", lo_open=True),
     "image_px": Range(1.0, 1e6, "px", "image size"),
     "workers": Range(1, 256, "", "worker processes"),
+    # smooth pursuit: a path's span is simulated, so it shares simulate's 60 s; 1e5 samples bound the memory
+    "pursuit_duration": Range(0.0, 60.0, "s", "pursuit duration", lo_open=True),
+    "rate": Range(0.0, 1e5, "Hz", "sampling rate of the pursuit", lo_open=True),
+    "pursuit_amplitude": Range(0.0, THETA_MAX_DEG, "deg", "pursuit amplitude", lo_open=True),
+    # no eye follows 100 Hz; the bound only keeps the sweep's numbers finite
+    "frequency": Range(0.0, 100.0, "Hz", "pursuit frequency", lo_open=True),
+    "pursuit_velocity": Range(0.0, 1000.0, "deg/s", "ramp velocity", lo_open=True),
+    "ramp_onset": Range(0.0, 60.0, "s", "time of the step"),
+    # a transient shorter than the muscles' time constants (5-9 ms) asks for a step the plant cannot make
+    "ramp_transient": Range(0.005, 10.0, "s", "the pursuit onset after the step"),
 }
 
 

@@ -30,12 +30,14 @@ does for the force QP.
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
 from ..errors import Infeasible, InvalidInput
 from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat
 from ..inverse import closed_form_forces, equilibrium_matrix
+from ..inverse.exact import check_qp_settings
 from ..plant import Plant
 
 __all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state"]
@@ -48,14 +50,26 @@ __all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state
 # (start or end) pins its deactivation control between two constraints, which stalls IPOPT.
 REST_TONE_N = 0.05
 HOLDING_MODELS = ("least_effort", "closed_form")
-_FACES = np.array(list(itertools.product((0, 1), repeat=4)), dtype=bool)  # True: drive at its bound
+_FACES = np.array(list(itertools.product((0, 1), repeat=4)), dtype=np.int8)  # 0 free, 1 at the lower bound
+_FACES3 = np.array(list(itertools.product((0, 1, 2), repeat=4)), dtype=np.int8)  # 2: at the upper bound
 
 
-def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray) -> np.ndarray:
-    """``argmin 1/2 |N|^2 s.t. A N = b, N >= lo`` for (n, 2, 4), (n, 2), (n, 4) arrays, by face enumeration."""
+def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray | None = None,
+                         tone: float = 0.0) -> np.ndarray:
+    """``argmin 1/2 |N - tone|^2 s.t. A N = b, lo <= N <= hi`` for (n, 2, 4), (n, 2), (n, 4) arrays.
+
+    Face enumeration: each drive free or at a bound (16 faces, 81 with upper bounds ``hi``).
+    """
     n = A.shape[0]
-    free = (~_FACES).astype(float)  # (P, 4)
-    base = lo[:, None, :] * _FACES[None]  # (n, P, 4): bound drives at lo, free ones 0
+    # N = tone + G: least |G| with A G = b - A tone and shifted bounds
+    b = b - tone * A.sum(-1)
+    lo = lo - tone
+    faces = _FACES if hi is None else _FACES3
+    at_lo, at_hi = faces == 1, faces == 2
+    free = (faces == 0).astype(float)  # (P, 4)
+    base = lo[:, None, :] * at_lo[None]  # (n, P, 4): bound drives at their bound, free ones 0
+    if hi is not None:
+        base = base + np.where(at_hi[None], (hi - tone)[:, None, :], 0.0)
     AF = A[:, None, :, :] * free[None, :, None, :]  # (n, P, 2, 4) free columns
     rhs = b[:, None, :] - np.einsum("npj,nij->npi", base, A)
     G = AF @ np.swapaxes(AF, -1, -2)  # (n, P, 2, 2)
@@ -65,11 +79,17 @@ def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray) -> np.nda
     res = np.linalg.norm(np.einsum("nij,npj->npi", A, N) - b[:, None, :], axis=-1)
     scale = 1.0 + np.abs(b).sum(-1)[:, None] + np.abs(A).sum((-1, -2))[:, None] * np.abs(N).sum(-1)
     ok = (res <= 1e-11 * scale) & np.all(N >= lo[:, None, :] - 1e-12, axis=-1)
+    if hi is not None:
+        ok &= np.all(N <= (hi - tone)[:, None, :] + 1e-12, axis=-1)
     obj = np.where(ok, np.sum(N * N, axis=-1), np.inf)
     best = np.argmin(obj, axis=1)
     if not np.all(np.isfinite(obj[np.arange(n), best])):
-        raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0)")
-    return np.maximum(N[np.arange(n), best], lo)
+        raise Infeasible("no drives within their bounds hold this orientation (taut tendons, N >= floor"
+                         + (", tensions <= fmax)" if hi is not None else ")"))
+    N = np.maximum(N[np.arange(n), best], lo)
+    if hi is not None:
+        N = np.minimum(N, hi - tone)
+    return tone + N
 
 
 def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,15 +106,19 @@ def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.
 
 
 def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = None,
-                       torque: np.ndarray | None = None, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Least active states ``F`` (min ``sum F_i^2``) whose tensions give ``torque`` at ``(u, omega)``.
+                       torque: np.ndarray | None = None, floor: float = 0.0, *, tone: float = 0.0,
+                       fmin: float = 0.0, fmax: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    """Least active states ``F`` (min ``sum (F_i - tone)^2``) whose tensions give ``torque`` at ``(u, omega)``.
 
     At rest (``omega = 0``, ``torque = K u``, eq. 24) ``F`` is the least-effort
     holding drive.  In motion it is the quasi-static inverse dynamics that
-    :func:`eyecontrol.saccade.solve.initial_guess` starts from.  The torque is
-    matched in the half-angle plane (``e1 = v``, ``e2 = n_omega x v``), where
-    the muscles act (eq. 7); ``u`` must be a Listing orientation.  ``floor``
-    [N] is a lower bound on every ``F``.
+    :func:`eyecontrol.saccade.solve.initial_guess` starts from, and the
+    per-instant problem of smooth pursuit (:mod:`eyecontrol.pursuit`).  The
+    torque is matched in the half-angle plane (``e1 = v``, ``e2 = n_omega x v``),
+    where the muscles act (eq. 7); ``u`` must be a Listing orientation.
+    ``floor`` [N] is a lower bound on every ``F``; ``tone`` [N] the level the
+    effort is measured from; ``fmin <= f <= fmax`` [N] bound the tensions
+    (``fmin = 0``: taut tendons), as in :func:`eyecontrol.inverse.qp_forces`.
 
     Returns
     -------
@@ -105,6 +129,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
     Infeasible
         No taut-tendon, non-negative active state produces the torque.
     """
+    tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     u = np.asarray(u, dtype=float)
     shape = u.shape[:-1]
     u2 = u.reshape(-1, 3)
@@ -119,10 +144,11 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
         e1 = listing_axis(alpha)
         e2 = np.cross(n_omega(alpha, theta), e1)
         b = np.stack([np.sum(tau * e1, -1), np.sum(tau * e2, -1)], -1)
-    # f = a F + c:  (A a) F = b - A c,  F >= 0,  f >= 0  <=>  F >= -c / a
+    # f = a F + c:  (A a) F = b - A c,  F >= floor,  fmin <= f <= fmax  <=>  (fmin - c) / a <= F <= (fmax - c) / a
     A_F = A * a[:, None, :]
-    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, floor))
-    f = np.maximum(a * F + c, 0.0)
+    hi = None if math.isinf(fmax) else (fmax - c) / a
+    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum((fmin - c) / a, floor), hi, tone)
+    f = np.clip(a * F + c, fmin, fmax)
     return f.reshape(shape + (4,)), F.reshape(shape + (4,))
 
 

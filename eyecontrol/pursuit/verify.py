@@ -1,0 +1,69 @@
+"""Verification of a pursuit by forward simulation: feed the drives to the plant and measure how well it tracks.
+
+The drives of :func:`eyecontrol.pursuit.dynamic_inverse` are fed, linearly
+interpolated between samples, to :func:`eyecontrol.simulate` (CVODES, the same
+plant and the same activation law), starting from the path's own initial
+state: its orientation, its angular velocity and the active states the
+inverse found there.  The tracking error at each sample is the angle of the
+rotation between the simulated and the planned orientation.  A pursuit is
+*tracked* when that error stays within :data:`TRACKING_TOLERANCE_DEG`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Callable
+
+import numpy as np
+
+from ..geometry import quat_multiply, rotvec_to_quat
+from ..simulate import simulate
+from .dynamic import PursuitResult, Tracking
+
+__all__ = ["TRACKING_TOLERANCE_DEG", "orientation_error", "verify_pursuit"]
+
+TRACKING_TOLERANCE_DEG = 0.01  # the largest tracking error a verified pursuit may show [deg]
+
+
+def orientation_error(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """(...,) the angle [rad] of the rotation between unit quaternions ``qa`` and ``qb`` (..., 4)."""
+    d = quat_multiply(qa, np.asarray(qb) * np.array([1.0, -1.0, -1.0, -1.0]))
+    return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))
+
+
+def verify_pursuit(result: PursuitResult, *, target: Callable[[np.ndarray], np.ndarray] | None = None,
+                   settled: float | None = None, rtol: float = 1e-10, atol: float = 1e-12) -> PursuitResult:
+    """``result`` with its forward simulation attached (``tracking``) and its status set.
+
+    Parameters
+    ----------
+    result : a dynamic inverse.
+    target, settled : for a step-ramp, the stepped target's rotation vector ``t -> (T, 3)`` and the
+        time from which the eye's path equals it; the error to the target is reported from then on.
+    rtol, atol : the integrator's tolerances.
+
+    Returns
+    -------
+    PursuitResult
+        ``status`` "tracked" (converged) when the largest tracking error is within
+        :data:`TRACKING_TOLERANCE_DEG`, "not tracked" otherwise; "saturated" stays.
+    """
+    sim = simulate(drives=result.drive, times=result.t, params=result.params, muscle=result.muscle,
+                   initial_rotation_vector=result.rotation_vector[0],
+                   initial_angular_velocity=result.angular_velocity[0],
+                   initial_active_state=result.active_state[0], rtol=rtol, atol=atol)
+    error = orientation_error(sim.quaternion, rotvec_to_quat(result.rotation_vector))
+    target_error = settled_error = None
+    if target is not None:
+        target_error = orientation_error(sim.quaternion, rotvec_to_quat(target(result.t)))
+        after = result.t >= (settled if settled is not None else result.t[0])
+        settled_error = float(np.max(target_error[after])) if np.any(after) else 0.0
+    worst = float(np.max(error))
+    tracking = Tracking(status="ok", converged=True, solver=sim.solver, build_time_s=sim.build_time_s,
+                        solve_time_s=sim.solve_time_s, residual=worst, t=sim.t, rotation_vector=sim.rotation_vector,
+                        error=error, max_error=worst, max_torsion=float(sim.max_torsion),
+                        target_error=target_error, max_target_error_settled=settled_error)
+    tracked = worst <= math.radians(TRACKING_TOLERANCE_DEG)
+    status = result.status if not result.feasible else ("tracked" if tracked else "not tracked")
+    return replace(result, tracking=tracking, status=status, converged=result.feasible and tracked)
