@@ -10,6 +10,8 @@
 """
 
 from .activation import drive_for_rate
+from .bandwidth import BandwidthResult, bandwidth
+from .binocular import BinocularPursuit, pursue_binocular
 from .dynamic import DRIVE_MAX_N, PursuitResult, Tracking, dynamic_inverse
 from .kinematics import EyeKinematics, eye_rotation_jet, listing_kinematics
 from .paths import (
@@ -50,4 +52,8 @@ __all__ = [
     "TRACKING_TOLERANCE_DEG",
     "pursue",
     "DEFAULT_RATE_HZ",
+    "BinocularPursuit",
+    "pursue_binocular",
+    "BandwidthResult",
+    "bandwidth",
 ]

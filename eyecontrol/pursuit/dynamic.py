@@ -109,14 +109,16 @@ class PursuitResult(SolveResult):
     rotation_vector, angular_velocity, angular_acceleration, torque : (T, 3) the path's
         ``u`` [rad], ``w`` [rad/s], ``w'`` [rad/s^2] and eq. (10)'s ``tau`` [N m].
     forces : (T, 4) tensions [N]; active_state : (T, 4) ``F`` [N]; active_state_rate : (T, 4) [N/s].
-    drive : (T, 4) neural drives [N] (clipped into their bounds when saturation is allowed);
-        between samples the plant is driven by their linear interpolation.
+    drive : (T, 4) the neural drives [N] to command: ``required_drive``, clipped into its bounds when
+        saturation is allowed; between samples the plant is driven by their linear interpolation.
+    required_drive : (T, 4) the drives eq. (15) needs to follow the path [N], unclipped.
     torque_residual : (T,) ``|sum f_i r m_i(u) - tau|`` with eq. (5)'s directions [N m].
     out_of_plane_torque : (T,) ``|n . tau|``, the torque out of the half-angle plane [N m].
     velocity_plane_angle : (T,) the angle of ``w`` to the half-angle plane [rad] (0 where ``w = 0``).
     face : (T, 4) int8, where each muscle's active state sits: 0 free, 1 at its lower bound (the floor,
         or ``fmin`` of its tension), 2 at its upper bound; the drive jumps where this changes.
-    feasible : the drives lie within ``[0, drive_max]``; violation : what broke them first, else None.
+    feasible : the drives lie within ``[0, drive_max]``; violation : what broke them first, and
+        violation_time : when [s], else None.
     muscle, eye, floor, tone, fmin, fmax, drive_max : the problem solved (``eye`` None for one eye).
     tracking : the forward simulation, once verified.
     residual : the largest ``torque_residual`` [N m].
@@ -131,12 +133,14 @@ class PursuitResult(SolveResult):
     active_state: np.ndarray
     active_state_rate: np.ndarray
     drive: np.ndarray
+    required_drive: np.ndarray
     torque_residual: np.ndarray
     out_of_plane_torque: np.ndarray
     velocity_plane_angle: np.ndarray
     face: np.ndarray
     feasible: bool
     violation: str | None
+    violation_time: float | None
     muscle: str
     eye: str | None
     floor: float
@@ -149,11 +153,13 @@ class PursuitResult(SolveResult):
 
     @property
     def max_drive(self) -> float:
-        return float(np.max(self.drive))
+        """The largest drive the path needs [N] (before any clipping)."""
+        return float(np.max(self.required_drive))
 
     @property
     def min_drive(self) -> float:
-        return float(np.min(self.drive))
+        """The least drive the path needs [N] (negative: a muscle would have to relax faster than it can)."""
+        return float(np.min(self.required_drive))
 
     @property
     def max_force(self) -> float:
@@ -198,6 +204,8 @@ class PursuitResult(SolveResult):
             "muscle": self.muscle,
             "solve_time_s": self.solve_time_s,
         }
+        if not self.feasible:
+            out["required_drive_N"] = self.required_drive
         if tr is not None and tr.target_error is not None:
             out["target_error_deg"] = deg(tr.target_error)
             out["max_target_error_settled_deg"] = deg(tr.max_target_error_settled)
@@ -309,18 +317,19 @@ def _bounds(a: np.ndarray, c: np.ndarray, a_rate: np.ndarray, c_rate: np.ndarray
     return lo, lo_rate, hi, hi_rate
 
 
-def _first_violation(t: np.ndarray, N: np.ndarray, drive_max: float, eye: str | None) -> str | None:
+def _first_violation(t: np.ndarray, N: np.ndarray, drive_max: float,
+                     eye: str | None) -> tuple[str | None, float | None]:
     below, above = N < 0.0, N > drive_max
     bad = below | above
     if not np.any(bad):
-        return None
+        return None, None
     k, i = (int(x) for x in np.argwhere(bad)[0])
     if below[k, i]:
         why = ("below 0 N: its active state would have to fall faster than a silent muscle lets it "
                "(eq. 15)")
     else:
         why = f"above the {drive_max:g} N bound"
-    return f"{_at(t, k, eye)} {MUSCLES[i]} rectus needs a drive of {N[k, i]:.4g} N, {why}"
+    return f"{_at(t, k, eye)} {MUSCLES[i]} rectus needs a drive of {N[k, i]:.4g} N, {why}", float(t[k])
 
 
 def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float = REST_TONE_N, tone: float = 0.0,
@@ -380,16 +389,17 @@ def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float 
     speed = np.linalg.norm(kin.angular_velocity, axis=-1)
     plane_angle = np.where(speed > 0, np.arcsin(np.minimum(
         np.abs(np.sum(normal * kin.angular_velocity, -1)) / np.where(speed > 0, speed, 1.0), 1.0)), 0.0)
-    violation = _first_violation(kin.t, N, drive_max, eye)
+    violation, violation_time = _first_violation(kin.t, N, drive_max, eye)
     result = PursuitResult(
         status="ok" if violation is None else "saturated", converged=violation is None, solver="exact",
         solve_time_s=time.perf_counter() - t0, residual=float(np.max(residual)),
         t=kin.t, rotation_vector=kin.rotation_vector, angular_velocity=kin.angular_velocity,
         angular_acceleration=kin.angular_acceleration, torque=kin.torque, forces=f, active_state=F,
         active_state_rate=F_rate, drive=np.clip(N, 0.0, drive_max) if violation and allow_saturation else N,
+        required_drive=N,
         torque_residual=residual, out_of_plane_torque=out_of_plane, velocity_plane_angle=plane_angle,
         face=np.where(at_hi, 2, np.where(at_lo, 1, 0)).astype(np.int8), feasible=violation is None,
-        violation=violation, muscle=muscle, eye=eye, floor=floor, tone=tone, fmin=fmin, fmax=fmax,
+        violation=violation, violation_time=violation_time, muscle=muscle, eye=eye, floor=floor, tone=tone, fmin=fmin, fmax=fmax,
         drive_max=drive_max, params=params)
     scale = float(np.max(np.linalg.norm(kin.torque, axis=-1))) + params.K * 1e-3
     if result.residual > TORQUE_RESIDUAL_REL * scale:

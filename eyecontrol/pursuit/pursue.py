@@ -34,7 +34,7 @@ from ..errors import InvalidInput, NotConverged
 from ..limits import THETA_MAX_DEG, check, fmt
 from ..params import PlantParams
 from ..saccade.holding import REST_TONE_N
-from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse, raise_if_saturated
+from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse
 from .kinematics import EyeKinematics, listing_kinematics
 from .paths import ListingPath, when
 from .verify import TRACKING_TOLERANCE_DEG, verify_pursuit
@@ -97,11 +97,11 @@ def solve_kinematics(kin: EyeKinematics, *, muscle: str, floor: float, tone: flo
                      drive_max: float, allow_saturation: bool, verify: bool, eye: str | None = None,
                      target=None, settled: float | None = None) -> PursuitResult:
     """The dynamic inverse of ``kin`` with the rate check and, with ``verify``, the forward simulation."""
+    # the drives at the samples are exact whatever the rate: a saturation there is real, so it is reported
+    # before the rate is judged (which concerns only the plant's view between samples)
     result = dynamic_inverse(kin, muscle=muscle, floor=floor, tone=tone, fmin=fmin, fmax=fmax,
-                             drive_max=drive_max, allow_saturation=True, eye=eye)
-    check_rate(result)  # bad input (too low a rate) before infeasibility: it can fake a saturation
-    if not allow_saturation:
-        raise_if_saturated(result)
+                             drive_max=drive_max, allow_saturation=allow_saturation, eye=eye)
+    check_rate(result)
     if verify:
         result = verify_pursuit(result, target=target, settled=settled)
     return result

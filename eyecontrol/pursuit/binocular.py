@@ -1,0 +1,188 @@
+"""Both eyes pursuing one 3-D target: each eye's dynamic inverse in its own model frame.
+
+Each eye's line of sight runs from its globe centre to the target; its
+orientation is Listing's (L1) in its model frame
+(:func:`eyecontrol.pursuit.kinematics.eye_rotation_jet`, the map of
+:func:`eyecontrol.binocular.rules.orient_eye`, differentiated exactly), and
+the single-eye pursuit runs there with that eye's :class:`PlantParams`.  The
+right eye's model frame is the mirror of the head frame, so a target on the
+midline gives the two eyes identical problems in their own frames, and mirrored
+answers in the head frame.
+
+Only Listing's law is pursued.  Under L2 the primary direction turns with
+vergence (:mod:`eyecontrol.binocular.rules`); with fixed pulleys the four
+recti cannot hold those orientations at all, and with active pulleys the
+pulleys and the orbit's rest orientation would turn *during* the movement,
+which the plant of eq. (10) does not model.  ``rule="l2"`` is refused.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..binocular.head import EYES, Head
+from ..binocular.rules import RULES
+from ..binocular.targets import check_targets, lines_of_sight, vergence_angle, version_of
+from ..errors import Infeasible, InvalidInput, NotConverged
+from ..results import SolveResult, to_jsonable
+from ..saccade.holding import REST_TONE_N
+from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse
+from .kinematics import eye_rotation_jet, listing_kinematics
+from .paths import TargetPath, when
+from .pursue import DEFAULT_RATE_HZ, check_range, check_rate, raise_if_not_tracked
+from .verify import verify_pursuit
+
+__all__ = ["BinocularPursuit", "pursue_binocular", "PULLEYS"]
+
+PULLEYS = ("fixed", "active")
+
+
+@dataclass(kw_only=True)
+class BinocularPursuit(SolveResult):
+    """Both eyes' pursuit of one target (SI units).
+
+    Attributes
+    ----------
+    t : (T,) [s]; target : (T, 3) the target [m, head frame].
+    left, right : each eye's :class:`PursuitResult`, in its model frame (``summary`` maps to the head frame).
+    vergence : (T,) [rad]; version : (T, 2) azimuth and elevation [rad]; rule : "listing".
+    residual : the larger of the two eyes' torque residuals [N m].
+    """
+
+    t: np.ndarray
+    target: np.ndarray
+    left: PursuitResult
+    right: PursuitResult
+    vergence: np.ndarray
+    version: np.ndarray
+    rule: str
+    head: Head = field(repr=False)
+
+    @property
+    def feasible(self) -> bool:
+        return self.left.feasible and self.right.feasible
+
+    def eye(self, name: str) -> PursuitResult:
+        return getattr(self, name)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = super().to_dict()
+        out.pop("head", None)
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """The command line's JSON: the binocular series, the verdicts over both eyes, and each eye's summary."""
+        eyes = {eye: self.eye(eye).summary() for eye in EYES}
+        errors = [eyes[e]["max_tracking_error_deg"] for e in EYES]
+        return to_jsonable({
+            "t": self.t,
+            "target_m": self.target,
+            "vergence_deg": np.degrees(self.vergence),
+            "version_deg": np.degrees(self.version),
+            "rule": self.rule,
+            "max_tracking_error_deg": None if None in errors else max(errors),
+            "max_drive_N": max(eyes[e]["max_drive_N"] for e in EYES),
+            "max_torsion_deg": max(eyes[e]["max_torsion_deg"] for e in EYES),
+            "feasible": self.feasible,
+            "status": self.status,
+            "converged": self.converged,
+            "left": eyes["left"],
+            "right": eyes["right"],
+        })
+
+
+def _check_targets(head: Head, t: np.ndarray, points: np.ndarray) -> None:
+    """:func:`check_targets` on every sample; the message names the first bad time."""
+    try:
+        check_targets(head, points)
+    except InvalidInput:
+        for k in range(t.size):  # only on failure: find the first sample and say when
+            try:
+                check_targets(head, points[k])
+            except InvalidInput as exc:
+                raise InvalidInput(f"{when(t[k])}: {exc}") from None
+        raise
+
+
+def _status(left: PursuitResult, right: PursuitResult) -> str:
+    for status in ("saturated", "not tracked"):
+        if status in (left.status, right.status):
+            return status
+    return left.status
+
+
+def pursue_binocular(target: TargetPath, head: Head | None = None, *, rule: str = "listing",
+                     pulleys: str | None = None, rate: float = DEFAULT_RATE_HZ, muscle: str = "linear",
+                     floor: float = REST_TONE_N, tone: float = 0.0, fmin: float = 0.0, fmax: float = math.inf,
+                     drive_max: float = DRIVE_MAX_N, allow_saturation: bool = False,
+                     verify: bool = True) -> BinocularPursuit:
+    """Drives that make both eyes follow ``target``, each verified by forward simulation.
+
+    Parameters
+    ----------
+    target : the target's path in the head frame (:mod:`eyecontrol.pursuit.paths`).
+    head : the two eyes; the paper's eye and its mirror, 63 mm apart, by default.
+    rule : "listing" (L1; module docstring for "l2").
+    pulleys : "fixed" or "active" (identical under Listing's law), or None.
+    rate, muscle, floor, tone, fmin, fmax, drive_max, allow_saturation, verify : as :func:`pursue`.
+
+    Raises
+    ------
+    InvalidInput
+        A target behind the eyes, inside the near point or too far, a path beyond either eye's range
+        (naming the time and the eye), a rate too low, or ``rule="l2"``.
+    Infeasible
+        Drives or tensions outside their bounds, naming the time, the eye and the muscle.
+    NotConverged
+        An eye's simulation strays from its path by more than the tracking tolerance.
+    """
+    head = head or Head()
+    if rule not in RULES:
+        raise InvalidInput(f"unknown torsion rule {rule!r}; expected one of {', '.join(RULES)}")
+    if rule != "listing":
+        raise InvalidInput("pursuit follows Listing's law (rule 'listing'): under L2 fixed pulleys cannot hold the "
+                           "orientations, and active pulleys would have to turn during the movement, which the "
+                           "plant (eq. 10) does not model")
+    if pulleys is not None and pulleys not in PULLEYS:
+        raise InvalidInput(f"unknown pulleys {pulleys!r}; expected one of {', '.join(PULLEYS)}")
+    t = target.grid(rate)
+    jet = target.jet(t)
+    _check_targets(head, t, jet[0])
+    eyes = {}
+    for eye in EYES:
+        u_jet = eye_rotation_jet(head, eye, jet)
+        check_range(t, u_jet[0], eye)
+        eyes[eye] = listing_kinematics(t, u_jet, head.params(eye))
+    solved = {eye: dynamic_inverse(kin, muscle=muscle, floor=floor, tone=tone, fmin=fmin, fmax=fmax,
+                                   drive_max=drive_max, allow_saturation=True, eye=eye)
+              for eye, kin in eyes.items()}
+    sight = lines_of_sight(head, jet[0])
+    az, el, _ = version_of(jet[0])
+
+    def result(left: PursuitResult, right: PursuitResult) -> BinocularPursuit:
+        return BinocularPursuit(
+            status=_status(left, right), converged=left.converged and right.converged, solver="exact",
+            solve_time_s=left.solve_time_s + right.solve_time_s, residual=max(left.residual, right.residual),
+            t=t, target=jet[0], left=left, right=right, vergence=vergence_angle(sight["left"], sight["right"]),
+            version=np.stack([az, el], -1), rule=rule, head=head)
+
+    late = [solved[e] for e in EYES if solved[e].violation is not None]
+    if late and not allow_saturation:
+        first = min(late, key=lambda r: r.violation_time)
+        raise Infeasible(f"{first.violation}; lower the target's speed, or allow saturation", status="saturated",
+                         result=result(solved["left"], solved["right"]))
+    for eye in EYES:
+        check_rate(solved[eye])
+    if verify:
+        solved = {eye: verify_pursuit(r) for eye, r in solved.items()}
+        for eye in EYES:
+            try:
+                raise_if_not_tracked(solved[eye])
+            except NotConverged as exc:
+                exc.result = result(solved["left"], solved["right"])
+                raise
+    return result(solved["left"], solved["right"])
