@@ -99,3 +99,30 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- pursuit (the dynamic inverse problem)
+# Forward simulation of the computed drives against the planned path, every sample [deg]: the acceptance
+# (observed 3e-5 to 1e-3 deg at 1 kHz; the rest is the drives' jumps where a muscle reaches its floor).
+PURSUIT_TRACKING_DEG = 0.01
+# Simulated torsion under Listing's law [deg]: the acceptance (observed ~1e-13 deg and below).
+PURSUIT_TORSION_DEG = 1e-8
+# Torque out of the half-angle plane [N m]: round-off of torques of ~1e-3 N m (observed 3e-20).
+PURSUIT_OUT_OF_PLANE_NM = 1e-17
+# The tensions give the path's torque on all three rows of eq. (5) [N m]: round-off (observed 5e-18).
+PURSUIT_TORQUE_NM = 1e-16
+# Angle of the angular velocity to the half-angle plane [rad]: the acceptance (observed 3e-17).
+PURSUIT_PLANE_ANGLE_RAD = 1e-6
+# A held target: the same least-effort problem as the saccade's holding drives [N]: the acceptance.
+PURSUIT_HOLDING_N = 1e-9
+# The two eyes of a midline target mirror each other: the acceptance (the same numbers, observed 0).
+PURSUIT_MIRROR = 1e-8
+# Eq. (15) evaluated at the inverted drives gives back the rate [N/s]: the Newton tolerance 1e-13 (1 + |rate|).
+PURSUIT_RATE_N_S = 1e-11
+# dF/dt from the face's sensitivity against central differences of the optimum at t +- 1e-5 s [N/s]:
+# truncation h^2 F''' (~1e-10 h^-2 ... ~1e-8) and round-off 1e-16 / 1e-5 s; the rates are ~1 N/s.
+PURSUIT_RATE_FD_N_S = 1e-6
+# The path's jets against central differences of the jet one order below, h = 1e-5 s: truncation
+# h^2 |x^(4)| / 6 for derivatives of up to ~1e3 rad/s^4, relative to rates of order 1.
+PURSUIT_JET_FD = 1e-6
+# The exact CasADi Listing map of a target against the numpy one of binocular.rules [rad]: round-off.
+PURSUIT_ORIENTATION_RAD = 1e-12

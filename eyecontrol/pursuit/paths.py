@@ -139,6 +139,16 @@ def _along(axis: np.ndarray, scalar_jet: np.ndarray) -> np.ndarray:
     return scalar_jet[:, :, None] * axis[None, None, :]
 
 
+def _angle(name: str, value: float, what: str) -> float:
+    """``value`` [rad or rad/s], checked in degrees against ``RANGES[name]`` (to 9 decimals: no round-trip noise)."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{what} must be a number, got {value!r}") from None
+    check(name, round(math.degrees(x), 9) if math.isfinite(x) else x, what)
+    return x
+
+
 def _duration(duration: float) -> float:
     return check("pursuit_duration", duration, "duration")
 
@@ -155,7 +165,7 @@ def sine_path(amplitude: float, frequency: float, direction: float = math.pi / 2
         a horizontal sinusoid; 0 rotates about ``h1``, a vertical one.
     duration : [s].
     """
-    A = math.radians(check("pursuit_amplitude", math.degrees(amplitude), "amplitude"))
+    A = _angle("pursuit_amplitude", amplitude, "amplitude")
     f = check("frequency", frequency, "frequency")
     T = _duration(duration)
     v = listing_axis(float(direction))
@@ -180,7 +190,7 @@ def circle_path(radius: float, frequency: float, direction: float = 0.0, duratio
     radius : eccentricity theta [rad]; frequency : turns per second [Hz] (> 0, counter-clockwise in alpha);
     direction : alpha at t = 0 [rad]; duration : [s].
     """
-    A = math.radians(check("pursuit_amplitude", math.degrees(radius), "amplitude"))
+    A = _angle("pursuit_amplitude", radius, "amplitude")
     f = check("frequency", frequency, "frequency")
     T = _duration(duration)
     w = 2 * math.pi * f
@@ -249,7 +259,7 @@ def ramp_path(velocity: float, direction: float = math.pi / 2, duration: float =
     velocity : ramp speed [rad/s] (> 0); direction : alpha of the axis [rad] (pi/2: horizontal).
     duration : [s]; onset : the step's time [s]; transient : the pursuit onset's duration [s].
     """
-    V = math.radians(check("pursuit_velocity", math.degrees(velocity), "velocity"))
+    V = _angle("pursuit_velocity", velocity, "velocity")
     T = _duration(duration)
     onset = check("ramp_onset", onset, "onset")
     D = check("ramp_transient", transient, "transient")
