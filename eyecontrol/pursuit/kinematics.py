@@ -25,6 +25,7 @@ angular acceleration lie in the half-angle plane, and so does the torque
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -34,7 +35,6 @@ import numpy as np
 from ..binocular.head import EYES, Head, to_eye_frame
 from ..errors import InvalidInput
 from ..geometry import H3, quat_multiply
-from ..geometry import _ca_rotvec_to_quat  # noqa: PLC2701 - the one CasADi rotation-vector map
 from ..params import PlantParams
 
 __all__ = [
@@ -48,7 +48,31 @@ __all__ = [
 ]
 
 ORDER = 3  # the drives need the third derivative of the path (module docstring of the pursuit package)
-_SMALL2 = 1e-16  # below this squared sine of the gaze angle the Listing map uses its series (exact to 1e-24)
+# Below this squared angle the maps use their Taylor series.  Derivatives of sin(t)/t through AD cancel
+# catastrophically at small t (a third derivative off by 1e-6 at t = 1e-5, 2e-3 at 1e-7), while a
+# polynomial in t^2 differentiates exactly; up to t^10 the series are exact to 1e-21 at t = 0.1.
+_SERIES_T2 = 0.01
+_TERMS = 6
+
+
+def _series(x: ca.SX, coefficient, terms: int = _TERMS) -> ca.SX:
+    """``sum_k coefficient(k) x^k`` for k < terms (Horner)."""
+    out = coefficient(terms - 1)
+    for k in range(terms - 2, -1, -1):
+        out = out * x + coefficient(k)
+    return out
+
+
+def _ca_rotvec_to_quat(u: ca.SX) -> ca.SX:
+    """Rotation vector -> unit quaternion, differentiable to any order near u = 0 (series below 0.1 rad)."""
+    t2 = ca.sumsqr(u)
+    small = t2 < _SERIES_T2
+    t = ca.sqrt(ca.if_else(small, 1.0, t2))  # keeps the unused branch's derivatives finite
+    # cos(t/2) = sum (-1)^k t^2k / (4^k (2k)!),  sin(t/2)/t = sum (-1)^k t^2k / (2 4^k (2k+1)!)
+    w = ca.if_else(small, _series(t2, lambda k: (-1) ** k / (4**k * math.factorial(2 * k))), ca.cos(t / 2))
+    half_sinc = ca.if_else(small, _series(t2, lambda k: (-1) ** k / (2 * 4**k * math.factorial(2 * k + 1))),
+                           ca.sin(t / 2) / t)
+    return ca.vertcat(w, half_sinc * u)
 
 
 @dataclass(frozen=True)
@@ -181,11 +205,12 @@ def _listing_from_direction_jet() -> ca.Function:
     """d (3, any length, pointing forward) -> the Listing rotation vector that looks along d (L1)."""
     d = ca.SX.sym("d", 3)
     s2 = d[0] ** 2 + d[1] ** 2
-    small = s2 < _SMALL2 * d[2] ** 2
-    s = ca.sqrt(ca.if_else(small, 1.0, s2))  # keeps the unused branch's derivative finite
     r2 = s2 / d[2] ** 2
-    # theta / s with theta = atan2(s, d3); its series theta/s = (1 - r^2/3 + r^4/5) / d3, r = s / d3
-    scale = ca.if_else(small, (1 - r2 / 3 + r2**2 / 5) / d[2], ca.atan2(s, d[2]) / s)
+    small = r2 < _SERIES_T2
+    s = ca.sqrt(ca.if_else(small, 1.0, s2))  # keeps the unused branch's derivatives finite
+    # theta / s with theta = atan2(s, d3) = atan(r), r = s / d3: the series sum (-r^2)^k / (2k + 1) / d3,
+    # which converges slowly: 10 terms leave r^20 / 21 < 1e-21 at r = 0.1
+    scale = ca.if_else(small, _series(r2, lambda k: (-1) ** k / (2 * k + 1), 10) / d[2], ca.atan2(s, d[2]) / s)
     u = scale * ca.vertcat(-d[1], d[0], 0)  # theta (h3 x g) / |h3 x g| = theta v(alpha), eq. (41)
     return propagate(ca.Function("listing_from_direction", [d], [u]))
 
