@@ -76,8 +76,8 @@ def _sample_times(times: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         raise InvalidInput("times must be finite [s]; got NaN or infinity")
     if np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0)) + 1
-        raise InvalidInput(f"times must be strictly increasing; sample {k} (t = {t[k]!r} s) does not follow "
-                           f"sample {k - 1} (t = {t[k - 1]!r} s)")
+        raise InvalidInput(f"times must be strictly increasing; sample {k} (t = {float(t[k])!r} s) does not "
+                           f"follow sample {k - 1} (t = {float(t[k - 1])!r} s)")
     if not t[-1] - t[0] <= MAX_DURATION_S:
         raise InvalidInput(f"the samples span {t[-1] - t[0]:g} s; at most {MAX_DURATION_S:g} s can be simulated")
     if inputs.ndim < 2 or inputs.shape[-2] != t.size:
