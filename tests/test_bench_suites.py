@@ -25,12 +25,14 @@ FILTER = {
     "inverse": ("closed-form", "exact", "daqp", "osqp-reused"),
     "direct": ("recursive", "fast_newton"),
     "saccade": ("ocp", "opti"),
+    "pursuit": ("exact", "daqp"),
 }
 
 MAX_ERROR = {
     "inverse": tol.BENCH_INVERSE_MAX_ERROR,
     "direct": tol.BENCH_DIRECT_MAX_ERROR_DEG,
     "saccade": getattr(tol, "BENCH_SACCADE_MAX_ERROR", None),  # set when the suite lands
+    "pursuit": tol.BENCH_PURSUIT_MAX_ERROR,
 }
 
 

@@ -126,3 +126,6 @@ PURSUIT_RATE_FD_N_S = 1e-6
 PURSUIT_JET_FD = 1e-6
 # The exact CasADi Listing map of a target against the numpy one of binocular.rules [rad]: round-off.
 PURSUIT_ORIENTATION_RAD = 1e-12
+# Bench pursuit: N for the QP loops (qpsolvers against the batch's active states, as QP_FORCE_ATOL) and
+# N m for the batch's torque residual row (~1e-18, far below).
+BENCH_PURSUIT_MAX_ERROR = QP_FORCE_ATOL

@@ -237,7 +237,8 @@ def _problem_data(plant: Plant) -> ca.Function:
     b = E @ (tau - M @ c)
     values = ca.vertcat(ca.vec(A), b, a, c)
     rates = ca.jtimes(values, ca.vertcat(q, w, tau), ca.vertcat(dq, dw, dtau))
-    return ca.Function("pursuit_qp_data", [q, w, tau, dq, dw, dtau], [values, rates])
+    # common subexpressions eliminated: the derivative repeats much of the value (2629 -> 1141 operations)
+    return ca.Function("pursuit_qp_data", [q, w, tau, dq, dw, dtau], [values, rates], {"cse": True})
 
 
 def _split(values: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -287,12 +288,27 @@ def _least_effort(plant: Plant, kin: EyeKinematics, floor: float, tone: float, f
     return f, F
 
 
+def _pinv2(G: np.ndarray) -> np.ndarray:
+    """Moore-Penrose inverses of symmetric positive semidefinite 2 x 2 matrices (T, 2, 2).
+
+    Full rank: the inverse; rank one (``det <= 1e-14 tr^2``, e.g. a face with one free muscle):
+    ``G / tr^2``; zero: zero.  As :mod:`eyecontrol.inverse.exact` does, in closed form.
+    """
+    g00, g01, g11 = G[:, 0, 0], G[:, 0, 1], G[:, 1, 1]
+    tr, det = g00 + g11, g00 * g11 - g01 * g01
+    full = det > 1e-14 * tr * tr
+    inv_det = 1.0 / np.where(full, det, 1.0)
+    inv_tr2 = np.where(tr > 0, 1.0 / np.where(tr > 0, tr * tr, 1.0), 0.0)
+    adj = np.stack([np.stack([g11, -g01], -1), np.stack([-g01, g00], -1)], -2)
+    return np.where(full[:, None, None], adj * inv_det[:, None, None], G * inv_tr2[:, None, None])
+
+
 def _rate_of_optimum(A: np.ndarray, b_rate: np.ndarray, A_rate: np.ndarray, F: np.ndarray, F_fixed_rate: np.ndarray,
                      free: np.ndarray, tone: float) -> np.ndarray:
     """``dF/dt`` of the least-effort optimum on its face (module docstring), vectorised over samples."""
     Af = A * free[:, None, :]
     dAf = A_rate * free[:, None, :]
-    Gi = np.linalg.pinv(Af @ np.swapaxes(Af, -1, -2), rcond=1e-12)
+    Gi = _pinv2(Af @ np.swapaxes(Af, -1, -2))
     lam = np.einsum("tij,tj->ti", Gi, np.einsum("tij,tj->ti", Af, F - tone))
     fixed_rate = F_fixed_rate * (1.0 - free)
     rhs = (b_rate - np.einsum("tij,tj->ti", A_rate, F) - np.einsum("tij,tj->ti", A, fixed_rate)

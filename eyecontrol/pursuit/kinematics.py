@@ -119,7 +119,7 @@ def propagate(fn: ca.Function, order: int = ORDER) -> ca.Function:
     Y = [fn(X[0])]
     for k in range(order):
         Y.append(ca.jtimes(Y[-1], ca.vertcat(*X[: k + 1]), ca.vertcat(*X[1: k + 2])))
-    return ca.Function(f"{fn.name()}_jet", X, Y)
+    return ca.Function(f"{fn.name()}_jet", X, Y, {"cse": True})
 
 
 @lru_cache(maxsize=64)
