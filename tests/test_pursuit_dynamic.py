@@ -7,7 +7,7 @@ import pytest
 from qpsolvers import solve_qp
 
 from eyecontrol import Infeasible, InvalidInput
-from eyecontrol.geometry import rotvec_to_quat
+from eyecontrol.geometry import torque_directions
 from eyecontrol.muscles import activation_rate
 from eyecontrol.plant import build_plant
 from eyecontrol.pursuit import (DRIVE_MAX_N, bandwidth, circle_path, drive_for_rate, dynamic_inverse, hold_path,
@@ -108,15 +108,15 @@ def test_least_effort_state_with_tone_and_bounds_is_the_qp_optimum():
     path = sine_path(10 * DEG, 2.0, direction=60 * DEG, duration=0.5)
     t = np.linspace(0.0, 0.5, 7)
     kin = listing_kinematics(t, path.jet(t))
-    tone, fmin, fmax = 0.1, 0.02, 0.3
+    tone, fmin, fmax = 0.1, 0.065, 0.22
     f, F = least_effort_state(plant, kin.rotation_vector, kin.angular_velocity, kin.torque, REST_TONE_N,
                               tone=tone, fmin=fmin, fmax=fmax)
     assert np.all(f >= fmin - 1e-12) and np.all(f <= fmax + 1e-12)
+    assert np.any(np.isclose(f, fmax, atol=1e-12)) and np.any(np.isclose(f, fmin, atol=1e-12))  # both bind
     x0 = np.concatenate([kin.quaternion, kin.angular_velocity], axis=1)
     for k in range(t.size):
         c = np.asarray(plant.tension(np.r_[x0[k], np.zeros(4)], np.zeros(4))).ravel()
         a = np.asarray(plant.tension(np.r_[x0[k], np.ones(4)], np.zeros(4))).ravel() - c
-        from eyecontrol.geometry import torque_directions
         M = plant.params.radius * torque_directions(kin.rotation_vector[k], plant.params).T  # 3 x 4
         # two in-plane rows suffice; take those of the QR basis of M's columns
         Q, _ = np.linalg.qr(M)

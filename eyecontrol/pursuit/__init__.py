@@ -12,7 +12,7 @@
 from .activation import drive_for_rate
 from .bandwidth import BandwidthResult, bandwidth
 from .binocular import BinocularPursuit, pursue_binocular
-from .dynamic import DRIVE_MAX_N, PursuitResult, Tracking, dynamic_inverse
+from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse
 from .kinematics import EyeKinematics, eye_rotation_jet, listing_kinematics
 from .paths import (
     ListingPath,
@@ -27,7 +27,7 @@ from .paths import (
     target_path_from_samples,
 )
 from .pursue import DEFAULT_RATE_HZ, pursue
-from .verify import TRACKING_TOLERANCE_DEG, verify_pursuit
+from .verify import TRACKING_TOLERANCE_DEG, Tracking, verify_pursuit
 
 __all__ = [
     "ListingPath",

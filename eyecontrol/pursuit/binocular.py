@@ -19,7 +19,7 @@ which the plant of eq. (10) does not model.  ``rule="l2"`` is refused.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np

@@ -46,7 +46,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -65,7 +65,10 @@ from .activation import drive_for_rate
 from .kinematics import EyeKinematics, evaluate
 from .paths import when
 
-__all__ = ["PursuitResult", "Tracking", "dynamic_inverse", "raise_if_saturated", "DRIVE_MAX_N",
+if TYPE_CHECKING:
+    from .verify import Tracking
+
+__all__ = ["PursuitResult", "dynamic_inverse", "raise_if_saturated", "DRIVE_MAX_N",
            "TORQUE_RESIDUAL_REL"]
 
 DRIVE_MAX_N = N_MAX  # the drive bounds 0 <= N <= N_max, as in the saccade OCP
@@ -74,29 +77,6 @@ TORQUE_RESIDUAL_REL = 1e-9
 _CHUNK = 8192  # samples per least-effort call: the face enumeration holds (samples x faces x 2 x 4) arrays
 _BOUND_TOL = 1e-12  # a muscle this close to a bound [N, relative to 1 + |F|] sits on it
 _A_MIN = 1e-9  # active-tension factor below which the active state no longer moves the tension
-
-
-@dataclass(kw_only=True)
-class Tracking(SolveResult):
-    """The forward simulation of a pursuit's drives (:func:`eyecontrol.pursuit.verify_pursuit`).
-
-    Attributes
-    ----------
-    t : (T,) [s]; rotation_vector : (T, 3) the simulated orientation [rad] (the eye's model frame).
-    error : (T,) the angle between the simulated and the planned orientation [rad].
-    max_error : its largest value [rad]; max_torsion : the simulated largest |u_z| [rad].
-    target_error : (T,) for a step-ramp, the angle from the simulated eye to the stepped target [rad], else None.
-    max_target_error_settled : its largest value once the eye's path has joined the target [rad], else None.
-    residual : ``max_error`` [rad].
-    """
-
-    t: np.ndarray
-    rotation_vector: np.ndarray
-    error: np.ndarray
-    max_error: float
-    max_torsion: float
-    target_error: np.ndarray | None = None
-    max_target_error_settled: float | None = None
 
 
 @dataclass(kw_only=True)

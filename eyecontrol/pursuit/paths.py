@@ -36,7 +36,8 @@ from scipy.interpolate import make_interp_spline
 
 from ..errors import InvalidInput
 from ..geometry import listing_axis
-from ..limits import check, fmt
+from ..limits import RANGES, check, fmt
+from .kinematics import gaze_jet
 
 __all__ = [
     "ListingPath",
@@ -61,7 +62,7 @@ Jet = Callable[[np.ndarray], np.ndarray]  # t (T,) -> (4, T, 3): value and three
 # A quintic through every other sample must land within this of the samples it skipped [deg]: the
 # pursuit's tracking tolerance.  The spline through all samples is then about 2^6 = 64 times closer.
 SAMPLING_TOLERANCE_DEG = 0.01
-MAX_SAMPLES = 100_000  # the supported output samples (limits.RANGES["points"])
+MAX_SAMPLES = int(RANGES["points"].hi)  # the supported output samples
 MIN_SAMPLES = 12  # a quintic needs 6 points; the sampling check builds one from every other sample
 RASHBASS_REFERENCE = ("Rashbass, C. (1961). The relationship between saccadic and smooth tracking eye "
                       "movements. J. Physiol. 159:326-338")
@@ -330,8 +331,6 @@ def cyclopean_target_path(path: ListingPath, distance: float) -> TargetPath:
     (:func:`eyecontrol.geometry.gaze_direction`); its derivatives follow by
     exact automatic differentiation (:func:`eyecontrol.pursuit.kinematics.propagate`).
     """
-    from .kinematics import gaze_jet  # the jet of the gaze map lives with the other exact derivatives
-
     dist = check("distance", distance, "distance")
     return TargetPath(f"{path.name} at {fmt(dist)} m", lambda t: dist * gaze_jet(path.jet(t)), path.t_start,
                       path.t_end)

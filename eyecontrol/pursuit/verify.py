@@ -12,18 +12,42 @@ rotation between the simulated and the planned orientation.  A pursuit is
 from __future__ import annotations
 
 import math
-from dataclasses import replace
-from typing import Callable
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..geometry import quat_multiply, rotvec_to_quat
+from ..results import SolveResult
 from ..simulate import simulate
-from .dynamic import PursuitResult, Tracking
+from .dynamic import PursuitResult
 
-__all__ = ["TRACKING_TOLERANCE_DEG", "orientation_error", "verify_pursuit"]
+__all__ = ["TRACKING_TOLERANCE_DEG", "Tracking", "orientation_error", "verify_pursuit"]
 
 TRACKING_TOLERANCE_DEG = 0.01  # the largest tracking error a verified pursuit may show [deg]
+
+
+@dataclass(kw_only=True)
+class Tracking(SolveResult):
+    """The forward simulation of a pursuit's drives (:func:`eyecontrol.pursuit.verify_pursuit`).
+
+    Attributes
+    ----------
+    t : (T,) [s]; rotation_vector : (T, 3) the simulated orientation [rad] (the eye's model frame).
+    error : (T,) the angle between the simulated and the planned orientation [rad].
+    max_error : its largest value [rad]; max_torsion : the simulated largest |u_z| [rad].
+    target_error : (T,) for a step-ramp, the angle from the simulated eye to the stepped target [rad], else None.
+    max_target_error_settled : its largest value once the eye's path has joined the target [rad], else None.
+    residual : ``max_error`` [rad].
+    """
+
+    t: np.ndarray
+    rotation_vector: np.ndarray
+    error: np.ndarray
+    max_error: float
+    max_torsion: float
+    target_error: np.ndarray | None = None
+    max_target_error_settled: float | None = None
 
 
 def orientation_error(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
