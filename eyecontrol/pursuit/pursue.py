@@ -31,11 +31,11 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..errors import InvalidInput, NotConverged
-from ..limits import THETA_MAX_DEG, check, fmt
+from ..limits import THETA_MAX_DEG, fmt
 from ..params import PlantParams
 from ..saccade.holding import REST_TONE_N
 from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse
-from .kinematics import EyeKinematics, listing_kinematics
+from .kinematics import listing_kinematics
 from .paths import ListingPath, when
 from .verify import TRACKING_TOLERANCE_DEG, verify_pursuit
 
@@ -93,20 +93,6 @@ def raise_if_not_tracked(result: PursuitResult) -> None:
                        "between samples; raise the rate", status="not tracked", result=result)
 
 
-def solve_kinematics(kin: EyeKinematics, *, muscle: str, floor: float, tone: float, fmin: float, fmax: float,
-                     drive_max: float, allow_saturation: bool, verify: bool, eye: str | None = None,
-                     target=None, settled: float | None = None) -> PursuitResult:
-    """The dynamic inverse of ``kin`` with the rate check and, with ``verify``, the forward simulation."""
-    # the drives at the samples are exact whatever the rate: a saturation there is real, so it is reported
-    # before the rate is judged (which concerns only the plant's view between samples)
-    result = dynamic_inverse(kin, muscle=muscle, floor=floor, tone=tone, fmin=fmin, fmax=fmax,
-                             drive_max=drive_max, allow_saturation=allow_saturation, eye=eye)
-    check_rate(result)
-    if verify:
-        result = verify_pursuit(result, target=target, settled=settled)
-    return result
-
-
 def pursue(path: ListingPath, params: PlantParams | None = None, *, rate: float = DEFAULT_RATE_HZ,
            muscle: str = "linear", floor: float = REST_TONE_N, tone: float = 0.0, fmin: float = 0.0,
            fmax: float = math.inf, drive_max: float = DRIVE_MAX_N, allow_saturation: bool = False,
@@ -130,13 +116,15 @@ def pursue(path: ListingPath, params: PlantParams | None = None, *, rate: float 
     NotConverged
         The simulated eye strays from the path by more than the tracking tolerance.
     """
-    params = params or PlantParams()
-    check("rate", rate, "rate")
     t = path.grid(rate)
     jet = path.jet(t)
     check_range(t, jet[0])
-    result = solve_kinematics(listing_kinematics(t, jet, params), muscle=muscle, floor=floor, tone=tone, fmin=fmin,
-                              fmax=fmax, drive_max=drive_max, allow_saturation=allow_saturation, verify=verify,
-                              target=path.target, settled=path.settled)
-    raise_if_not_tracked(result)
+    # the drives at the samples are exact whatever the rate: a saturation there is real, so it is reported
+    # before the rate is judged (which concerns only the plant's view between samples)
+    result = dynamic_inverse(listing_kinematics(t, jet, params or PlantParams()), muscle=muscle, floor=floor,
+                             tone=tone, fmin=fmin, fmax=fmax, drive_max=drive_max, allow_saturation=allow_saturation)
+    check_rate(result)
+    if verify:
+        result = verify_pursuit(result, target=path.target, settled=path.settled)
+        raise_if_not_tracked(result)
     return result
