@@ -43,7 +43,7 @@ from ..inverse.qp import SOLVER_SETTINGS, _prepare, _problem
 from ..params import PlantParams
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
-__all__ = ["run", "BACKENDS", "SOLVERS", "sample_orientations"]
+__all__ = ["run", "BACKENDS", "SOLVERS", "sample_orientations", "solve_each"]
 
 BACKENDS = ("osqp", "daqp", "proxqp", "quadprog", "clarabel", "highs")
 SOLVERS = ("closed-form", "exact", *BACKENDS, "osqp-fresh", "osqp-reused")
@@ -96,6 +96,23 @@ def _scaled_rows(alpha: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.n
     return A / r, b / r
 
 
+def solve_each(problems: list, name: str, opts: dict) -> np.ndarray:
+    """One ``qpsolvers.solve_problem`` call per problem, in a Python loop: (n, 4), NaN where a solve failed."""
+    import qpsolvers
+
+    out = np.full((len(problems), 4), np.nan)
+    for k, problem in enumerate(problems):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                sol = qpsolvers.solve_problem(problem, name, **opts)
+        except Exception:  # noqa: BLE001 - a failed solve is counted, not fatal
+            continue
+        if sol.found and sol.x is not None:
+            out[k] = sol.x
+    return out
+
+
 def _loop(suite: Suite, name: str, alpha: np.ndarray, theta: np.ndarray, ref: np.ndarray,
           budget: float) -> BenchRow | None:
     import qpsolvers
@@ -105,21 +122,7 @@ def _loop(suite: Suite, name: str, alpha: np.ndarray, theta: np.ndarray, ref: np
     sparse = name in qpsolvers.sparse_solvers
     problems = [_problem(A[k], b[k], 0.0, 0.0, math.inf, sparse) for k in range(len(alpha))]
     opts = SOLVER_SETTINGS.get(name, {})
-
-    def solve_all() -> np.ndarray:
-        out = np.full((len(problems), 4), np.nan)
-        for k, problem in enumerate(problems):
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    sol = qpsolvers.solve_problem(problem, name, **opts)
-            except Exception:  # noqa: BLE001 - a failed solve is counted, not fatal
-                continue
-            if sol.found and sol.x is not None:
-                out[k] = sol.x
-        return out
-
-    times, x = time_call(solve_all, budget_s=budget)
+    times, x = time_call(lambda: solve_each(problems, name, opts), budget_s=budget)
     err = np.max(np.abs(x - ref), axis=-1)
     err = np.where(np.isfinite(err), err, np.inf)
     med, p95, total = summarize(times)

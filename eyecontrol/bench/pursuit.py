@@ -27,7 +27,6 @@ batch's wall time against its goal (well under a second) is a note.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -39,7 +38,7 @@ from ..pursuit import DRIVE_MAX_N, dynamic_inverse, listing_kinematics, sine_pat
 from ..pursuit.dynamic import _problem_data, _split
 from ..pursuit.kinematics import evaluate
 from .core import BenchRow, Ratio, Suite, summarize, time_call
-from .inverse import BACKENDS
+from .inverse import BACKENDS, solve_each
 
 __all__ = ["run", "SOLVERS", "acceptance_path"]
 
@@ -95,21 +94,7 @@ def _loop(suite: Suite, name: str, t: np.ndarray, jet: np.ndarray, res, sample: 
     _prepare(name)
     problems = _problems(t[sample], jet[:, sample], res, name in qpsolvers.sparse_solvers)
     opts = SOLVER_SETTINGS.get(name, {})
-
-    def solve_all() -> np.ndarray:
-        out = np.full((len(problems), 4), np.nan)
-        for k, problem in enumerate(problems):
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    sol = qpsolvers.solve_problem(problem, name, **opts)
-            except Exception:  # noqa: BLE001 - a failed solve is counted, not fatal
-                continue
-            if sol.found and sol.x is not None:
-                out[k] = sol.x
-        return out
-
-    times, x = time_call(solve_all, budget_s=budget)
+    times, x = time_call(lambda: solve_each(problems, name, opts), budget_s=budget)
     err = np.max(np.abs(x - res.active_state[sample]), axis=-1)
     err = np.where(np.isfinite(err), err, np.inf)
     med, p95, total = summarize(times)
