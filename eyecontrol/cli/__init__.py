@@ -30,7 +30,8 @@ from . import _signals
 from ._common import CliError, StdoutError, fail, flush_stdout, log, reset_stdout, silence_stdout, write_stdout
 
 # Command modules, in the order --help shows them.
-COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "fixate", "bench")
+COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "fixate", "pursuit",
+            "pursuit_bandwidth", "bench")
 
 
 class _Parser(argparse.ArgumentParser):
