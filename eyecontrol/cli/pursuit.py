@@ -29,7 +29,7 @@ from ..saccade.holding import REST_TONE_N
 from ._common import (
     CliError,
     add_common,
-    check_writable,
+    check_outputs,
     emit,
     finite_float,
     format_table,
@@ -161,8 +161,7 @@ def _table(payload: dict[str, Any], binocular: bool) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_writable(args.plot)
-    check_writable(args.csv)
+    check_outputs({"--plot": args.plot, "--csv": args.csv}, {"--input": args.input})
     check("rate", args.rate, "--rate")
     options = muscle_options(args)
     options.update(rate=args.rate, allow_saturation=args.allow_saturation)

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from ..pursuit import bandwidth
-from ._common import add_common, check_writable, emit, finite_float, format_table, plant_from_args, write_csv
+from ._common import add_common, check_outputs, emit, finite_float, format_table, plant_from_args, write_csv
 from .pursuit import add_muscle_options, muscle_options
 
 COLUMNS = ("frequency_hz", "peak_drive_N", "min_drive_N", "peak_force_N", "feasible")
@@ -30,8 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_writable(args.plot)
-    check_writable(args.csv)
+    check_outputs({"--plot": args.plot, "--csv": args.csv})
     res = bandwidth(math.radians(args.amplitude), args.frequencies, math.radians(args.direction),
                     plant_from_args(args), **muscle_options(args))
     rows = res.rows()

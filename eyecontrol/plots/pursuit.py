@@ -11,6 +11,7 @@ from ..geometry import MUSCLES
 from ..pursuit.bandwidth import BandwidthResult
 from ..pursuit.binocular import BinocularPursuit
 from ..pursuit.dynamic import PursuitResult
+from ._save import save_figure
 
 __all__ = ["plot_pursuit", "plot_bandwidth"]
 
@@ -57,9 +58,7 @@ def plot_pursuit(result: PursuitResult | BinocularPursuit, path: str | None = No
     for j, (name, res) in enumerate(eyes):
         _eye_columns(axes[:, j], res, f"{name} eye ({res.muscle} muscles)" if name else f"{res.muscle} muscles")
     fig.suptitle(f"Smooth pursuit: {result.status}")
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_bandwidth(result: BandwidthResult, path: str | None = None) -> "matplotlib.figure.Figure":
@@ -82,6 +81,4 @@ def plot_bandwidth(result: BandwidthResult, path: str | None = None) -> "matplot
     ax.set_title(f"Sinusoidal pursuit of {np.degrees(result.amplitude):g} deg ({result.muscle} muscles)", fontsize=10)
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="best", fontsize=8)
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
