@@ -67,10 +67,20 @@ _SMALL = 1e-7  # below this rotation angle [rad] the series expansions are exact
 
 
 # --------------------------------------------------------------------------- numpy path
-def insertion_points(params: PlantParams) -> np.ndarray:
-    """Unit insertion vectors ``c_i`` at primary position, shape (4, 3)."""
-    sb, cb = np.sin(params.beta), np.cos(params.beta)
+def _beta_insertions(beta: float) -> np.ndarray:
+    sb, cb = np.sin(beta), np.cos(beta)
     return np.array([[sb, 0.0, cb], [0.0, sb, cb], [-sb, 0.0, cb], [0.0, -sb, cb]])
+
+
+def insertion_points(params: PlantParams) -> np.ndarray:
+    """Unit insertion vectors ``c_i`` at primary position, shape (4, 3).
+
+    At ``beta`` from the optical axis on each muscle's meridian, unless
+    ``params.insertions`` gives each muscle its own.
+    """
+    if params.insertions is not None:
+        return np.array(params.insertions, dtype=float)
+    return _beta_insertions(params.beta)
 
 
 def pulley_points(params: PlantParams) -> np.ndarray:
@@ -80,12 +90,14 @@ def pulley_points(params: PlantParams) -> np.ndarray:
     Listing's plane, ``p_i ∝ (c_ix, c_iy, -c_iz)``, at ``pulley_distance``
     radii from the centre: the placement that makes every ``m_i`` of eq. (5)
     orthogonal to ``n_omega`` for every Listing orientation (Section 3, "computed as
-    explained"; see SEED-NOTES).  ``pulleys`` overrides it, ``pulley_shift`` adds to it.
+    explained"; see SEED-NOTES).  The mirror is that of the insertions at
+    ``beta``, so that a per-muscle ``insertions`` override (a recession) leaves
+    the pulleys in place.  ``pulleys`` overrides it, ``pulley_shift`` adds to it.
     """
     if params.pulleys is not None:
         p = np.array(params.pulleys, dtype=float)
     else:
-        p = insertion_points(params) * np.array([1.0, 1.0, -1.0])
+        p = _beta_insertions(params.beta) * np.array([1.0, 1.0, -1.0])
         p = p * params.pulley_distance * params.radius
     return p + np.asarray(params.pulley_shift)
 

@@ -93,6 +93,14 @@ RANGES: dict[str, Range] = {
     "focal_px": Range(0.0, 1e7, "px", "focal length", lo_open=True),
     "image_px": Range(1.0, 1e6, "px", "image size"),
     "workers": Range(1, 256, "", "worker processes"),
+    # clinical what-ifs (eyecontrol.clinical): the geometric limit of a recession is checked per muscle
+    "palsy_factor": Range(0.0, 1.0, "", "share of a muscle's active force (1 healthy, 0 paralysed)"),
+    "recession_mm": Range(-20.0, 20.0, "mm", "insertion move along its meridian (+ back, - forward)"),
+    "pulley_shift_mm": Range(0.0, 10.0, "mm", "pulley displacement: measured heterotopias are a few mm"),
+    "nmax": Range(0.0, MAX_FORCE_N, "N", "a muscle's largest drive", lo_open=True),
+    "directions": Range(4, 3600, "", "directions of a polar map"),
+    "motility_step": Range(0.5, THETA_MAX_DEG, "deg", "eccentricity step of the motility grid"),
+    "chart_distance": Range(0.1, 1e12, "m", "Hess chart distance, from the near point (default: optical infinity)"),
 }
 
 

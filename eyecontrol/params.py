@@ -28,6 +28,26 @@ def _check_positive(obj: Any, names: tuple[str, ...]) -> None:
             )
 
 
+def _four_numbers(values: Any, name: str, what: str) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in values)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"PlantParams.{name} must be four {what}, got {values!r}") from None
+    if len(out) != 4 or not all(math.isfinite(v) for v in out):
+        raise InvalidInput(f"PlantParams.{name} must be four finite {what}, one per muscle, got {values!r}")
+    return out
+
+
+def _four_triples(values: Any, name: str, what: str) -> tuple[tuple[float, ...], ...]:
+    try:
+        out = tuple(tuple(float(x) for x in p) for p in values)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"PlantParams.{name} must be four (x, y, z) {what}, got {values!r}") from None
+    if len(out) != 4 or any(len(p) != 3 for p in out) or not all(math.isfinite(x) for p in out for x in p):
+        raise InvalidInput(f"PlantParams.{name} must be four finite (x, y, z) {what}, got {values!r}")
+    return out
+
+
 @dataclass(frozen=True)
 class LinearMuscleParams:
     """Linear homeomorphic muscle of Section 3.4 (eqs. 13 and 15).
@@ -112,6 +132,16 @@ class PlantParams:
         exact; non-zero values let one ask how much misplacement it tolerates.
     pulleys : explicit pulley positions [m], four (x, y, z) triples in muscle
         order; overrides the mirror placement (``pulley_shift`` still adds).
+    insertions : explicit unit insertion vectors at primary position, four
+        (x, y, z) triples in muscle order; overrides the ones at ``beta``.  The
+        default pulleys stay at the mirror images of the ``beta`` insertions, so
+        moving an insertion (a recession) does not move its pulley.
+    strength : each muscle's share of its active force, in [0, 1] (a palsy
+        scales it); the passive elasticity is unchanged.
+    slack : how much shorter than its rest length each muscle's path is at
+        primary position [m] (a recession slackens a muscle by about the
+        distance its insertion moved back; negative values tighten it).  It
+        adds to the shortening that the muscle models see.
     linear, hill : muscle parameters.
     """
 
@@ -124,6 +154,9 @@ class PlantParams:
     pulley_distance: float = 2.0
     pulley_shift: tuple[float, float, float] = (0.0, 0.0, 0.0)
     pulleys: tuple[tuple[float, float, float], ...] | None = None
+    insertions: tuple[tuple[float, float, float], ...] | None = None
+    strength: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    slack: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     linear: LinearMuscleParams = field(default_factory=LinearMuscleParams)
     hill: HillMuscleParams = field(default_factory=HillMuscleParams)
 
@@ -149,6 +182,16 @@ class PlantParams:
             if not all(math.isfinite(x) for p in pts for x in p):
                 raise InvalidInput(f"PlantParams.pulleys must be finite, got {self.pulleys!r}")
             object.__setattr__(self, "pulleys", pts)
+        if self.insertions is not None:
+            pts = _four_triples(self.insertions, "insertions", "unit vectors")
+            if not all(abs(math.hypot(*p) - 1.0) <= 1e-9 for p in pts):
+                raise InvalidInput(f"PlantParams.insertions must be unit vectors, got {self.insertions!r}")
+            object.__setattr__(self, "insertions", pts)
+        strength = _four_numbers(self.strength, "strength", "factors in [0, 1]")
+        if not all(0.0 <= a <= 1.0 for a in strength):
+            raise InvalidInput(f"PlantParams.strength must be four factors in [0, 1], got {self.strength!r}")
+        object.__setattr__(self, "strength", strength)
+        object.__setattr__(self, "slack", _four_numbers(self.slack, "slack", "lengths [m]"))
         if not isinstance(self.linear, LinearMuscleParams):
             raise InvalidInput("PlantParams.linear must be a LinearMuscleParams")
         if not isinstance(self.hill, HillMuscleParams):
@@ -172,7 +215,7 @@ class PlantParams:
     @property
     def is_mirror(self) -> bool:
         """True when the pulleys sit at the mirror images of the insertions."""
-        return self.pulleys is None and self.pulley_shift == (0.0, 0.0, 0.0)
+        return self.pulleys is None and self.insertions is None and self.pulley_shift == (0.0, 0.0, 0.0)
 
     def replace(self, **changes: Any) -> "PlantParams":
         """A copy with some fields changed, validated again."""

@@ -56,7 +56,8 @@ class Plant:
     ode : ``(x, u) -> dx/dt``, eq. (10) plus quaternion kinematics and, with a
         muscle model, eq. (15).
     tension : ``(x, u) -> f`` [N], the four muscle tensions.
-    shortening : ``q -> s`` [m], each muscle's shortening from primary position.
+    shortening : ``q -> s`` [m], each muscle's shortening from its rest length:
+        from primary position, plus ``params.slack``.
     holding_drive : ``(q, f) -> N`` [N], the drive that holds tensions ``f``
         at rest at ``q`` (muscle models only, else ``None``).
     """
@@ -113,7 +114,8 @@ def build_plant(params: PlantParams | None = None, muscle: str | None = None) ->
         ])
 
     phi0 = np.array(ca.evalf(wrap(C))).ravel()
-    s = r * (ca.DM(phi0) - wrap(Rc))
+    # the reference is the wrap at primary; params.slack moves a muscle off its rest length there
+    s = r * (ca.DM(phi0) - wrap(Rc)) + ca.DM(params.slack)
     sdot = r * (M.T @ omega)
 
     if muscle is None:
@@ -124,7 +126,7 @@ def build_plant(params: PlantParams | None = None, muscle: str | None = None) ->
         x = ca.vertcat(q, omega, F)
         mp = params.linear if muscle == "linear" else params.hill
         tension_fn = linear_tension if muscle == "linear" else hill_tension
-        f = tension_fn(F, s, sdot, mp)
+        f = tension_fn(ca.DM(params.strength) * F, s, sdot, mp)  # a palsy scales the active force only
         F_dot = activation_rate(u, F, mp.tau_act, mp.tau_deact)
 
     omega_dot = (r * (M @ f) - params.B * omega - params.K * rotvec) / params.J  # eq. (10)
@@ -136,7 +138,7 @@ def build_plant(params: PlantParams | None = None, muscle: str | None = None) ->
     if muscle is not None:
         ft = ca.SX.sym("f", 4)
         holding_fn = linear_holding_drive if muscle == "linear" else hill_holding_drive
-        hold = holding_fn(ft, s, mp)
+        hold = holding_fn(ft, s, mp) / ca.DM(params.strength)  # inf for a paralysed muscle
         holding = ca.Function("holding_drive", [q, ft], [hold], ["q", "f"], ["N"])
 
     return Plant(

@@ -24,21 +24,26 @@ the many equilibrium force sets holds the eye there is a choice.
 The least-effort QP has four variables and two equality rows; it is solved
 exactly by enumerating its 16 faces (which drives sit at their lower bound),
 vectorised over a batch of orientations, as :mod:`eyecontrol.inverse.exact`
-does for the force QP.
+does for the force QP.  :func:`least_effort_state` also serves the clinical
+statics (:mod:`eyecontrol.clinical.statics`): per-muscle floors, an upper
+bound ``ceiling`` (81 faces: each drive free, at its floor or at its ceiling)
+and the three rows of the full pulley model, eq. (5), for any orientation.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, InvalidInput
-from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat
+from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat, torque_directions
 from ..inverse import closed_form_forces, equilibrium_matrix
 from ..plant import Plant
 
-__all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state"]
+__all__ = ["HOLDING_MODELS", "REST_TONE_N", "TORQUE_ROWS", "holding_state", "least_effort_state"]
 
 # Least drive of a resting muscle [N]: at primary position every rectus pulls with 0.05 N (5 g).
 # Larger tones raise the holding forces that the agonist's pulse is measured against (0.1 N
@@ -48,28 +53,44 @@ __all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state
 # (start or end) pins its deactivation control between two constraints, which stalls IPOPT.
 REST_TONE_N = 0.05
 HOLDING_MODELS = ("least_effort", "closed_form")
-_FACES = np.array(list(itertools.product((0, 1), repeat=4)), dtype=bool)  # True: drive at its bound
+# "half-angle": the two rows of eq. (24) in the half-angle plane (Listing orientations, mirror pulleys);
+# "pulley": the three rows of eq. (5), for any orientation and any insertions and pulleys.
+TORQUE_ROWS = ("half-angle", "pulley")
+_FACES = {upper: np.array(list(itertools.product((0, 1, 2) if upper else (0, 1), repeat=4)), dtype=np.int8)
+          for upper in (False, True)}  # per drive: 0 free, 1 at its lower bound, 2 at its upper bound
 
 
-def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray) -> np.ndarray:
-    """``argmin 1/2 |N|^2 s.t. A N = b, N >= lo`` for (n, 2, 4), (n, 2), (n, 4) arrays, by face enumeration."""
+def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray,
+                         hi: np.ndarray | None = None) -> np.ndarray:
+    """``argmin 1/2 |N|^2 s.t. A N = b, lo <= N <= hi`` for (n, k, 4), (n, k), (n, 4) arrays, by face enumeration.
+
+    The objective is strictly convex, so the feasible face candidate of least
+    objective is the optimum.  Rows where no face is feasible are NaN.
+    """
     n = A.shape[0]
-    free = (~_FACES).astype(float)  # (P, 4)
-    base = lo[:, None, :] * _FACES[None]  # (n, P, 4): bound drives at lo, free ones 0
-    AF = A[:, None, :, :] * free[None, :, None, :]  # (n, P, 2, 4) free columns
+    faces = _FACES[hi is not None]
+    free = (faces == 0).astype(float)  # (P, 4)
+    base = lo[:, None, :] * (faces == 1)[None]  # (n, P, 4): bound drives at their bound, free ones 0
+    if hi is not None:
+        base = base + np.where(np.isfinite(hi), hi, 0.0)[:, None, :] * (faces == 2)[None]
+    AF = A[:, None, :, :] * free[None, :, None, :]  # (n, P, k, 4) free columns
     rhs = b[:, None, :] - np.einsum("npj,nij->npi", base, A)
-    G = AF @ np.swapaxes(AF, -1, -2)  # (n, P, 2, 2)
-    # least-norm solution on the face; pinv copes with faces of rank < 2
+    G = AF @ np.swapaxes(AF, -1, -2)  # (n, P, k, k)
+    # least-norm solution on the face; pinv copes with faces of rank < k
     y = np.einsum("npij,npj->npi", np.linalg.pinv(G, rcond=1e-12), rhs)
     N = base + np.einsum("npij,npi->npj", AF, y)
     res = np.linalg.norm(np.einsum("nij,npj->npi", A, N) - b[:, None, :], axis=-1)
     scale = 1.0 + np.abs(b).sum(-1)[:, None] + np.abs(A).sum((-1, -2))[:, None] * np.abs(N).sum(-1)
     ok = (res <= 1e-11 * scale) & np.all(N >= lo[:, None, :] - 1e-12, axis=-1)
+    if hi is not None:
+        ok &= np.all((N <= hi[:, None, :] + 1e-12) & ((faces != 2) | np.isfinite(hi)[:, None, :]), axis=-1)
     obj = np.where(ok, np.sum(N * N, axis=-1), np.inf)
     best = np.argmin(obj, axis=1)
-    if not np.all(np.isfinite(obj[np.arange(n), best])):
-        raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0)")
-    return np.maximum(N[np.arange(n), best], lo)
+    N = np.maximum(N[np.arange(n), best], lo)
+    if hi is not None:
+        N = np.minimum(N, hi)
+    N[~np.isfinite(obj[np.arange(n), best])] = np.nan
+    return N
 
 
 def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,44 +106,92 @@ def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.
     return np.array(tension(x1, np.zeros((4, n)))).T - c, c
 
 
-def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = None,
-                       torque: np.ndarray | None = None, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Least active states ``F`` (min ``sum F_i^2``) whose tensions give ``torque`` at ``(u, omega)``.
-
-    At rest (``omega = 0``, ``torque = K u``, eq. 24) ``F`` is the least-effort
-    holding drive.  In motion it is the quasi-static inverse dynamics that
-    :func:`eyecontrol.saccade.solve.initial_guess` starts from.  The torque is
-    matched in the half-angle plane (``e1 = v``, ``e2 = n_omega x v``), where
-    the muscles act (eq. 7); ``u`` must be a Listing orientation.  ``floor``
-    [N] is a lower bound on every ``F``.
-
-    Returns
-    -------
-    f, F : (..., 4) tensions and active states [N].
-
-    Raises
-    ------
-    Infeasible
-        No taut-tendon, non-negative active state produces the torque.
-    """
-    u = np.asarray(u, dtype=float)
-    shape = u.shape[:-1]
-    u2 = u.reshape(-1, 3)
+def _torque_rows(plant: Plant, u2: np.ndarray, torque: np.ndarray | None,
+                 rows: str) -> tuple[np.ndarray, np.ndarray]:
+    """Equilibrium rows ``A f = b`` (n, k, 4) [m] and (n, k) [N m] of rest at ``u2`` (n, 3), or of ``torque``."""
     n = u2.shape[0]
+    p = plant.params
+    if rows == "pulley":  # eq. (5): tau = sum_i f_i r m_i(u), all three components
+        A = p.radius * np.swapaxes(torque_directions(u2, p), -1, -2)
+        b = p.K * u2 if torque is None else np.asarray(torque, dtype=float).reshape(n, 3)
+        return A, b
     alpha, theta, _ = listing_from_rotvec(u2)
-    w = np.zeros((n, 3)) if omega is None else np.asarray(omega, dtype=float).reshape(n, 3)
-    a, c = _affine_tension(plant, rotvec_to_quat(u2), w)
-    A, b = equilibrium_matrix(alpha, theta, plant.params)
+    A, b = equilibrium_matrix(alpha, theta, p)
     A, b = A.reshape(n, 2, 4), b.reshape(n, 2).copy()
     if torque is not None:
         tau = np.asarray(torque, dtype=float).reshape(n, 3)
         e1 = listing_axis(alpha)
         e2 = np.cross(n_omega(alpha, theta), e1)
         b = np.stack([np.sum(tau * e1, -1), np.sum(tau * e2, -1)], -1)
+    return A, b
+
+
+def _bounds(value: ArrayLike, name: str, n: int, upper: bool) -> np.ndarray:
+    """A drive bound [N], scalar or per muscle (4,), as (n, 4): finite and >= 0 (``inf`` allowed above)."""
+    x = np.asarray(value, dtype=float)
+    if x.shape not in ((), (4,)) or np.any(np.isnan(x)) or np.any(x < 0) or np.any(x == -np.inf) or (
+            not upper and not np.all(np.isfinite(x))):
+        raise InvalidInput(f"{name} must be a drive >= 0 N{' or inf' if upper else ''}, one number or one per "
+                           f"muscle (4), got {value!r}")
+    return np.broadcast_to(x, (n, 4))
+
+
+def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = None,
+                       torque: np.ndarray | None = None, floor: ArrayLike = 0.0, *,
+                       ceiling: ArrayLike = math.inf, rows: str = "half-angle",
+                       strict: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Least active states ``F`` (min ``sum F_i^2``) whose tensions give ``torque`` at ``(u, omega)``.
+
+    At rest (``omega = 0``, ``torque = K u``, eq. 24) ``F`` is the least-effort
+    holding drive.  In motion it is the quasi-static inverse dynamics that
+    :func:`eyecontrol.saccade.solve.initial_guess` starts from.  With
+    ``rows="half-angle"`` the torque is matched in the half-angle plane
+    (``e1 = v``, ``e2 = n_omega x v``), where the muscles act (eq. 7); ``u``
+    must then be a Listing orientation of a plant with mirror pulleys.  With
+    ``rows="pulley"`` all three components of eq. (5) are matched, for any
+    orientation and geometry.  ``floor`` and ``ceiling`` [N] bound every ``F``
+    (one number, or one per muscle).
+
+    Tendons stay taut (``f >= 0``): a drive is at least what pulls its tendon
+    taut, except for a muscle that no drive up to its ceiling can pull taut
+    (a paralysed or very weak, shortened muscle), which rests slack at its floor.
+
+    Returns
+    -------
+    f, F : (..., 4) tensions and active states [N]; NaN where infeasible when not ``strict``.
+
+    Raises
+    ------
+    Infeasible
+        (``strict`` only) no active state within the bounds produces the torque.
+    """
+    if rows not in TORQUE_ROWS:
+        raise InvalidInput(f"rows must be one of {list(TORQUE_ROWS)}, got {rows!r}")
+    u = np.asarray(u, dtype=float)
+    shape = u.shape[:-1]
+    u2 = u.reshape(-1, 3)
+    n = u2.shape[0]
+    lo, hi = _bounds(floor, "floor", n, False), _bounds(ceiling, "ceiling", n, True)
+    if np.any(lo > hi):
+        raise InvalidInput(f"floor {floor!r} N is above ceiling {ceiling!r} N; expected floor <= ceiling")
+    w = np.zeros((n, 3)) if omega is None else np.asarray(omega, dtype=float).reshape(n, 3)
+    a, c = _affine_tension(plant, rotvec_to_quat(u2), w)
+    A, b = _torque_rows(plant, u2, torque, rows)
     # f = a F + c:  (A a) F = b - A c,  F >= 0,  f >= 0  <=>  F >= -c / a
-    A_F = A * a[:, None, :]
-    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, floor))
-    f = np.maximum(a * F + c, 0.0)
+    with np.errstate(invalid="ignore"):  # 0 * inf for a paralysed muscle without a ceiling
+        slack = (a == 0.0) | (a * hi + c <= 0.0)  # no drive within the bounds pulls this tendon taut
+    a_eff = np.where(slack, 0.0, a)
+    c_eff = np.where(slack, np.maximum(a * lo + c, 0.0), c)  # a slack muscle's tension (0) or a paralysed one's passive pull
+    with np.errstate(divide="ignore", invalid="ignore"):
+        taut = np.where(slack, lo, -c / np.where(slack, 1.0, a))
+    bounded = bool(np.any(np.isfinite(hi)))
+    F = _least_effort_drives(A * a_eff[:, None, :], b - np.einsum("nij,nj->ni", A, c_eff), np.maximum(taut, lo),
+                             np.where(slack, lo, hi) if bounded else None)
+    bad = np.isnan(F).any(-1)
+    if strict and np.any(bad):
+        raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0"
+                         + (", N <= ceiling)" if bounded else ")"))
+    f = np.maximum(a_eff * F + c_eff, 0.0)
     return f.reshape(shape + (4,)), F.reshape(shape + (4,))
 
 

@@ -1,0 +1,128 @@
+"""``eyecontrol hess``: the Hess chart of a palsy or a surgery, by Hering's law."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..clinical.hess import DEVIATION_AXES, FIXING, GRIDS, HessChart, HessField, hess_chart
+from ..clinical.pathology import pathology_dict
+from ..geometry import MUSCLES
+from ..limits import check
+from ._clinical import add_clinical_options, clinical_inputs
+from ._common import add_common, check_writable, emit, finite_float, format_table, log, write_csv
+
+CSV_COLUMNS = ("fixing_eye", "deviating_eye", "azimuth_deg", "elevation_deg", "horizontal_deg", "vertical_deg",
+               "torsion_deg", "holdable", "status", "saturated")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hess", help="the Hess chart of a palsy or a surgery (Hering's law)",
+                       description="The fixing eye looks at the chart points at least effort; by Hering's law "
+                       "its yoke muscles in the other eye (lateral-medial, superior-superior, inferior-inferior: "
+                       "four recti, no obliques) get the same drives, and the other eye's deviation from the "
+                       "healthy model's is the chart: horizontal (+ eso), vertical (+ hyper), torsion "
+                       "(+ incyclo) in degrees.  With --fixing both, the healthy eye fixing gives the primary "
+                       "deviation and the paretic eye fixing the secondary one.")
+    add_clinical_options(p)
+    p.add_argument("--fixing", default="both", choices=FIXING, help="which eye fixes (default both, in turn)")
+    p.add_argument("--grid", type=int, default=9, choices=sorted(GRIDS),
+                   help="9 chart points (+-15 deg) or 25 (+-15 and +-30 deg); default 9")
+    p.add_argument("--chart-distance", type=finite_float, metavar="M",
+                   help="chart distance from the head in m (default: optical infinity)")
+    p.add_argument("--csv", metavar="PATH", help="one row per fixing eye and chart point: " + ",".join(CSV_COLUMNS))
+    p.add_argument("--plot", metavar="PATH", help="the chart as clinicians read it")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def _deg(x: np.ndarray) -> np.ndarray:
+    return np.degrees(x)
+
+
+def _field_payload(chart: HessChart, field: HessField) -> dict[str, Any]:
+    role = None
+    if len(chart.paretic) == 1:
+        role = "secondary" if field.fixing in chart.paretic else "primary"
+    return {
+        "fixing_eye": field.fixing,
+        "deviating_eye": field.deviating,
+        "deviation_role": role,
+        "deviation_deg": _deg(field.deviation),
+        "primary_deviation_deg": _deg(field.primary_deviation),
+        "holdable": field.holdable,
+        "status": field.case_status,
+        "saturated": field.saturated,
+        "chart_position_deg": _deg(field.chart_position),
+        "drives_fixing_N": field.drives_fixing,
+        "drives_deviating_N": field.drives_deviating,
+        "rotation_vector_fixing_deg": _deg(field.rotation_vector_fixing),
+        "rotation_vector_deviating_deg": _deg(field.rotation_vector_deviating),
+        "reference_rotation_vector_deg": _deg(field.reference),
+        "residual_torque_Nm": field.residual,
+    }
+
+
+def _table(chart: HessChart) -> str:
+    pts = _deg(chart.points)
+    parts = []
+    for field in chart.fields.values():
+        rows = [[f"{a:g}", f"{e:g}", *(f"{x:.4f}" for x in _deg(d)), s]
+                for (a, e), d, s in zip(pts, field.deviation, field.case_status)]
+        parts.append(f"{field.fixing} eye fixing: {field.deviating} eye deviation [deg] "
+                     "(+ eso, + hyper, + incyclo)\n"
+                     + format_table(["azimuth", "elevation", "horizontal", "vertical", "torsion", "status"], rows))
+    return "\n\n".join(parts)
+
+
+def run(args: argparse.Namespace) -> int:
+    pathology, head, bounds = clinical_inputs(args)
+    distance = math.inf if args.chart_distance is None else check("chart_distance", args.chart_distance,
+                                                                   "--chart-distance")
+    check_writable(args.csv)
+    check_writable(args.plot)
+    chart = hess_chart(pathology, head=head, fixing=args.fixing, grid=args.grid, distance=distance, bounds=bounds)
+    payload: dict[str, Any] = {
+        "points": np.round(_deg(chart.points), 12),  # the chart's whole degrees, not 14.999999999999998
+        "grid": chart.grid,
+        "chart_distance_m": None if math.isinf(distance) else distance,
+        "fixing": args.fixing,
+        "pathology": pathology_dict(pathology),
+        "paretic_eyes": list(chart.paretic),
+        "deviation_axes": list(DEVIATION_AXES),
+        "muscle": bounds.muscle,
+        "floor_N": dict(zip(MUSCLES, bounds.floor)),
+        "nmax_N": dict(zip(MUSCLES, bounds.nmax)),
+        **{eye: _field_payload(chart, f) for eye, f in chart.fields.items()},
+        "status": chart.status,
+        "converged": chart.converged,
+        "solver": chart.solver,
+        "solve_time_s": chart.solve_time_s,
+        "residual_torque_Nm": chart.residual,
+    }
+    if args.csv:
+        rows = [[f.fixing, f.deviating, *_deg(p), *_deg(d), bool(h), s, bool(sat)]
+                for f in chart.fields.values()
+                for p, d, h, s, sat in zip(chart.points, f.deviation, f.holdable, f.case_status, f.saturated)]
+        write_csv(args.csv, CSV_COLUMNS, rows)
+    if args.plot:
+        from ..plots.clinical import plot_hess
+
+        plot_hess(chart, args.plot)
+    empty = []
+    for f in chart.fields.values():
+        bad = ~f.solved
+        if bad.all():
+            empty.append(f"with the {f.fixing} eye fixing (" + ", ".join(sorted(set(f.case_status))) + ")")
+        elif bad.any():
+            log(f"eyecontrol hess: warning: {int(bad.sum())} of {bad.size} chart points not solved with the "
+                f"{f.fixing} eye fixing (" + ", ".join(sorted(set(f.case_status[bad]))) + "); they are marked, "
+                "not dropped")
+    emit(args, payload, _table(chart))
+    if empty:
+        log(f"eyecontrol hess: error: no chart point solved {' nor '.join(empty)}; status: {chart.status}")
+        return 3
+    return 0

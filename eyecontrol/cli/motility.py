@@ -1,0 +1,70 @@
+"""``eyecontrol motility``: the lines of sight each eye can hold within its drive bounds."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from ..clinical.motility import DIRECTIONS_DEFAULT, STEP_DEG_DEFAULT, Motility, MotilityField, motility
+from ..clinical.pathology import pathology_dict
+from ..geometry import MUSCLES
+from ._clinical import add_clinical_options, clinical_inputs
+from ._common import add_common, check_writable, emit, finite_float, format_table
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("motility", help="the motility field of each eye (a palsy shrinks it)",
+                       description="For each eye, which lines of sight its muscles can hold within their drive "
+                       "bounds (the feasibility of the least-effort drives), as a polar map: directions in the head "
+                       "frame (0 deg towards the subject's left, 90 deg up), eccentricities from primary position "
+                       "up to 50 deg; and the largest holdable eccentricity per direction.")
+    add_clinical_options(p)
+    p.add_argument("--directions", type=int, default=DIRECTIONS_DEFAULT, metavar="N",
+                   help=f"directions of the polar map (default {DIRECTIONS_DEFAULT}, every {360 / DIRECTIONS_DEFAULT:g}"
+                   " deg)")
+    p.add_argument("--step", type=finite_float, default=STEP_DEG_DEFAULT, metavar="DEG",
+                   help=f"eccentricity step of the grid in deg (default {STEP_DEG_DEFAULT:g})")
+    p.add_argument("--plot", metavar="PATH", help="the two fields as polar maps")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def _field(f: MotilityField) -> dict[str, Any]:
+    return {"holdable": f.holdable, "largest_eccentricity_deg": np.degrees(f.largest), "method": f.method,
+            "solve_time_s": f.solve_time_s}
+
+
+def _table(m: Motility) -> str:
+    rows = [[f"{d:g}", f"{a:.2f}", f"{b:.2f}"] for d, a, b in
+            zip(np.degrees(m.left.directions), np.degrees(m.left.largest), np.degrees(m.right.largest))]
+    return ("largest holdable eccentricity [deg] per direction (0 = towards the subject's left, 90 = up)\n"
+            + format_table(["direction", "left eye", "right eye"], rows))
+
+
+def run(args: argparse.Namespace) -> int:
+    pathology, head, bounds = clinical_inputs(args)
+    check_writable(args.plot)
+    m = motility(pathology, head=head, bounds=bounds, directions=args.directions, step_deg=args.step)
+    payload = {
+        "directions_deg": np.degrees(m.left.directions),
+        "eccentricities_deg": np.degrees(m.left.eccentricities),
+        "pathology": pathology_dict(pathology),
+        "paretic_eyes": list(m.paretic),
+        "muscle": bounds.muscle,
+        "floor_N": dict(zip(MUSCLES, bounds.floor)),
+        "nmax_N": dict(zip(MUSCLES, bounds.nmax)),
+        "left": _field(m.left),
+        "right": _field(m.right),
+        "status": m.status,
+        "converged": m.converged,
+        "solver": m.solver,
+        "solve_time_s": m.solve_time_s,
+    }
+    if args.plot:
+        from ..plots.clinical import plot_motility
+
+        plot_motility(m, args.plot)
+    emit(args, payload, _table(m))
+    return 0

@@ -1,0 +1,73 @@
+"""Clinical what-ifs: palsies, recessions and displaced pulleys, simulated binocularly.
+
+- :mod:`.pathology`: palsies, recessions and resections, displaced pulleys, as parameter changes.
+- :mod:`.statics`: the drive-level statics, drives in and orientation out (direct) and back (inverse).
+- :mod:`.fixation`: the least-effort drives with which an eye looks along a line of sight.
+- :mod:`.hess`: the Hess chart, by Hering's law of equal innervation.
+- :mod:`.motility`: the motility field, the lines of sight each eye can hold.
+"""
+
+from .fixation import Fixation, fixation_drives
+from .hess import DEVIATION_AXES, GRIDS, YOKE, HessChart, HessField, chart_points, deviation, hess_chart
+from .motility import Motility, MotilityField, motility, motility_field
+from .pathology import (
+    Palsy,
+    PulleyShift,
+    Recession,
+    affected_eyes,
+    apply_pathologies,
+    normalise,
+    parse_palsy,
+    parse_pulley_shift,
+    parse_recession,
+    pathology_dict,
+    recession_limits_mm,
+)
+from .statics import (
+    DRIVE_FLOOR_N,
+    NMAX_DEFAULT_N,
+    DriveBounds,
+    DriveEquilibrium,
+    DriveHolding,
+    calibrate_nmax,
+    drive_bounds,
+    drive_equilibrium,
+    hold_drives,
+)
+
+__all__ = [
+    "Palsy",
+    "Recession",
+    "PulleyShift",
+    "parse_palsy",
+    "parse_recession",
+    "parse_pulley_shift",
+    "normalise",
+    "apply_pathologies",
+    "affected_eyes",
+    "pathology_dict",
+    "recession_limits_mm",
+    "DRIVE_FLOOR_N",
+    "NMAX_DEFAULT_N",
+    "DriveBounds",
+    "drive_bounds",
+    "DriveHolding",
+    "hold_drives",
+    "DriveEquilibrium",
+    "drive_equilibrium",
+    "calibrate_nmax",
+    "Fixation",
+    "fixation_drives",
+    "GRIDS",
+    "YOKE",
+    "DEVIATION_AXES",
+    "chart_points",
+    "deviation",
+    "HessField",
+    "HessChart",
+    "hess_chart",
+    "MotilityField",
+    "Motility",
+    "motility_field",
+    "motility",
+]

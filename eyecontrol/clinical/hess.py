@@ -1,0 +1,259 @@
+"""The Hess chart of a pathology, by Hering's law of equal innervation.
+
+The fixing eye looks at each chart point in turn, at least effort
+(:func:`~eyecontrol.clinical.fixation.fixation_drives`).  By Hering's law its
+yoke muscles in the other eye receive the same innervation.  With the four
+recti of this model the yoke pairs are one eye's lateral rectus with the other
+eye's medial rectus, and superior with superior, inferior with inferior.  That
+is an approximation: the true vertical yokes are each superior rectus with the
+other eye's inferior oblique and each inferior rectus with the other eye's
+superior oblique, and the obliques are not in the model.  The other eye, with
+its own palsies and surgeries, then settles where those drives hold it: its
+drive-level direct problem (:func:`~eyecontrol.clinical.statics.drive_equilibrium`).
+The chart is its deviation from the orientation that the healthy model's same
+eye has at that chart point.
+
+**Vergence.**  At optical infinity (the default) the healthy eyes are parallel,
+and the yoked drives alone put the healthy other eye at the mirror of the
+fixing one.  At a finite distance they would leave the eyes parallel and show
+the vergence as a "deviation".  So the other eye receives, on top of the yoked
+drives, the *vergence innervation of the healthy binocular solution*: with
+``N_F^h`` and ``N_D^h`` the least-effort drives of the healthy fixing and
+deviating eyes fixating the point, ``V = N_D^h - Y(N_F^h)`` (``Y`` swaps the
+lateral and medial drives), and the deviating eye gets ``Y(N_F) + V``, with
+``N_F`` the drives of the actual fixing eye.  For healthy eyes that is exactly
+``N_D^h`` at any distance; at infinity ``V`` vanishes (to round-off).  A sum
+that leaves a muscle's drive range is clipped to it (``saturated``).
+
+**Signs** (the same for either eye, so that the two eyes' charts compare
+directly): horizontal positive for an *eso*deviation (the eye turned towards
+the nose), vertical positive for a *hyper*deviation (up), torsion positive
+for *incyclo*deviation (the top of the globe turned towards the nose).  The
+horizontal and vertical deviations are differences of azimuth
+``atan2(g1, g3)`` and elevation ``atan2(g2, |(g1, g3)|)`` of the lines of
+sight; the torsion is the rotation about the line of sight left over once the
+reference orientation is carried to the actual line of sight without twist.
+
+**Primary and secondary deviation.**  With each eye fixing in turn: the
+deviation with the healthy eye fixing is the *primary* deviation, with the
+paretic eye fixing the *secondary* one (larger, since the paretic eye needs
+more innervation, and its yoke in the healthy eye receives it too).
+
+Chart points are versions (azimuth positive towards the subject's left,
+elevation up, :func:`~eyecontrol.binocular.targets.target_from_version`), in
+reading order as the subject sees the chart: the top row first, from the
+subject's left to right.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..binocular.head import EYES, Head, rotvec_to_head_frame, to_eye_frame
+from ..binocular.targets import check_targets, lines_of_sight, target_from_version
+from ..errors import InvalidInput
+from ..geometry import listing_from_gaze, listing_rotvec, matrix_to_rotvec, rotvec_to_matrix
+from ..limits import check
+from ..results import SolveResult
+from .fixation import fixation_drives
+from .pathology import Pathology, affected_eyes, apply_pathologies, normalise
+from .statics import DriveBounds, drive_bounds, drive_equilibrium
+
+__all__ = ["GRIDS", "YOKE", "FIXING", "DEVIATION_AXES", "HessField", "HessChart", "chart_points", "deviation",
+           "hess_chart"]
+
+# The standard chart positions [deg]: the inner field (9 points, +-15 deg) and with the outer one (25, +-30 deg).
+GRIDS = {9: (15.0, 0.0, -15.0), 25: (30.0, 15.0, 0.0, -15.0, -30.0)}
+# Hering's yokes with four recti: the other eye's (lateral, superior, medial, inferior) take this eye's
+# (medial, superior, lateral, inferior) drives.
+YOKE = (2, 1, 0, 3)
+FIXING = ("left", "right", "both")
+DEVIATION_AXES = ("horizontal (+ eso)", "vertical (+ hyper)", "torsion (+ incyclo)")
+
+
+def chart_points(grid: int = 9) -> np.ndarray:
+    """The chart's versions (P, 2) [rad] (azimuth, elevation), in reading order as the subject sees it."""
+    if grid not in GRIDS:
+        raise InvalidInput(f"grid must be one of {', '.join(map(str, GRIDS))} (chart points), got {grid!r}")
+    levels = np.radians(GRIDS[grid])
+    el, az = np.meshgrid(levels, levels, indexing="ij")  # rows from the top, columns from the subject's left
+    return np.stack([az.ravel(), el.ravel()], -1)
+
+
+def _angles(g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.arctan2(g[..., 0], g[..., 2]), np.arctan2(g[..., 1], np.hypot(g[..., 0], g[..., 2]))
+
+
+def deviation(rotation_vector: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """(horizontal, vertical, torsion) [rad] of orientations from reference ones, both (..., 3) in the model frame.
+
+    Signs as in the module docstring: + eso, + hyper, + incyclo, in either eye's model frame.
+    """
+    Ra, Rr = rotvec_to_matrix(rotation_vector), rotvec_to_matrix(reference)
+    ga, gr = Ra[..., :, 2], Rr[..., :, 2]
+    (aza, ela), (azr, elr) = _angles(ga), _angles(gr)
+    axis = np.cross(gr, ga)
+    s = np.linalg.norm(axis, axis=-1, keepdims=True)
+    turn = np.arctan2(s, np.sum(gr * ga, -1, keepdims=True))
+    carry = rotvec_to_matrix(axis * np.where(s > 0, turn / np.where(s > 0, s, 1.0), 1.0)) @ Rr  # no twist
+    torsion = np.sum(matrix_to_rotvec(Ra @ np.swapaxes(carry, -1, -2)) * ga, -1)
+    return np.stack([-(aza - azr), ela - elr, torsion], -1)  # +h1 is temporal in the model frame: eso = -d(az)
+
+
+@dataclass(kw_only=True)
+class HessField:
+    """One eye fixing, the other deviating: its chart.
+
+    Attributes
+    ----------
+    fixing, deviating : the eyes.
+    deviation : (P, 3) [rad] horizontal (+ eso), vertical (+ hyper), torsion (+ incyclo) of the
+        deviating eye (NaN where the point is not solved).
+    primary_deviation : (3,) [rad] the deviation at the chart's primary position.
+    chart_position : (P, 2) [rad] where the deviating eye's line of sight points: the version
+        (azimuth towards the subject's left, elevation) of the healthy reference plus the deviation.
+    holdable : (P,) the fixing eye holds the point; solved : (P,) the deviating eye's equilibrium was found.
+    case_status : (P,) "ok", "not holdable", "reference not holdable", "not converged" or "out_of_range".
+    saturated : (P,) a yoked drive was clipped to its range.
+    drives_fixing, drives_deviating : (P, 4) [N].
+    rotation_vector_fixing, rotation_vector_deviating, reference : (P, 3) [rad] head frame.
+    residual : (P,) the deviating eye's equilibrium torque residual [N m].
+    """
+
+    fixing: str
+    deviating: str
+    deviation: np.ndarray
+    primary_deviation: np.ndarray
+    chart_position: np.ndarray
+    holdable: np.ndarray
+    solved: np.ndarray
+    case_status: np.ndarray
+    saturated: np.ndarray
+    drives_fixing: np.ndarray
+    drives_deviating: np.ndarray
+    rotation_vector_fixing: np.ndarray
+    rotation_vector_deviating: np.ndarray
+    reference: np.ndarray
+    residual: np.ndarray
+
+
+@dataclass(kw_only=True)
+class HessChart(SolveResult):
+    """The Hess chart (:func:`hess_chart`).
+
+    Attributes
+    ----------
+    points : (P, 2) chart versions [rad]; primary_index : the index of primary position.
+    grid : 9 or 25; distance : the chart distance [m] (``inf``: optical infinity).
+    pathology : the normalised pathologies; paretic : the eyes they change.
+    fields : the chart per fixing eye, ``{"left": HessField, ...}``.
+    bounds : the drive bounds; residual : the largest equilibrium residual [N m].
+    """
+
+    points: np.ndarray
+    primary_index: int
+    grid: int
+    distance: float
+    pathology: tuple[Pathology, ...]
+    paretic: tuple[str, ...]
+    fields: dict[str, HessField]
+    bounds: DriveBounds
+
+
+def _sight(head: Head, points: np.ndarray, distance: float) -> dict[str, np.ndarray]:
+    """Each eye's line of sight to every chart point, in its model frame."""
+    if math.isinf(distance):  # optical infinity: parallel lines of sight
+        d = target_from_version(points[:, 0], points[:, 1], 1.0)
+        return {eye: to_eye_frame(eye, d) for eye in EYES}
+    target = check_targets(head, target_from_version(points[:, 0], points[:, 1], distance))
+    return {eye: to_eye_frame(eye, g) for eye, g in lines_of_sight(head, target).items()}
+
+
+def _listing(gaze: np.ndarray) -> np.ndarray:
+    alpha, theta = listing_from_gaze(gaze)
+    return listing_rotvec(alpha, theta)
+
+
+def _field(fixing: str, healthy: Head, sick: Head, sight: dict[str, np.ndarray], bounds: DriveBounds,
+           primary: int) -> HessField:
+    dev = "right" if fixing == "left" else "left"
+    P = sight[fixing].shape[0]
+    yoke = list(YOKE)
+    healthy_fix = fixation_drives(healthy.params(fixing), sight[fixing], bounds=bounds)
+    healthy_dev = fixation_drives(healthy.params(dev), sight[dev], bounds=bounds)
+    # the healthy model's deviating eye at the point (with mirror pulleys, the Listing orientation)
+    ref = np.where(healthy_dev.holdable[:, None], healthy_dev.rotation_vector, _listing(sight[dev]))
+    vergence = healthy_dev.drives - healthy_fix.drives[:, yoke]
+    fix = healthy_fix if sick.params(fixing) == healthy.params(fixing) else fixation_drives(
+        sick.params(fixing), sight[fixing], bounds=bounds)
+    floor, nmax = np.array(bounds.floor), np.array(bounds.nmax)
+    want = fix.drives[:, yoke] + vergence
+    drives = np.clip(want, floor, nmax)
+    saturated = np.any(np.abs(drives - want) > 1e-12, -1)
+    reference_ok = healthy_fix.holdable & healthy_dev.holdable
+    ok = fix.holdable & reference_ok
+    status = np.where(~reference_ok, "reference not holdable", np.where(~fix.holdable, "not holdable", "ok"))
+    u = np.full((P, 3), np.nan)
+    gap = np.full(P, np.nan)
+    if ok.any():
+        eq = drive_equilibrium(sick.params(dev), drives[ok], muscle=bounds.muscle, guess=ref[ok], strict=False)
+        u[ok] = np.where(eq.converged_mask[:, None], eq.rotation_vector, np.nan)
+        gap[ok] = eq.residuals
+        status[np.flatnonzero(ok)] = np.where(eq.converged_mask, "ok", eq.case_status)
+    solved = status == "ok"
+    d = np.where(solved[:, None], deviation(np.nan_to_num(u), ref), np.nan)
+    # where the line of sight points, in head-frame versions: the right eye's horizontal sign flips
+    ref_head = rotvec_to_head_frame(dev, ref)
+    az_ref, el_ref = _angles(rotvec_to_matrix(ref_head)[..., :, 2])
+    nasal = -1.0 if dev == "left" else 1.0  # a nasal turn moves the left eye towards -h1, the right towards +h1
+    position = np.stack([az_ref + nasal * d[:, 0], el_ref + d[:, 1]], -1)
+    return HessField(fixing=fixing, deviating=dev, deviation=d, primary_deviation=d[primary].copy(),
+                     chart_position=position, holdable=fix.holdable.copy(), solved=solved,
+                     case_status=status.astype(str), saturated=saturated & ok,
+                     drives_fixing=fix.drives, drives_deviating=np.where(ok[:, None], drives, np.nan),
+                     rotation_vector_fixing=rotvec_to_head_frame(fixing, fix.rotation_vector),
+                     rotation_vector_deviating=rotvec_to_head_frame(dev, u), reference=ref_head, residual=gap)
+
+
+def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None, fixing: str = "both",
+               grid: int = 9, distance: float = math.inf, bounds: DriveBounds | None = None) -> HessChart:
+    """The Hess chart of ``pathology`` (module docstring), with ``fixing`` eye(s) fixing in turn.
+
+    Parameters
+    ----------
+    pathology : palsies, recessions and pulley shifts (:mod:`~eyecontrol.clinical.pathology`).
+    head : the healthy head (the paper's eyes, 63 mm apart, by default).
+    fixing : ``"left"``, ``"right"`` or ``"both"``.
+    grid : 9 (+-15 deg) or 25 (+-15 and +-30 deg) chart points.
+    distance : the chart distance [m] from the head origin; ``inf`` (default) is optical infinity.
+    bounds : the drive bounds (:func:`~eyecontrol.clinical.statics.drive_bounds`).
+
+    A point that the fixing eye cannot hold is kept, marked ``holdable = False``
+    with NaN deviations; nothing is dropped.
+    """
+    if fixing not in FIXING:
+        raise InvalidInput(f"fixing must be one of {', '.join(FIXING)}, got {fixing!r}")
+    distance = math.inf if distance == math.inf else check("chart_distance", distance, "chart distance [m]")
+    bounds = bounds or drive_bounds()
+    pathology = normalise(pathology)
+    head = head or Head()
+    sick = apply_pathologies(head, pathology)
+    points = chart_points(grid)
+    primary = int(np.flatnonzero(np.all(points == 0.0, axis=-1))[0])
+    t0 = time.perf_counter()
+    sight = _sight(head, points, distance)
+    fields = {eye: _field(eye, head, sick, sight, bounds, primary) for eye in (EYES if fixing == "both" else (fixing,))}
+    solved = np.concatenate([f.solved for f in fields.values()])
+    gaps = np.concatenate([f.residual for f in fields.values()])
+    return HessChart(points=points, primary_index=primary, grid=grid, distance=distance, pathology=pathology,
+                     paretic=affected_eyes(pathology), fields=fields, bounds=bounds,
+                     status="ok" if solved.all() else ("partial" if solved.any() else "not holdable"),
+                     converged=bool(solved.all()), solver="fixation by least effort, Hering's law, drive-level "
+                     "direct problem", solve_time_s=time.perf_counter() - t0,
+                     residual=float(np.nanmax(gaps, initial=0.0)) if solved.any() else math.nan)
+

@@ -1,0 +1,320 @@
+"""Drive-level statics: the plant with its muscles at rest, drives in and orientation out, and back.
+
+Innervation, not tension, is what Hering's law yokes, and the tension a drive
+produces depends on the muscle's length.  At rest (``omega = 0``) the active
+state equals the drive (eq. 15) and each muscle's tension is affine in it:
+
+- linear muscle (eq. 13): ``f = a N - K_LT s(u)``;
+- Hill muscle (eq. 11, ``f_v(0) = 1``): ``f = a N f_l(l) + F_pe(l)``, ``l = l_opt - s(u)``;
+
+with ``a`` the muscle's strength (a palsy lowers it) and ``s(u)`` its
+shortening from its rest length: the great-circle wrap of
+:attr:`eyecontrol.plant.Plant.shortening`, plus the slack of a recession.  A
+tendon cannot push: the tension is ``max(f, 0)``, zero for a slack muscle.
+
+:func:`drive_equilibrium` (direct)
+    The orientation ``u`` with ``sum_i f_i(N, u) r m_i(u) = K u``, the full 3-D
+    pulley model of eq. (5) at rest (eq. 10 with ``omega = 0``): three unknowns,
+    no assumption of Listing's law, a CasADi rootfinder on the CasADi geometry
+    with the muscles' length terms inside the tension.
+:func:`hold_drives` (inverse)
+    The drives that hold ``u`` at least effort, ``min 1/2 sum N_i^2``, with each
+    muscle's ``floor_i <= N_i <= nmax_i`` and taut tendons: the three rows of
+    eq. (5) through :func:`eyecontrol.saccade.holding.least_effort_state`.  The
+    floor is the resting tone ``REST_TONE_N`` (0.05 N): with a floor of 0 every
+    drive at primary is 0, and a palsy could not show a deviation there.
+
+``N_max``, the largest drive of a muscle (``NMAX_DEFAULT_N``), is calibrated so
+that the healthy eye's field of fixation just reaches the supported range,
+``THETA_MAX_DEG`` = 50 deg, in every direction (:func:`calibrate_nmax`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..direct._result import THETA_MAX_DEFAULT, pulley_torque
+from ..errors import Infeasible, InvalidInput, NotConverged
+from ..geometry import casadi_geometry, listing_rotvec, rotvec_to_quat
+from ..limits import MAX_FORCE_N, check, fmt
+from ..muscles import MUSCLE_MODELS
+from ..params import PlantParams
+from ..plant import Plant, build_plant
+from ..results import SolveResult
+from ..saccade.holding import REST_TONE_N, _affine_tension, least_effort_state
+
+__all__ = [
+    "NMAX_DEFAULT_N",
+    "DRIVE_FLOOR_N",
+    "DriveBounds",
+    "DriveHolding",
+    "DriveEquilibrium",
+    "drive_bounds",
+    "rest_tension",
+    "hold_drives",
+    "drive_equilibrium",
+    "calibrate_nmax",
+]
+
+DRIVE_FLOOR_N = REST_TONE_N
+# The least N_max [N] with which the healthy paper eye (floor 0.05 N) holds every direction at 50 deg,
+# rounded up to 0.01 N; calibrate_nmax() recomputes it (the tests do).  The binding directions are the
+# four cardinal ones, where one agonist holds the eye alone against its stretched antagonist.
+NMAX_DEFAULT_N = {"linear": 0.87, "hill": 0.57}
+_TORQUE_TOL_NM = 1e-12  # equilibrium torques are ~1e-3 N m: nine orders below the signal, above round-off
+
+
+@dataclass(frozen=True)
+class DriveBounds:
+    """Each muscle's drive range [N]: ``floor`` (4,) and ``nmax`` (4,), and the muscle model."""
+
+    muscle: str
+    floor: tuple[float, float, float, float]
+    nmax: tuple[float, float, float, float]
+
+
+def drive_bounds(muscle: str = "linear", floor: ArrayLike = DRIVE_FLOOR_N, nmax: ArrayLike | None = None) -> DriveBounds:
+    """Validated drive bounds: ``floor`` and ``nmax`` one number or one per muscle, ``0 <= floor < nmax``."""
+    if muscle not in MUSCLE_MODELS:
+        raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {', '.join(MUSCLE_MODELS)}")
+    out = []
+    for name, value, key in (("floor", floor, "fmin"), ("nmax", NMAX_DEFAULT_N[muscle] if nmax is None else nmax,
+                                                       "nmax")):
+        try:
+            v = np.broadcast_to(np.asarray(value, dtype=float), (4,))
+        except (TypeError, ValueError):
+            raise InvalidInput(f"{name} must be one drive [N] or four (one per muscle), got {value!r}") from None
+        out.append(tuple(check(key, x, name) for x in v))
+    if any(lo >= hi for lo, hi in zip(*out)):
+        raise InvalidInput(f"every floor must lie below its nmax, got floor {fmt(max(out[0]))} N and nmax "
+                           f"{fmt(min(out[1]))} N")
+    return DriveBounds(muscle, out[0], out[1])
+
+
+def rest_tension(plant: Plant, rotation_vector: ArrayLike, drives: ArrayLike) -> np.ndarray:
+    """Tendon tensions ``max(a N + c(u), 0)`` [N] at rest, (..., 4), from the plant's muscle model."""
+    u = np.asarray(rotation_vector, dtype=float)
+    shape = u.shape[:-1]
+    u2 = u.reshape(-1, 3)
+    a, c = _affine_tension(plant, rotvec_to_quat(u2), np.zeros_like(u2))
+    N = np.broadcast_to(np.asarray(drives, dtype=float), shape + (4,)).reshape(-1, 4)
+    return np.maximum(a * N + c, 0.0).reshape(shape + (4,))
+
+
+def _check_rotvec(u: ArrayLike, name: str = "rotation_vector") -> np.ndarray:
+    try:
+        a = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{name} must be numbers [rad], got {u!r}") from None
+    if a.ndim == 0 or a.shape[-1] != 3 or not np.all(np.isfinite(a)):
+        raise InvalidInput(f"{name} must be finite rotation vectors (..., 3) [rad], got shape {a.shape}")
+    theta = np.linalg.norm(a, axis=-1)
+    if np.any(theta > THETA_MAX_DEFAULT + 1e-12):
+        raise InvalidInput(f"{name}: {fmt(round(math.degrees(float(theta.max())), 6))} deg is beyond the supported "
+                           f"range of {fmt(math.degrees(THETA_MAX_DEFAULT))} deg")
+    return a
+
+
+@dataclass(kw_only=True)
+class DriveHolding(SolveResult):
+    """Least-effort drives that hold orientations at rest (:func:`hold_drives`).
+
+    Attributes
+    ----------
+    rotation_vector : (..., 3) the held orientations [rad], model frame.
+    drives : (..., 4) drives [N] (NaN where not holdable); forces : (..., 4) their tensions [N].
+    holdable : (...) True where drives within the bounds hold the orientation.
+    residuals : (...) torque residual ``|sum f_i r m_i - K u|`` [N m] (NaN where not holdable).
+    residual : the largest residual [N m]; bounds : the drive bounds used.
+    """
+
+    rotation_vector: np.ndarray
+    drives: np.ndarray
+    forces: np.ndarray
+    holdable: np.ndarray
+    residuals: np.ndarray
+    bounds: DriveBounds
+
+
+def hold_drives(params: PlantParams, rotation_vector: ArrayLike, *, bounds: DriveBounds | None = None,
+                strict: bool = True) -> DriveHolding:
+    """The least-effort drives that hold ``rotation_vector`` (..., 3) [rad] at rest (module docstring).
+
+    Solved exactly by face enumeration over the three rows of eq. (5), so the
+    orientation may have torsion and the geometry any insertions and pulleys.
+
+    Raises
+    ------
+    Infeasible
+        (``strict`` only) an orientation that no drives within the bounds hold.
+    """
+    bounds = bounds or drive_bounds()
+    u = _check_rotvec(rotation_vector)
+    t0 = time.perf_counter()
+    plant = build_plant(params, bounds.muscle)
+    f, N = least_effort_state(plant, u, floor=np.array(bounds.floor), ceiling=np.array(bounds.nmax),
+                              rows="pulley", strict=False)
+    ok = ~np.isnan(N).any(-1)
+    # an independent check, on the numpy geometry: the drives' tensions hold u
+    gap = np.linalg.norm(pulley_torque(u, np.where(ok[..., None], f, 0.0), params) - params.K * u, axis=-1)
+    ok &= gap <= _TORQUE_TOL_NM
+    gap = np.where(ok, gap, np.nan)
+    res = DriveHolding(rotation_vector=u, drives=np.where(ok[..., None], N, np.nan),
+                       forces=np.where(ok[..., None], f, np.nan), holdable=ok, residuals=gap, bounds=bounds,
+                       status="holdable" if ok.all() else "not holdable", converged=bool(ok.all()),
+                       solver="face enumeration (eq. 5, 3 rows)", solve_time_s=time.perf_counter() - t0,
+                       residual=float(np.nanmax(gap, initial=0.0)) if ok.any() else math.nan)
+    if strict and not ok.all():
+        raise Infeasible(f"no drives within [floor, nmax] = [{fmt(min(bounds.floor))}, {fmt(max(bounds.nmax))}] N "
+                         f"hold {int((~ok).sum())} of {ok.size} orientations", status="not holdable", result=res)
+    return res
+
+
+@dataclass(kw_only=True)
+class DriveEquilibrium(SolveResult):
+    """The orientation that drives hold at rest (:func:`drive_equilibrium`).
+
+    Attributes
+    ----------
+    drives : (..., 4) the drives [N]; forces : (..., 4) the tensions at the equilibrium [N].
+    rotation_vector : (..., 3) the equilibrium [rad], model frame; theta, torsion : (...) its angle and ``u_z``.
+    converged_mask : (...) per case; case_status : (...) "converged", "not_converged" or "out_of_range".
+    residuals : (...) torque residual [N m], from the numpy geometry; residual : the largest.
+    """
+
+    drives: np.ndarray
+    forces: np.ndarray
+    rotation_vector: np.ndarray
+    theta: np.ndarray
+    torsion: np.ndarray
+    converged_mask: np.ndarray
+    case_status: np.ndarray
+    residuals: np.ndarray
+    muscle: str = "linear"
+    tol: float = 1e-12
+
+
+@lru_cache(maxsize=32)
+def _rootfinder(params: PlantParams, muscle: str, tol: float, max_iter: int) -> ca.Function:
+    """``(u0, N) -> u``: Newton on ``u - r M(u) max(f(N, u), 0) / K`` [rad], eq. (5) at rest."""
+    plant = build_plant(params, muscle)
+    geo = casadi_geometry(params)
+    u, N = ca.SX.sym("u", 3), ca.SX.sym("N", 4)
+    q = geo.rotvec_to_quat(u)
+    f = ca.fmax(plant.tension(ca.vertcat(q, ca.DM.zeros(3), N), ca.DM.zeros(4)), 0.0)  # a tendon cannot push
+    g = u - (params.radius / params.K) * (geo.torque_directions(q) @ f)
+    residual = ca.Function("drive_residual", [u, N], [g], ["u", "N"], ["g"])
+    # sparse LU, as the direct problem's robust fallback (a dense QR can stall on tiny entries)
+    opts = {"abstol": tol, "abstolStep": tol * 1e-3, "max_iter": max_iter, "error_on_fail": False,
+            "linear_solver": "csparse"}
+    return ca.rootfinder(f"drive_equilibrium_{muscle}", "newton", residual, opts)
+
+
+def _solve(rf: ca.Function, u0: np.ndarray, N: np.ndarray) -> np.ndarray:
+    n = u0.shape[0]
+    fn = rf.map(n) if n > 1 else rf
+    return np.array(fn(ca.DM(u0.T), ca.DM(N.T))).T.reshape(n, 3)
+
+
+def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "linear", guess: ArrayLike | None = None,
+                      tol: float = 1e-12, max_iter: int = 50, strict: bool = True) -> DriveEquilibrium:
+    """The orientation that ``drives`` (..., 4) [N] hold at rest: the drive-level direct problem.
+
+    Parameters
+    ----------
+    params : the eye (model frame), pathologies included.
+    drives : neural drives [N], finite and non-negative.
+    muscle : ``"linear"`` or ``"hill"``.
+    guess : (..., 3) starting rotation vectors [rad]; primary position by default.  A
+        case that does not converge from it is started again from primary.
+    tol : the rootfinder's tolerance on the scaled residual [rad]; max_iter : its step limit.
+    strict : raise when a case fails; else report it in ``case_status``.
+
+    Raises
+    ------
+    NotConverged, Infeasible
+        (``strict`` only) no equilibrium found, or one beyond the supported 50 deg.
+    """
+    if muscle not in MUSCLE_MODELS:
+        raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {', '.join(MUSCLE_MODELS)}")
+    try:
+        N = np.asarray(drives, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"drives must be numbers [N], got {drives!r}") from None
+    if N.ndim == 0 or N.shape[-1] != 4 or not np.all(np.isfinite(N)) or np.any(N < 0) or np.any(N > MAX_FORCE_N):
+        raise InvalidInput(f"drives must be (..., 4) finite numbers in [0, {fmt(MAX_FORCE_N)}] N (lateral, superior, "
+                           f"medial, inferior), got shape {N.shape}")
+    tol = check("tol", tol, "tol")
+    max_iter = int(check("max_iter", max_iter, "max_iter"))
+    shape = N.shape[:-1]
+    flat = N.reshape(-1, 4)
+    u0 = np.zeros((flat.shape[0], 3)) if guess is None else np.broadcast_to(
+        _check_rotvec(guess, "guess"), shape + (3,)).reshape(-1, 3)
+    t0 = time.perf_counter()
+    rf = _rootfinder(params, muscle, tol, max_iter)
+    build = time.perf_counter() - t0
+    plant = build_plant(params, muscle)
+    u = _solve(rf, u0, flat)
+
+    def gap_of(u_: np.ndarray, N_: np.ndarray) -> np.ndarray:
+        f_ = rest_tension(plant, u_, N_)
+        return np.linalg.norm(pulley_torque(u_, f_, params) - params.K * u_, axis=-1)
+
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(u), -1) & (gap_of(u, flat) <= params.K * tol * 10)
+    if not ok.all():  # a second start from primary position for the cases the guess led astray
+        redo = np.flatnonzero(~ok)
+        u[redo] = _solve(rf, np.zeros((redo.size, 3)), flat[redo])
+    gap = gap_of(np.where(np.isfinite(u), u, 0.0), flat)
+    ok = np.all(np.isfinite(u), -1) & (gap <= params.K * tol * 10)
+    theta = np.linalg.norm(u, axis=-1)
+    out = theta > THETA_MAX_DEFAULT
+    status = np.where(ok & out, "out_of_range", np.where(ok, "converged", "not_converged"))
+    good = ok & ~out
+    f = rest_tension(plant, np.where(np.isfinite(u), u, 0.0), flat)
+    overall = "converged" if good.all() else ("out_of_range" if np.any(status == "out_of_range") else "not_converged")
+    res = DriveEquilibrium(drives=N, forces=f.reshape(shape + (4,)), rotation_vector=u.reshape(shape + (3,)),
+                           theta=theta.reshape(shape), torsion=u[:, 2].reshape(shape),
+                           converged_mask=good.reshape(shape), case_status=status.reshape(shape),
+                           residuals=gap.reshape(shape), residual=float(np.max(gap, initial=0.0)), muscle=muscle,
+                           tol=tol, status=overall, converged=bool(good.all()), solver="newton (CasADi rootfinder)",
+                           build_time_s=build, solve_time_s=time.perf_counter() - t0 - build)
+    if strict and not good.all():
+        k = int(np.flatnonzero(~good)[0])
+        if overall == "out_of_range":
+            raise Infeasible(f"the drives hold the eye beyond the supported {fmt(math.degrees(THETA_MAX_DEFAULT))} deg "
+                             f"(theta = {math.degrees(theta[k]):.4g} deg at case {k})", status=overall, result=res)
+        raise NotConverged(f"the drive-level equilibrium was not found for {int((~good).sum())} of {good.size} cases "
+                           f"(first: {k}); residual {gap[k]:.3g} N m", status=overall, result=res)
+    return res
+
+
+def calibrate_nmax(params: PlantParams | None = None, *, muscle: str = "linear", floor: float = DRIVE_FLOOR_N,
+                   reach_deg: float = 50.0, directions: int = 360, tol: float = 1e-6) -> float:
+    """The least ``N_max`` [N] with which ``params``' eye holds every direction at ``reach_deg``.
+
+    Bisection on a common ``N_max`` over ``directions`` Listing orientations at
+    the reach (the field of fixation is the largest there), each tested by the
+    least-effort QP's feasibility (:func:`hold_drives`).  The default eye gives
+    :data:`NMAX_DEFAULT_N` before rounding up.
+    """
+    params = params or PlantParams()
+    alpha = np.linspace(0.0, 2 * math.pi, int(directions), endpoint=False)
+    u = listing_rotvec(alpha, np.full_like(alpha, math.radians(check("theta", reach_deg, "reach_deg"))))
+    lo, hi = floor, MAX_FORCE_N
+    if not hold_drives(params, u, bounds=drive_bounds(muscle, floor, hi), strict=False).holdable.all():
+        raise Infeasible(f"the eye cannot hold {fmt(reach_deg)} deg in every direction with drives up to "
+                         f"{fmt(MAX_FORCE_N)} N")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        ok = hold_drives(params, u, bounds=drive_bounds(muscle, floor, mid), strict=False).holdable.all()
+        lo, hi = (lo, mid) if ok else (mid, hi)
+    return hi
+
