@@ -112,3 +112,24 @@ PIXEL_ROUND_TRIP_M = 1e-9
 # Pixel coordinates of mirror-image points: f (up to 5000 px) times round-off of unit
 # vectors (~1e-15) is ~1e-11 px; 1e-9 px leaves a margin.
 PIXEL_PX = 1e-9
+
+# --- clinical what-ifs (eyecontrol.clinical)
+# Healthy eyes give no deviation at any chart point, with either eye fixing: the issue's 1e-6 deg.
+# Observed ~1e-12 deg: the drive-level rootfinder's tolerance (1e-12 rad) on the deviating eye.
+HESS_HEALTHY_DEG = 1e-6
+# A left palsy with the right eye fixing mirrors a right palsy with the left eye fixing, point by
+# point: the issue's 1e-8 deg.  Both run the same numbers in the eyes' model frames (observed 0).
+HESS_MIRROR_DEG = 1e-8
+# Drive-level inverse, then direct: the issue's round trip, as the tension-level ROUND_TRIP_DEG.
+DRIVE_ROUND_TRIP_DEG = 1e-8
+# The exact face enumeration against a QP backend (quadprog) on the same drive QP [N]: round-off
+# of O(1) N drives through the backend's dual active set, as HOLDING_ATOL_N of the saccade tests.
+DRIVE_QP_N = 1e-9
+# The torsion-free fixation NLP (IPOPT, tol 1e-12) against the exact Listing drives of the same
+# eye, where both apply [N]: observed 1.4e-11 N; IPOPT stops on scaled KKT errors, not on drives.
+FIXATION_NLP_N = 1e-9
+# ... and its torsion [deg], which must be zero there: observed ~1e-15 deg.
+FIXATION_NLP_TORSION_DEG = 1e-9
+# The motility field's largest eccentricity: the exact bisection brackets it to REFINE_DEG
+# (0.01 deg); the NLP climb lands on it to IPOPT's tolerance; they agree within the bracket.
+MOTILITY_LARGEST_DEG = 0.01

@@ -48,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.plot)
     m = motility(pathology, head=head, bounds=bounds, directions=args.directions, step_deg=args.step)
     payload = {
-        "directions_deg": np.degrees(m.left.directions),
-        "eccentricities_deg": np.degrees(m.left.eccentricities),
+        "directions_deg": np.round(np.degrees(m.left.directions), 12),  # whole degrees, not 29.999999999999996
+        "eccentricities_deg": np.round(np.degrees(m.left.eccentricities), 12),
         "pathology": pathology_dict(pathology),
         "paretic_eyes": list(m.paretic),
         "muscle": bounds.muscle,

@@ -23,7 +23,9 @@ deviating eyes fixating the point, ``V = N_D^h - Y(N_F^h)`` (``Y`` swaps the
 lateral and medial drives), and the deviating eye gets ``Y(N_F) + V``, with
 ``N_F`` the drives of the actual fixing eye.  For healthy eyes that is exactly
 ``N_D^h`` at any distance; at infinity ``V`` vanishes (to round-off).  A sum
-that leaves a muscle's drive range is clipped to it (``saturated``).
+may fall below the resting tone (the floor of the least-effort drives, which
+the brain keeps by choice), but not below zero nor above ``nmax``: there it is
+clipped (``saturated``).
 
 **Signs** (the same for either eye, so that the two eyes' charts compare
 directly): horizontal positive for an *eso*deviation (the eye turned towards
@@ -191,9 +193,8 @@ def _field(fixing: str, healthy: Head, sick: Head, sight: dict[str, np.ndarray],
     vergence = healthy_dev.drives - healthy_fix.drives[:, yoke]
     fix = healthy_fix if sick.params(fixing) == healthy.params(fixing) else fixation_drives(
         sick.params(fixing), sight[fixing], bounds=bounds)
-    floor, nmax = np.array(bounds.floor), np.array(bounds.nmax)
     want = fix.drives[:, yoke] + vergence
-    drives = np.clip(want, floor, nmax)
+    drives = np.clip(want, 0.0, np.array(bounds.nmax))  # innervation may fall below the resting tone, not below 0
     saturated = np.any(np.abs(drives - want) > 1e-12, -1)
     reference_ok = healthy_fix.holdable & healthy_dev.holdable
     ok = fix.holdable & reference_ok

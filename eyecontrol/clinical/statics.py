@@ -65,8 +65,10 @@ __all__ = [
 
 DRIVE_FLOOR_N = REST_TONE_N
 # The least N_max [N] with which the healthy paper eye (floor 0.05 N) holds every direction at 50 deg,
-# rounded up to 0.01 N; calibrate_nmax() recomputes it (the tests do).  The binding directions are the
-# four cardinal ones, where one agonist holds the eye alone against its stretched antagonist.
+# rounded up to 0.01 N: calibrate_nmax() gives 0.8614 N (linear) and 0.5670 N (Hill) over 360 directions,
+# and the tests recompute it.  The binding directions lie about 10 deg off the cardinal ones (axis angle
+# alpha of 8-15 deg and its mirror images), where one agonist does most of the work against its
+# stretched antagonist.
 NMAX_DEFAULT_N = {"linear": 0.87, "hill": 0.57}
 _TORQUE_TOL_NM = 1e-12  # equilibrium torques are ~1e-3 N m: nine orders below the signal, above round-off
 

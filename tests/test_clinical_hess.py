@@ -1,0 +1,149 @@
+"""The Hess chart (eyecontrol.clinical.hess): the issue's acceptance numbers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from eyecontrol import InvalidInput
+from eyecontrol.binocular import Head
+from eyecontrol.clinical import (
+    Palsy,
+    Recession,
+    chart_points,
+    deviation,
+    hess_chart,
+    parse_palsy,
+    parse_recession,
+)
+from eyecontrol.geometry import matrix_to_rotvec, rotvec_to_matrix
+from tolerances import HESS_HEALTHY_DEG, HESS_MIRROR_DEG
+
+LEFT_LR = [parse_palsy("left:lateral:0.3")]
+
+
+def _mirror_index(points):
+    """Index of each chart point's mirror image (azimuth negated)."""
+    return np.array([int(np.flatnonzero(np.all(np.isclose(points, [-az, el], atol=1e-15), axis=1))[0])
+                     for az, el in points])
+
+
+def test_chart_points_in_reading_order():
+    p = np.degrees(chart_points(9))
+    np.testing.assert_allclose(p[0], [15, 15], atol=1e-12)  # top row first, from the subject's left (+az)
+    np.testing.assert_allclose(p[4], [0, 0], atol=1e-12)
+    assert chart_points(25).shape == (25, 2) and np.degrees(chart_points(25)).max() == pytest.approx(30)
+    with pytest.raises(InvalidInput, match="grid must be one of 9, 25"):
+        chart_points(16)
+
+
+def test_deviation_signs_in_the_model_frame():
+    ref = np.array([0.0, 0.2, 0.0])  # looking 11.5 deg temporally
+    turn = rotvec_to_matrix(np.array([0.0, -0.01, 0.0]))  # then 0.01 rad towards the nose (-h1)
+    np.testing.assert_allclose(deviation(matrix_to_rotvec(turn @ rotvec_to_matrix(ref)), ref), [0.01, 0, 0],
+                               atol=1e-15)
+    up = rotvec_to_matrix(np.array([-0.02, 0.0, 0.0]))  # a rotation about -h1 turns the gaze up
+    d = deviation(matrix_to_rotvec(up), np.zeros(3))
+    np.testing.assert_allclose(d, [0.0, 0.02, 0.0], atol=1e-15)
+    intorted = rotvec_to_matrix(np.array([0.0, 0.0, 0.03]))  # + about h3: intorsion
+    np.testing.assert_allclose(deviation(matrix_to_rotvec(intorted), np.zeros(3)), [0, 0, 0.03], atol=1e-15)
+
+
+@pytest.mark.parametrize("distance", [math.inf, 0.5])
+def test_healthy_eyes_have_no_deviation(distance):
+    chart = hess_chart([], grid=25, distance=distance)
+    assert chart.converged and set(chart.fields) == {"left", "right"}
+    for field in chart.fields.values():
+        assert field.solved.all() and not field.saturated.any()
+        np.testing.assert_allclose(np.degrees(field.deviation), 0.0, atol=HESS_HEALTHY_DEG)
+
+
+def test_palsy_factor_one_and_recession_zero_are_exactly_healthy():
+    healthy = hess_chart([])
+    for pathology in ([Palsy("left", "lateral", 1.0)], [Recession("left", "medial", 0.0)]):
+        chart = hess_chart(pathology)
+        assert chart.paretic == ()
+        for eye in ("left", "right"):
+            np.testing.assert_array_equal(chart.fields[eye].deviation, healthy.fields[eye].deviation)
+            np.testing.assert_array_equal(chart.fields[eye].drives_deviating, healthy.fields[eye].drives_deviating)
+
+
+@pytest.mark.parametrize("distance", [math.inf, 0.4])
+@pytest.mark.parametrize("pathology", [("lateral", 0.3, 0.0), ("medial", 0.6, 2.0), ("superior", 0.5, -1.5)])
+def test_mirror_symmetry(distance, pathology):
+    """A left palsy with the right eye fixing mirrors a right palsy with the left eye fixing, point by point."""
+    muscle, factor, mm = pathology
+    def chart(eye, fixing):
+        return hess_chart([Palsy(eye, muscle, factor), Recession(eye, muscle, mm)], fixing=fixing, grid=25,
+                          distance=distance)
+    a, b = chart("left", "right").fields["right"], chart("right", "left").fields["left"]
+    k = _mirror_index(chart_points(25))
+    np.testing.assert_array_equal(a.solved, b.solved[k])
+    np.testing.assert_allclose(np.degrees(a.deviation), np.degrees(b.deviation[k]), atol=HESS_MIRROR_DEG)
+    assert np.isfinite(a.deviation).any() and np.abs(a.deviation[np.isfinite(a.deviation)]).max() > 1e-3
+
+
+def test_left_lateral_rectus_palsy_textbook_signs():
+    chart = hess_chart(LEFT_LR, grid=25)
+    primary = chart.fields["right"]  # the healthy right eye fixing: the left eye deviates
+    secondary = chart.fields["left"]  # the paretic left eye fixing
+    assert chart.paretic == ("left",) and primary.solved.all()
+    pts = np.degrees(chart.points)
+    eso = np.degrees(primary.deviation[:, 0])
+    assert np.all(eso > 0.5)  # an esodeviation everywhere
+    for el in (-30, -15, 0, 15, 30):  # growing towards the left (+az), the field of the left lateral rectus
+        row = np.isclose(pts[:, 1], el)
+        at = {az: eso[row & np.isclose(pts[:, 0], az)][0] for az in (-30, -15, 0, 15, 30)}
+        assert at[30] > at[15] > max(at[0], at[-15], at[-30]) + 5.0
+    c = chart.primary_index
+    # the secondary deviation (paretic eye fixing) is larger than the primary one, in primary position
+    assert secondary.primary_deviation[0] > primary.primary_deviation[0] > 0
+    np.testing.assert_allclose(np.degrees(primary.primary_deviation), [1.433, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(np.degrees(secondary.primary_deviation), [4.776, 0, 0], atol=1e-3)
+    assert secondary.solved[c]
+    # the paretic eye cannot fix far to the left: those points are marked, not dropped
+    left = pts[:, 0] > 0
+    assert not secondary.holdable[left].any() and secondary.holdable[~left].all()
+    assert np.isnan(secondary.deviation[left]).all()
+    assert set(secondary.case_status[left]) == {"not holdable"}
+
+
+def test_recession_of_the_antagonist_reduces_the_esodeviation():
+    before = hess_chart(LEFT_LR)
+    after = hess_chart(LEFT_LR + [parse_recession("left:medial:1")])
+    eso0 = math.degrees(before.fields["right"].primary_deviation[0])
+    eso1 = math.degrees(after.fields["right"].primary_deviation[0])
+    assert 0 < eso1 < eso0  # 1 mm: less eso, not yet exo
+    three = hess_chart(LEFT_LR + [parse_recession("left:medial:3")])
+    eso3 = math.degrees(three.fields["right"].primary_deviation[0])
+    assert eso3 < eso1  # 3 mm removes it, with a small exodeviation (the medial rectus is slack at primary)
+    np.testing.assert_allclose([eso0, eso1, eso3], [1.433, 0.123, -0.821], atol=1e-3)
+    # the recessed eye fixing (torsion free, by NLP) gives a smaller secondary deviation too
+    sec = [math.degrees(c.fields["left"].primary_deviation[0]) for c in (before, after, three)]
+    assert sec[0] > sec[1] > sec[2]
+
+
+def test_finite_distance_adds_the_vergence_innervation():
+    """At 40 cm the healthy eyes converge by ~9 deg, and the chart shows no deviation: the vergence is not one."""
+    chart = hess_chart([], distance=0.4, fixing="right")
+    field = chart.fields["right"]
+    gaze = rotvec_to_matrix(field.rotation_vector_deviating)[:, :, 2]
+    gaze_fix = rotvec_to_matrix(field.rotation_vector_fixing)[:, :, 2]
+    vergence = np.degrees(np.arccos(np.sum(gaze * gaze_fix, -1)))
+    assert np.all(vergence > 8.0)
+    np.testing.assert_allclose(np.degrees(field.deviation), 0.0, atol=HESS_HEALTHY_DEG)
+    # a palsy is still seen at near, smaller than at distance (esotropia greater at distance)
+    near = hess_chart(LEFT_LR, distance=0.4, fixing="right").fields["right"].primary_deviation[0]
+    far = hess_chart(LEFT_LR, fixing="right").fields["right"].primary_deviation[0]
+    assert 0 < near < far
+
+
+def test_bad_arguments():
+    with pytest.raises(InvalidInput, match="fixing must be one of left, right, both"):
+        hess_chart([], fixing="cyclops")
+    with pytest.raises(InvalidInput, match=r"chart distance \[m\] = 0.05 is outside the supported range"):
+        hess_chart([], distance=0.05)
+    with pytest.raises(InvalidInput, match="a pathology must be a Palsy"):
+        hess_chart(["left:lateral:0.3"])
+    with pytest.raises(InvalidInput, match="ipd"):
+        hess_chart([], head=Head(ipd=-1.0))
