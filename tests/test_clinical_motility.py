@@ -61,7 +61,8 @@ def test_largest_eccentricity_is_the_holdability_boundary():
 
 def test_nlp_field_agrees_with_the_exact_one():
     """The paper's geometry spelled out per muscle takes the NLP path; it must find the same field."""
-    same = apply_pathologies(Head(), LEFT_LR).left.replace(insertions=tuple(map(tuple, insertion_points(PlantParams()))))
+    paper = tuple(map(tuple, insertion_points(PlantParams())))
+    same = apply_pathologies(Head(), LEFT_LR).left.replace(insertions=paper)
     exact = motility_field(apply_pathologies(Head(), LEFT_LR).left, "left", directions=8, step_deg=10)
     nlp = motility_field(same, "left", directions=8, step_deg=10)
     assert exact.method == "listing" and nlp.method == "nlp"

@@ -40,7 +40,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..direct._result import THETA_MAX_DEFAULT, pulley_torque
+from ..direct._result import pulley_torque
 from ..errors import InvalidInput
 from ..geometry import (
     casadi_geometry,
@@ -50,12 +50,11 @@ from ..geometry import (
     quat_to_rotvec,
     rotvec_to_quat,
 )
-from ..limits import fmt
 from ..params import PlantParams
 from ..plant import build_plant
 from ..results import SolveResult
 from ..saccade.holding import _affine_tension
-from .statics import DriveBounds, drive_bounds, hold_drives, rest_tension
+from .statics import DriveBounds, check_angles, drive_bounds, hold_drives, rest_tension
 
 __all__ = ["Fixation", "fixation_drives", "TORSION_SEARCH_DEG", "IPOPT_OPTIONS", "twisted",
            "equilibrium_constraints", "pinned", "certify"]
@@ -98,22 +97,16 @@ class Fixation(SolveResult):
     bounds: DriveBounds
 
 
+def _angle_from_primary(g: np.ndarray) -> np.ndarray:
+    return np.arctan2(np.hypot(g[..., 0], g[..., 1]), g[..., 2])
+
+
 def _check_gaze(gaze: ArrayLike) -> np.ndarray:
-    try:
-        g = np.asarray(gaze, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"gaze must be numbers, got {gaze!r}") from None
-    if g.ndim == 0 or g.shape[-1] != 3 or not np.all(np.isfinite(g)):
-        raise InvalidInput(f"gaze must be finite directions (..., 3), got shape {g.shape}")
+    g = check_angles(gaze, "gaze", _angle_from_primary)
     norm = np.linalg.norm(g, axis=-1, keepdims=True)
     if np.any(norm == 0):
         raise InvalidInput("gaze must be non-zero directions")
-    g = g / norm
-    theta = np.arccos(np.clip(g[..., 2], -1.0, 1.0))
-    if np.any(theta > THETA_MAX_DEFAULT + 1e-12):
-        raise InvalidInput(f"a line of sight {fmt(round(math.degrees(float(theta.max())), 6))} deg from primary "
-                           f"is beyond the supported {fmt(math.degrees(THETA_MAX_DEFAULT))} deg")
-    return g
+    return g / norm
 
 
 def _qmul(p: ca.SX, q: ca.SX) -> ca.SX:
@@ -168,7 +161,8 @@ def certify(params: PlantParams, u: np.ndarray, N: np.ndarray, bounds: DriveBoun
     """
     f = rest_tension(build_plant(params, bounds.muscle), u, N)
     gap = float(np.linalg.norm(pulley_torque(u, f, params) - params.K * u))
-    inside = bool(np.all(N >= np.array(bounds.floor) - _BOUND_TOL_N) and np.all(N <= np.array(bounds.nmax) + _BOUND_TOL_N))
+    inside = bool(np.all(N >= np.array(bounds.floor) - _BOUND_TOL_N)
+                  and np.all(N <= np.array(bounds.nmax) + _BOUND_TOL_N))
     return inside and gap <= _TORQUE_TOL_NM and bool(np.all(np.isfinite(u))), gap
 
 

@@ -120,7 +120,9 @@ class HessField:
     chart_position : (P, 2) [rad] where the deviating eye's line of sight points: the version
         (azimuth towards the subject's left, elevation) of the healthy reference plus the deviation.
     holdable : (P,) the fixing eye holds the point; solved : (P,) the deviating eye's equilibrium was found.
-    case_status : (P,) "ok", "not holdable", "reference not holdable", "not converged" or "out_of_range".
+    case_status : (P,) "ok"; "not holdable" (the fixing eye cannot hold the point), "reference not
+        holdable" (nor can the healthy model), "not converged" (a solve failed), "out of range" (the
+        deviating eye settles beyond the supported 50 deg).
     saturated : (P,) a yoked drive was clipped to its range.
     drives_fixing, drives_deviating : (P, 4) [N].
     rotation_vector_fixing, rotation_vector_deviating, reference : (P, 3) [rad] head frame.
@@ -198,14 +200,14 @@ def _field(fixing: str, healthy: Head, sick: Head, sight: dict[str, np.ndarray],
     saturated = np.any(np.abs(drives - want) > 1e-12, -1)
     reference_ok = healthy_fix.holdable & healthy_dev.holdable
     ok = fix.holdable & reference_ok
-    status = np.where(~reference_ok, "reference not holdable", np.where(~fix.holdable, "not holdable", "ok"))
+    status = np.where(~reference_ok, "reference not holdable", np.where(~fix.holdable, fix.case_status, "ok"))
     u = np.full((P, 3), np.nan)
     gap = np.full(P, np.nan)
     if ok.any():
         eq = drive_equilibrium(sick.params(dev), drives[ok], muscle=bounds.muscle, guess=ref[ok], strict=False)
         u[ok] = np.where(eq.converged_mask[:, None], eq.rotation_vector, np.nan)
         gap[ok] = eq.residuals
-        status[np.flatnonzero(ok)] = np.where(eq.converged_mask, "ok", eq.case_status)
+        status[np.flatnonzero(ok)] = np.where(eq.converged_mask, "ok", np.char.replace(eq.case_status, "_", " "))
     solved = status == "ok"
     d = np.where(solved[:, None], deviation(np.nan_to_num(u), ref), np.nan)
     # where the line of sight points, in head-frame versions: the right eye's horizontal sign flips

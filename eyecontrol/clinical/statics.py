@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -61,6 +62,7 @@ __all__ = [
     "hold_drives",
     "drive_equilibrium",
     "calibrate_nmax",
+    "check_angles",
 ]
 
 DRIVE_FLOOR_N = REST_TONE_N
@@ -82,7 +84,8 @@ class DriveBounds:
     nmax: tuple[float, float, float, float]
 
 
-def drive_bounds(muscle: str = "linear", floor: ArrayLike = DRIVE_FLOOR_N, nmax: ArrayLike | None = None) -> DriveBounds:
+def drive_bounds(muscle: str = "linear", floor: ArrayLike = DRIVE_FLOOR_N,
+                 nmax: ArrayLike | None = None) -> DriveBounds:
     """Validated drive bounds: ``floor`` and ``nmax`` one number or one per muscle, ``0 <= floor < nmax``."""
     if muscle not in MUSCLE_MODELS:
         raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {', '.join(MUSCLE_MODELS)}")
@@ -110,17 +113,19 @@ def rest_tension(plant: Plant, rotation_vector: ArrayLike, drives: ArrayLike) ->
     return np.maximum(a * N + c, 0.0).reshape(shape + (4,))
 
 
-def _check_rotvec(u: ArrayLike, name: str = "rotation_vector") -> np.ndarray:
+def check_angles(value: ArrayLike, name: str,
+                 theta: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """``value`` as finite (..., 3) vectors whose angle ``theta(value)`` (their norm by default) is within 50 deg."""
     try:
-        a = np.asarray(u, dtype=float)
+        a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidInput(f"{name} must be numbers [rad], got {u!r}") from None
+        raise InvalidInput(f"{name} must be numbers, got {value!r}") from None
     if a.ndim == 0 or a.shape[-1] != 3 or not np.all(np.isfinite(a)):
-        raise InvalidInput(f"{name} must be finite rotation vectors (..., 3) [rad], got shape {a.shape}")
-    theta = np.linalg.norm(a, axis=-1)
+        raise InvalidInput(f"{name} must be finite 3-vectors (..., 3), got shape {a.shape}")
+    theta = np.linalg.norm(a, axis=-1) if theta is None else theta(a)
     if np.any(theta > THETA_MAX_DEFAULT + 1e-12):
-        raise InvalidInput(f"{name}: {fmt(round(math.degrees(float(theta.max())), 6))} deg is beyond the supported "
-                           f"range of {fmt(math.degrees(THETA_MAX_DEFAULT))} deg")
+        raise InvalidInput(f"{name}: {fmt(round(math.degrees(float(theta.max())), 6))} deg from primary position is "
+                           f"beyond the supported {fmt(math.degrees(THETA_MAX_DEFAULT))} deg")
     return a
 
 
@@ -158,7 +163,7 @@ def hold_drives(params: PlantParams, rotation_vector: ArrayLike, *, bounds: Driv
         (``strict`` only) an orientation that no drives within the bounds hold.
     """
     bounds = bounds or drive_bounds()
-    u = _check_rotvec(rotation_vector)
+    u = check_angles(rotation_vector, "rotation_vector")
     t0 = time.perf_counter()
     plant = build_plant(params, bounds.muscle)
     f, N = least_effort_state(plant, u, floor=np.array(bounds.floor), ceiling=np.array(bounds.nmax),
@@ -258,7 +263,7 @@ def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "
     shape = N.shape[:-1]
     flat = N.reshape(-1, 4)
     u0 = np.zeros((flat.shape[0], 3)) if guess is None else np.broadcast_to(
-        _check_rotvec(guess, "guess"), shape + (3,)).reshape(-1, 3)
+        check_angles(guess, "guess"), shape + (3,)).reshape(-1, 3)
     t0 = time.perf_counter()
     rf = _rootfinder(params, muscle, tol, max_iter)
     build = time.perf_counter() - t0

@@ -179,14 +179,14 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
     A, b = _torque_rows(plant, u2, torque, rows)
     # f = a F + c:  (A a) F = b - A c,  F >= 0,  f >= 0  <=>  F >= -c / a
     with np.errstate(invalid="ignore"):  # 0 * inf for a paralysed muscle without a ceiling
-        slack = (a == 0.0) | (a * hi + c <= 0.0)  # no drive within the bounds pulls this tendon taut
-    a_eff = np.where(slack, 0.0, a)
-    c_eff = np.where(slack, np.maximum(a * lo + c, 0.0), c)  # a slack muscle's tension (0) or a paralysed one's passive pull
+        limp = (a == 0.0) | (a * hi + c <= 0.0)  # no drive within the bounds pulls this tendon taut
+    a_eff = np.where(limp, 0.0, a)
+    c_eff = np.where(limp, np.maximum(a * lo + c, 0.0), c)  # limp: 0, or a paralysed one's passive pull
     with np.errstate(divide="ignore", invalid="ignore"):
-        taut = np.where(slack, lo, -c / np.where(slack, 1.0, a))
+        taut = np.where(limp, lo, -c / np.where(limp, 1.0, a))
     bounded = bool(np.any(np.isfinite(hi)))
     F = _least_effort_drives(A * a_eff[:, None, :], b - np.einsum("nij,nj->ni", A, c_eff), np.maximum(taut, lo),
-                             np.where(slack, lo, hi) if bounded else None)
+                             np.where(limp, lo, hi) if bounded else None)
     bad = np.isnan(F).any(-1)
     if strict and np.any(bad):
         raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0"
