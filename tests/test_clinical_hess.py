@@ -81,6 +81,21 @@ def test_mirror_symmetry(distance, pathology):
     np.testing.assert_array_equal(a.solved, b.solved[k])
     np.testing.assert_allclose(np.degrees(a.deviation), np.degrees(b.deviation[k]), atol=HESS_MIRROR_DEG)
     assert np.isfinite(a.deviation).any() and np.abs(a.deviation[np.isfinite(a.deviation)]).max() > 1e-3
+    # on the chart, in head-frame versions, the two are mirror images
+    np.testing.assert_allclose(a.chart_position, b.chart_position[k] * [-1, 1], atol=1e-12)
+
+
+def test_mirror_symmetry_of_a_displaced_pulley():
+    """A pulley shift given in the head frame mirrors with S = diag(-1, 1, 1) between the eyes."""
+    from eyecontrol.clinical import PulleyShift
+    a = hess_chart([PulleyShift("left", "inferior", (0.6, -0.4, 0.3))], fixing="right").fields["right"]
+    b = hess_chart([PulleyShift("right", "inferior", (-0.6, -0.4, 0.3))], fixing="left").fields["left"]
+    k = _mirror_index(chart_points(9))
+    np.testing.assert_allclose(np.degrees(a.deviation), np.degrees(b.deviation[k]), atol=HESS_MIRROR_DEG)
+    assert np.abs(np.degrees(a.deviation[:, 2])).max() > 0.05  # a displaced pulley gives torsion
+    # the same numbers (dx not mirrored) would be a different pathology
+    c = hess_chart([PulleyShift("right", "inferior", (0.6, -0.4, 0.3))], fixing="left").fields["left"]
+    assert np.abs(np.degrees(a.deviation - c.deviation[k])).max() > 0.01
 
 
 def test_left_lateral_rectus_palsy_textbook_signs():

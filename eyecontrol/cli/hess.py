@@ -39,38 +39,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _deg(x: np.ndarray) -> np.ndarray:
-    return np.degrees(x)
-
-
 def _field_payload(chart: HessChart, field: HessField) -> dict[str, Any]:
-    role = None
-    if len(chart.paretic) == 1:
-        role = "secondary" if field.fixing in chart.paretic else "primary"
     return {
         "fixing_eye": field.fixing,
         "deviating_eye": field.deviating,
-        "deviation_role": role,
-        "deviation_deg": _deg(field.deviation),
-        "primary_deviation_deg": _deg(field.primary_deviation),
+        "deviation_role": chart.role(field.fixing),
+        "deviation_deg": np.degrees(field.deviation),
+        "primary_deviation_deg": np.degrees(field.primary_deviation),
         "holdable": field.holdable,
         "status": field.case_status,
         "saturated": field.saturated,
-        "chart_position_deg": _deg(field.chart_position),
+        "chart_position_deg": np.degrees(field.chart_position),
         "drives_fixing_N": field.drives_fixing,
         "drives_deviating_N": field.drives_deviating,
-        "rotation_vector_fixing_deg": _deg(field.rotation_vector_fixing),
-        "rotation_vector_deviating_deg": _deg(field.rotation_vector_deviating),
-        "reference_rotation_vector_deg": _deg(field.reference),
+        "rotation_vector_fixing_deg": np.degrees(field.rotation_vector_fixing),
+        "rotation_vector_deviating_deg": np.degrees(field.rotation_vector_deviating),
+        "reference_rotation_vector_deg": np.degrees(field.reference),
         "residual_torque_Nm": field.residual,
     }
 
 
 def _table(chart: HessChart) -> str:
-    pts = _deg(chart.points)
+    pts = np.degrees(chart.points)
     parts = []
     for field in chart.fields.values():
-        rows = [[f"{a:g}", f"{e:g}", *(f"{x:.4f}" for x in _deg(d)), s]
+        rows = [[f"{a:g}", f"{e:g}", *(f"{x:.4f}" for x in np.degrees(d)), s]
                 for (a, e), d, s in zip(pts, field.deviation, field.case_status)]
         parts.append(f"{field.fixing} eye fixing: {field.deviating} eye deviation [deg] "
                      "(+ eso, + hyper, + incyclo)\n"
@@ -86,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.plot)
     chart = hess_chart(pathology, head=head, fixing=args.fixing, grid=args.grid, distance=distance, bounds=bounds)
     payload: dict[str, Any] = {
-        "points": np.round(_deg(chart.points), 12),  # the chart's whole degrees, not 14.999999999999998
+        "points": np.round(np.degrees(chart.points), 12),  # the chart's whole degrees, not 14.999999999999998
         "grid": chart.grid,
         "chart_distance_m": None if math.isinf(distance) else distance,
         "fixing": args.fixing,
@@ -104,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         "residual_torque_Nm": chart.residual,
     }
     if args.csv:
-        rows = [[f.fixing, f.deviating, *_deg(p), *_deg(d), bool(h), s, bool(sat)]
+        rows = [[f.fixing, f.deviating, *np.degrees(p), *np.degrees(d), bool(h), s, bool(sat)]
                 for f in chart.fields.values()
                 for p, d, h, s, sat in zip(chart.points, f.deviation, f.holdable, f.case_status, f.saturated)]
         write_csv(args.csv, CSV_COLUMNS, rows)

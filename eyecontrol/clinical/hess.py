@@ -168,6 +168,12 @@ class HessChart(SolveResult):
     fields: dict[str, HessField]
     bounds: DriveBounds
 
+    def role(self, fixing: str) -> str | None:
+        """``"primary"`` (the healthy eye fixing) or ``"secondary"`` deviation; None unless one eye is paretic."""
+        if len(self.paretic) != 1:
+            return None
+        return "secondary" if fixing in self.paretic else "primary"
+
 
 def _sight(head: Head, points: np.ndarray, distance: float) -> dict[str, np.ndarray]:
     """Each eye's line of sight to every chart point, in its model frame."""

@@ -85,9 +85,7 @@ def plot_hess(chart: HessChart, path: str | None = None) -> Figure:
             ax.plot(x[bad], y[bad], "x", color="k", ms=9, mew=2, label="not solved (" + ", ".join(
                 sorted(set(field.case_status[bad]))) + ")")
             ax.legend(fontsize=7, loc="lower left")
-        role = ""
-        if len(chart.paretic) == 1:
-            role = " - secondary deviation" if fixing in chart.paretic else " - primary deviation"
+        role = f" - {chart.role(fixing)} deviation" if chart.role(fixing) else ""
         ax.set_title(f"{eye} eye ({fixing} eye fixing){role}\n{_deviation_label(field.primary_deviation)}",
                      fontsize=9)
         ax.set_xlabel("subject's left ←   [deg]   → subject's right")
