@@ -31,7 +31,7 @@ from ._common import CliError, StdoutError, fail, flush_stdout, log, reset_stdou
 
 # Command modules, in the order --help shows them.
 COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "fixate", "pursuit",
-            "pursuit_bandwidth", "bench")
+            "pursuit_bandwidth", "hess", "motility", "bench")
 
 
 class _Parser(argparse.ArgumentParser):
