@@ -13,7 +13,7 @@ from ..clinical.pathology import pathology_dict
 from ..geometry import MUSCLES
 from ..limits import check
 from ._clinical import add_clinical_options, clinical_inputs
-from ._common import add_common, check_writable, emit, finite_float, format_table, log, write_csv
+from ._common import add_common, check_outputs, emit, finite_float, format_table, log, write_csv
 
 CSV_COLUMNS = ("fixing_eye", "deviating_eye", "azimuth_deg", "elevation_deg", "horizontal_deg", "vertical_deg",
                "torsion_deg", "holdable", "status", "saturated")
@@ -75,8 +75,7 @@ def run(args: argparse.Namespace) -> int:
     pathology, head, bounds = clinical_inputs(args)
     distance = math.inf if args.chart_distance is None else check("chart_distance", args.chart_distance,
                                                                    "--chart-distance")
-    check_writable(args.csv)
-    check_writable(args.plot)
+    check_outputs({"--csv": args.csv, "--plot": args.plot})
     chart = hess_chart(pathology, head=head, fixing=args.fixing, grid=args.grid, distance=distance, bounds=bounds)
     payload: dict[str, Any] = {
         "points": np.round(np.degrees(chart.points), 12),  # the chart's whole degrees, not 14.999999999999998

@@ -11,7 +11,7 @@ from ..clinical.motility import DIRECTIONS_DEFAULT, STEP_DEG_DEFAULT, Motility, 
 from ..clinical.pathology import pathology_dict
 from ..geometry import MUSCLES
 from ._clinical import add_clinical_options, clinical_inputs
-from ._common import add_common, check_writable, emit, finite_float, format_table
+from ._common import add_common, check_outputs, emit, finite_float, format_table
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,7 +45,7 @@ def _table(m: Motility) -> str:
 
 def run(args: argparse.Namespace) -> int:
     pathology, head, bounds = clinical_inputs(args)
-    check_writable(args.plot)
+    check_outputs({"--plot": args.plot})
     m = motility(pathology, head=head, bounds=bounds, directions=args.directions, step_deg=args.step)
     payload = {
         "directions_deg": np.round(np.degrees(m.left.directions), 12),  # whole degrees, not 29.999999999999996

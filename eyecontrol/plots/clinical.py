@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from ..clinical.hess import HessChart
 from ..clinical.motility import Motility
 from ..errors import InvalidInput
+from ._save import save_figure
 
 __all__ = ["plot_hess", "plot_motility"]
 
@@ -92,9 +93,7 @@ def plot_hess(chart: HessChart, path: str | None = None) -> Figure:
         ax.set_ylabel("elevation [deg]  (+ up)")
     where = "optical infinity" if math.isinf(chart.distance) else f"{chart.distance:g} m"
     fig.suptitle(f"Hess chart, {chart.grid} points at {where}", fontsize=10)
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
 
 
 def plot_motility(motility: Motility, path: str | None = None) -> Figure:
@@ -119,6 +118,4 @@ def plot_motility(motility: Motility, path: str | None = None) -> Figure:
         ax.set_title(f"{field.eye} eye (abduction to the {temporal})", fontsize=9)
         ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
     fig.suptitle("Motility fields [deg from primary], as the subject sees them", fontsize=10)
-    if path:
-        fig.savefig(path, dpi=120)
-    return fig
+    return save_figure(fig, path, dpi=120)
