@@ -29,7 +29,9 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .errors import InvalidInput
 from .params import PlantParams
+from .validation import check_params, check_vectors, float_array
 
 __all__ = [
     "MUSCLES",
@@ -48,10 +50,13 @@ __all__ = [
     "listing_axis",
     "listing_rotvec",
     "listing_from_rotvec",
+    "split_rotvec",
     "gaze_direction",
     "listing_from_gaze",
+    "n_omega_R_parts",
     "n_omega",
     "n_omega_R",
+    "n_omega_R_from_rotvec",
     "half_angle_residual",
     "torque_directions",
     "torque_directions_half_angle",
@@ -64,6 +69,38 @@ MUSCLES = ("lateral", "superior", "medial", "inferior")
 H3 = np.array([0.0, 0.0, 1.0])
 _TINY = 1e-30  # [m^2]
 _SMALL = 1e-7  # below this rotation angle [rad] the series expansions are exact to 1e-21
+
+
+# --------------------------------------------------------------------------- the half-angle normal
+def n_omega_R_parts(qx, qy, qw):  # noqa: ANN001, ANN201 - numbers, numpy arrays and CasADi symbols alike
+    """Components of ``n_omega^R = R^T n_omega = h3 cos(theta/2) + (h3 x v) sin(theta/2)``, eq. (20).
+
+    The single definition of this normal in eyecontrol.  From the quaternion
+    ``q = (cos(theta/2), sin(theta/2) v)`` of a rotation about ``v`` in Listing's
+    plane it is ``h3 q_w + h3 x q_xyz = (-q_y, q_x, q_w)``; the arguments are
+    ``q_x = sin(theta/2) v_x``, ``q_y = sin(theta/2) v_y`` and ``q_w = cos(theta/2)``
+    (floats, numpy arrays or CasADi symbols), and the result is the tuple of the
+    three components.  Eq. (20) prints a minus sign; the paper's MATLAB direct
+    code uses plus, and plus is right (``R^T n_omega`` with ``n_omega`` from
+    eq. 1, see SEED-NOTES).  ``n_omega`` itself (eq. 1) is the same expression
+    with ``-sin(theta/2)``: ``n_omega(alpha, theta) = n_omega^R(alpha, -theta)``.
+    """
+    return -qy, qx, qw
+
+
+def _angles(alpha: object, theta: object) -> tuple[np.ndarray, np.ndarray]:
+    """Finite angles [rad] that broadcast together (any value: the formulas hold for every angle)."""
+    a = float_array("alpha", alpha, " [rad]")
+    t = float_array("theta", theta, " [rad]")
+    for name, arr in (("alpha", a), ("theta", t)):
+        if not np.all(np.isfinite(arr)):
+            raise InvalidInput(f"{name} must be finite angles [rad], got {arr.tolist()!r}")
+    try:
+        np.broadcast_shapes(a.shape, t.shape)
+    except ValueError:
+        raise InvalidInput(f"alpha and theta must have shapes that broadcast together, got {a.shape} and "
+                           f"{t.shape}") from None
+    return a, t
 
 
 # --------------------------------------------------------------------------- numpy path
@@ -197,8 +234,9 @@ def listing_axis(alpha: np.ndarray) -> np.ndarray:
 
 
 def listing_rotvec(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Rotation vector ``theta v`` of the Listing orientation (alpha, theta) [rad]."""
-    return listing_axis(alpha) * np.asarray(theta, dtype=float)[..., None]
+    """Rotation vector ``theta v`` of the Listing orientation (alpha, theta) [rad], shape (..., 3)."""
+    a, t = _angles(alpha, theta)
+    return listing_axis(a) * t[..., None]
 
 
 def listing_from_rotvec(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -207,13 +245,17 @@ def listing_from_rotvec(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     ``theta = |u|``, ``alpha = atan2(u_y, u_x)``, ``torsion = u_z``, the
     component out of Listing's plane (zero for a Listing orientation).
     """
-    u = np.asarray(u, dtype=float)
+    return split_rotvec(check_vectors("u", u, 3, " [rad]"))
+
+
+def split_rotvec(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`listing_from_rotvec` without the input check (NaN in, NaN out), for the solvers' own iterates."""
     return np.arctan2(u[..., 1], u[..., 0]), np.linalg.norm(u, axis=-1), u[..., 2]
 
 
 def gaze_direction(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Gaze ``R(v, theta) h3 = (sin t sin a, -sin t cos a, cos t)``, shape (..., 3)."""
-    alpha, theta = np.asarray(alpha, dtype=float), np.asarray(theta, dtype=float)
+    alpha, theta = _angles(alpha, theta)
     st = np.sin(theta)
     return np.stack([st * np.sin(alpha), -st * np.cos(alpha), np.cos(theta)], -1)
 
@@ -221,10 +263,13 @@ def gaze_direction(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
 def listing_from_gaze(gaze: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The Listing orientation ``(alpha, theta)`` [rad] that looks along ``gaze``.
 
-    ``gaze`` (..., 3) need not be normalised.  At primary gaze alpha is 0.
+    ``gaze`` (..., 3) need not be normalised, but must not be zero.  At primary gaze alpha is 0.
     """
-    g = np.asarray(gaze, dtype=float)
-    g = g / np.linalg.norm(g, axis=-1, keepdims=True)
+    g = check_vectors("gaze", gaze, 3)
+    norm = np.linalg.norm(g, axis=-1, keepdims=True)
+    if np.any(norm == 0):
+        raise InvalidInput("gaze must be non-zero direction vectors (a zero vector points nowhere)")
+    g = g / norm
     theta = np.arccos(np.clip(g[..., 2], -1.0, 1.0))
     alpha = np.arctan2(g[..., 0], -g[..., 1])
     return np.where(theta < _SMALL, 0.0, alpha), theta
@@ -233,23 +278,30 @@ def listing_from_gaze(gaze: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def n_omega(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Normal of the half-angle plane in the head frame, eq. (1).
 
-    ``n_omega = h3 cos(theta/2) - (h3 x v) sin(theta/2)``.
+    ``n_omega = h3 cos(theta/2) - (h3 x v) sin(theta/2)`` (:func:`n_omega_R_parts` with ``-theta``), (..., 3).
     """
-    v = listing_axis(alpha)
-    theta = np.asarray(theta, dtype=float)[..., None]
-    return H3 * np.cos(theta / 2) - np.cross(H3, v) * np.sin(theta / 2)
+    a, t = _angles(alpha, theta)
+    s = -np.sin(t / 2)
+    return np.stack(np.broadcast_arrays(*n_omega_R_parts(s * np.cos(a), s * np.sin(a), np.cos(t / 2))), -1)
 
 
 def n_omega_R(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """``n_omega`` brought back to primary position, ``R^T n_omega``.
+    """``n_omega`` brought back to primary position, ``R^T n_omega`` (:func:`n_omega_R_parts`), (..., 3).
 
-    ``h3 cos(theta/2) + (h3 x v) sin(theta/2)``.  Eq. (20) prints a minus
-    sign; the paper's MATLAB direct code uses plus, and plus is right
-    (``R^T n_omega`` with ``n_omega`` from eq. 1).
+    ``h3 cos(theta/2) + (h3 x v) sin(theta/2)``, eq. (20) with the plus sign.
     """
-    v = listing_axis(alpha)
-    theta = np.asarray(theta, dtype=float)[..., None]
-    return H3 * np.cos(theta / 2) + np.cross(H3, v) * np.sin(theta / 2)
+    a, t = _angles(alpha, theta)
+    s = np.sin(t / 2)
+    return np.stack(np.broadcast_arrays(*n_omega_R_parts(s * np.cos(a), s * np.sin(a), np.cos(t / 2))), -1)
+
+
+def n_omega_R_from_rotvec(u: np.ndarray) -> np.ndarray:
+    """:func:`n_omega_R_parts` of a Listing rotation vector ``u = theta v`` (..., 3), smooth at primary.
+
+    Not checked: the solvers call it on their own iterates.
+    """
+    q = rotvec_to_quat(u)
+    return np.stack(n_omega_R_parts(q[..., 1], q[..., 2], q[..., 0]), -1)
 
 
 def half_angle_residual(normal: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -263,7 +315,8 @@ def torque_directions(u: np.ndarray, params: PlantParams) -> np.ndarray:
     ``m_i = (r_i x p_i) / |r_i x p_i|`` with ``r_i = R(u) c_i`` (eq. 4).
     ``u`` is a rotation vector (..., 3); the result is (..., 4, 3).
     """
-    R = rotvec_to_matrix(u)
+    params = check_params(params)
+    R = rotvec_to_matrix(check_vectors("u", u, 3, " [rad]"))
     r = np.einsum("...jk,ik->...ij", R, insertion_points(params))
     m = np.cross(r, pulley_points(params))
     return m / np.linalg.norm(m, axis=-1, keepdims=True)
@@ -275,6 +328,8 @@ def torque_directions_half_angle(alpha: np.ndarray, theta: np.ndarray, params: P
     ``m_i = (n_omega x r_i) / |n_omega x r_i|``: valid for Listing
     orientations with mirror pulleys, where it equals eq. (5).
     """
+    params = check_params(params)
+    alpha, theta = _angles(alpha, theta)
     R = rotvec_to_matrix(listing_rotvec(alpha, theta))
     r = np.einsum("...jk,ik->...ij", R, insertion_points(params))
     m = np.cross(n_omega(alpha, theta)[..., None, :], r)
@@ -323,8 +378,9 @@ def _ca_listing_axis(alpha: ca.SX) -> ca.SX:
 
 
 def _ca_n_omega(alpha: ca.SX, theta: ca.SX, sign: float) -> ca.SX:
-    h3 = ca.DM([0, 0, 1])
-    return h3 * ca.cos(theta / 2) + sign * ca.cross(h3, _ca_listing_axis(alpha)) * ca.sin(theta / 2)
+    """``n_omega^R`` (sign +1) or ``n_omega`` (sign -1) of (alpha, theta), by :func:`n_omega_R_parts`."""
+    s = sign * ca.sin(theta / 2)
+    return ca.vertcat(*n_omega_R_parts(s * ca.cos(alpha), s * ca.sin(alpha), ca.cos(theta / 2)))
 
 
 @dataclass(frozen=True)
@@ -357,9 +413,13 @@ class CasadiGeometry:
     muscle_lengths: ca.Function
 
 
+def casadi_geometry(params: PlantParams | None = None) -> CasadiGeometry:
+    """Build (once, then cached) the CasADi geometry for ``params`` (the paper's by default)."""
+    return _casadi_geometry(check_params(params))
+
+
 @lru_cache(maxsize=32)
-def casadi_geometry(params: PlantParams) -> CasadiGeometry:
-    """Build (once, then cached) the CasADi geometry for ``params``."""
+def _casadi_geometry(params: PlantParams) -> CasadiGeometry:
     C = ca.DM(insertion_points(params).T)  # 3 x 4
     P = ca.DM(pulley_points(params).T)
     u, q = ca.SX.sym("u", 3), ca.SX.sym("q", 4)

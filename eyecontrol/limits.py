@@ -17,12 +17,20 @@ from typing import Any
 
 from .errors import InvalidInput
 
-__all__ = ["Range", "RANGES", "THETA_MAX_DEG", "THETA_MAX_LIMIT_DEG", "MAX_FORCE_N", "check", "check_int", "fmt"]
+__all__ = ["Range", "RANGES", "THETA_MAX_DEG", "THETA_MAX_LIMIT_DEG", "GEOMETRY_THETA_MAX_DEG", "MAX_FORCE_N",
+           "MAX_AMPLITUDE_DEG", "MAX_ECCENTRICITY_DEG", "check", "check_int", "fmt"]
 
 # The physiological oculomotor range; Figure 11 and the paper's simulations stay within it.
 THETA_MAX_DEG = 50.0
 # Beyond 90 degrees an insertion point can pass its pulley; the half-angle model no longer describes the plant.
 THETA_MAX_LIMIT_DEG = 90.0
+# Past 80 degrees an insertion nears its pulley and the torque directions of eq. (5) degenerate: the
+# simulator stops there, and a start orientation must lie inside.
+GEOMETRY_THETA_MAX_DEG = 80.0
+# The saccade OCP is tuned over 5-40 deg (beyond 30 deg its durations already fall short of the
+# human main sequence); its start and target stay within 45 deg of primary, the oculomotor range.
+MAX_AMPLITUDE_DEG = 40.0
+MAX_ECCENTRICITY_DEG = 45.0
 # A rectus pulls with about 1 N at 30 deg and 2 N in a saccadic pulse; 100 N is far beyond any muscle and
 # keeps every product of forces finite (1e308 N would overflow in the torque).
 MAX_FORCE_N = 100.0
@@ -75,17 +83,32 @@ RANGES: dict[str, Range] = {
     "tone": Range(0.0, MAX_FORCE_N, "N", "a tonic level"),
     "fmin": Range(0.0, MAX_FORCE_N, "N", "a lower force bound"),
     "fmax": Range(0.0, math.inf, "N", "an upper force bound (inf: none)"),
+    # the closed form's co-contraction term: 1/2 reproduces Figure 11, 10 adds ~10 N to every muscle
+    "homogeneous_weight": Range(0.0, 10.0, "", "weight of the closed form's homogeneous term"),
     # rotation angles [deg]
     "theta": Range(0.0, THETA_MAX_DEG, "deg", "the supported oculomotor range"),
     "theta_max": Range(0.0, THETA_MAX_LIMIT_DEG, "deg", "the half-angle model's reach", lo_open=True),
+    "start_theta": Range(0.0, GEOMETRY_THETA_MAX_DEG, "deg", "a start orientation within the pulley geometry's reach"),
+    # pulley displacements [m]: the pulleys sit 22 mm from the centre; measured ones scatter by 1-2 mm
+    "pulley_shift": Range(0.0, 0.01, "m", "a pulley displacement"),
     # saccade grid: fewer than 5 intervals cannot shape a pulse; 1000 already takes minutes and GBs
     "intervals": Range(5, 1000, "", "control intervals"),
-    "amplitude": Range(0.0, THETA_MAX_DEG, "deg", "saccade amplitude", lo_open=True),
-    "saccade_duration": Range(0.005, 1.0, "s", "saccade duration"),
+    "substeps": Range(1, 100, "", "RK4 substeps per interval"),
+    "amplitude": Range(0.0, MAX_AMPLITUDE_DEG, "deg", "saccade amplitude (the OCP's tuned range)", lo_open=True),
+    "eccentricity": Range(0.0, MAX_ECCENTRICITY_DEG, "deg", "a saccade's start or target, from primary"),
+    "saccade_duration": Range(0.005, 0.5, "s", "saccade duration"),
+    # saccade cost weights: the late-effort growth c (0.5 by default; 3 already gives 800 deg/s), the cost
+    # of time lambda [N^2 per T_REF] (0.24 by default) and its exponent p (1 by default)
+    "late_growth": Range(-10.0, 10.0, "", "growth c of the late-effort weight exp(c t/T)"),
+    "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
+    "time_exponent": Range(0.0, 4.0, "", "exponent of the cost of time", lo_open=True),
     "sim_duration": Range(0.0, 60.0, "s", "simulated time", lo_open=True),
     "points": Range(2, 100_000, "", "output samples"),
-    # compare: the theta grid's step [deg]; its point count is checked separately
+    # compare: the grid's steps [deg]; its point count is checked separately
     "step": Range(0.01, THETA_MAX_LIMIT_DEG, "deg", "grid step"),
+    "alpha_step": Range(0.01, 360.0, "deg", "grid step of alpha"),
+    # convergence plots: Newton reaches round-off in under 10 steps
+    "newton_steps": Range(1, 50, "", "Newton steps to record"),
     # two eyes
     "ipd": Range(0.0, 0.2, "m", "interocular distance", lo_open=True),
     "distance": Range(0.0, 1e12, "m", "target distance", lo_open=True),

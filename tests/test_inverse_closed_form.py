@@ -115,5 +115,5 @@ def test_batch_error_names_the_index_and_theta_max_is_configurable():
         closed_form_forces(0.0, np.array([10, 20, 55]) * DEG)
     ok = closed_form_forces(0.0, 55 * DEG, theta_max=60 * DEG)
     assert ok.residual < TORQUE_RESIDUAL_NM
-    with pytest.raises(InvalidInput, match=r"theta_max must lie in \(0, 90\] deg"):
+    with pytest.raises(InvalidInput, match=r"theta_max = .* rad \(100 deg\) is outside the supported range \(0, 90\] deg"):
         closed_form_forces(0.0, 0.1, theta_max=100 * DEG)

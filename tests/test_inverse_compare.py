@@ -34,10 +34,13 @@ def test_grid_and_summary():
 
 
 def test_bad_grids():
-    with pytest.raises(InvalidInput, match="step must be a positive angle"):
+    with pytest.raises(InvalidInput, match=r"step = 0 rad \(0 deg\) is outside the supported range \[0.01, 90\] deg"):
         compare_methods(step=0.0)
     with pytest.raises(InvalidInput, match="more than"):
-        compare_methods(step=1e-6 * DEG)
+        compare_methods(step=0.01 * DEG, alpha_step=0.01 * DEG)
     with pytest.raises(InvalidInput, match="alpha_step"):
         compare_methods(alpha_step=-1.0)
+    # a step that parses but would allocate without bound is refused before any work
+    with pytest.raises(InvalidInput, match=r"step = 1e-300 rad"):
+        compare_methods(step=1e-300)
     assert math.isclose(compare_methods(theta_max=0.0).theta.max(), 0.0)

@@ -42,7 +42,7 @@ def test_active_set_matches_the_enumeration(tone, fmin, fmax):
     fast, res = _solve_rows(A0, A1, b0, None, tone, fmin, fmax)
     A = np.stack([A0.T, A1.T], 1)
     b = np.stack([b0, np.zeros_like(b0)], -1)
-    f, y, z, feasible = _enumerate(A, b, tone, fmin, fmax)
+    f, y, z, feasible = _enumerate(A, b, *(np.full((A.shape[0], 4), x) for x in (tone, fmin, fmax)))
     np.testing.assert_array_equal(fast.feasible, feasible)
     ok = feasible
     np.testing.assert_allclose(fast.f[ok], f[ok], rtol=0, atol=EXACT_PATHS_N)

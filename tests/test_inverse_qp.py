@@ -187,9 +187,10 @@ def test_unknown_solver_lists_the_installed_ones():
 
 @pytest.mark.parametrize("kw, match", [
     (dict(fmin=0.5, fmax=0.2), r"fmin = 0.5 N is larger than fmax = 0.2 N"),
-    (dict(tone=-1.0), "tone must be a finite force >= 0 N"),
-    (dict(fmin=float("nan")), "fmin must be a finite force"),
-    (dict(fmax=-1.0), "fmax must be a force >= 0 N"),
+    (dict(tone=-1.0), r"tone = -1 is outside the supported range \[0, 100\] N"),
+    (dict(fmin=float("nan")), r"fmin = nan is outside the supported range"),
+    (dict(fmax=-1.0), r"fmax = -1 is outside the supported range \[0, inf\] N"),
+    (dict(tone=1e308), r"tone = 1e\+308 is outside the supported range \[0, 100\] N"),
 ])
 def test_bad_settings_are_refused(kw, match):
     with pytest.raises(InvalidInput, match=match):

@@ -16,11 +16,13 @@ from .compare import CCI_DEFINITION, Comparison, co_contraction_index, compare_m
 from .equilibrium import equilibrium_matrix, equilibrium_residual, torque
 from .exact import qp_forces_exact, solve_box_qp
 from .qp import EXACT, OSQPSession, available_qp_solvers, qp_forces, resolve_qp_solver
-from .result import InverseResult
-from .validation import THETA_MAX_DEG, validate_listing_angles, validate_theta_max
+from ..limits import THETA_MAX_DEG
+from ..validation import validate_listing_angles, validate_theta_max
+from .result import RESIDUAL_TOL_NM, InverseResult
 
 __all__ = [
     "InverseResult",
+    "RESIDUAL_TOL_NM",
     "closed_form_forces",
     "HOMOGENEOUS_WEIGHT",
     "qp_forces",

@@ -14,10 +14,12 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidInput
+from ..errors import Infeasible
+from ..geometry import MUSCLES, n_omega_R_parts
+from ..limits import THETA_MAX_DEG, check
 from ..params import PlantParams
+from ..validation import check_params, validate_listing_angles
 from .result import InverseResult
-from .validation import THETA_MAX_DEG, validate_listing_angles
 
 __all__ = ["closed_form_forces", "HOMOGENEOUS_WEIGHT"]
 
@@ -37,7 +39,7 @@ def _x_over_sin(x: np.ndarray) -> np.ndarray:
 def _closed_form(alpha: np.ndarray, theta: np.ndarray, params: PlantParams, weight: float) -> np.ndarray:
     sb, cb = math.sin(params.beta), math.cos(params.beta)
     s, c = np.sin(theta / 2), np.cos(theta / 2)
-    nx, ny, nz = -s * np.sin(alpha), s * np.cos(alpha), c  # n^R, eq. (20) with the plus sign
+    nx, ny, nz = n_omega_R_parts(s * np.cos(alpha), s * np.sin(alpha), c)  # n^R, eq. (20) with the plus sign
     # n^R . c_i and w_i = |n^R x c_i| (unit vectors)
     d = np.stack([nx * sb + nz * cb, ny * sb + nz * cb, -nx * sb + nz * cb, -ny * sb + nz * cb], -1)
     w = np.sqrt(np.maximum(1.0 - d * d, 0.0))
@@ -94,22 +96,35 @@ def closed_form_forces(
     alpha, theta : Listing orientation(s) [rad] (eq. 41), broadcast together.
     params : plant parameters; the paper's (r = 11 mm) by default.
     theta_max : largest accepted ``theta`` [rad] (50 degrees by default).
-    homogeneous_weight : weight of the homogeneous term; 1/2 reproduces Figure 11.
+    homogeneous_weight : weight of the homogeneous term, in [0, 10]; 1/2 reproduces Figure 11.
         Any value holds the same orientation: it only changes co-contraction.
 
     Returns
     -------
     InverseResult
         ``forces`` (..., 4) [N], ``residual_torque_Nm``, ``effort``; ``method`` and
-        ``solver`` are ``"closed-form"``.
+        ``solver`` are ``"closed-form"``.  An empty batch gives an empty result.
+
+    Raises
+    ------
+    InvalidInput
+        Bad angles, parameters or weight.
+    Infeasible
+        Some force would be negative (a muscle would have to push); not seen for
+        weights in the supported range up to 90 deg, checked all the same.
+    NotConverged
+        The forces do not hold the orientation within ``RESIDUAL_TOL_NM``.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     t0 = time.perf_counter()
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
-    weight = float(homogeneous_weight)
-    if not math.isfinite(weight):
-        raise InvalidInput(f"homogeneous_weight must be finite, got {homogeneous_weight!r}")
+    weight = check("homogeneous_weight", homogeneous_weight)
     forces = _closed_form(a, t, params, weight)
     solve = time.perf_counter() - t0
+    if forces.size and not forces.min() >= 0.0:
+        k = np.unravel_index(int(np.argmin(forces)), forces.shape)
+        raise Infeasible(f"the closed form needs a negative {MUSCLES[k[-1]]} "
+                         f"force ({forces[k]:.4g} N) at flat index {k[:-1]}: a muscle cannot push; lower "
+                         "homogeneous_weight or theta", status="infeasible")
     return InverseResult.from_forces(forces, a, t, params, method="closed-form", solver="closed-form",
-                                     status="ok", converged=True, solve_time_s=solve)
+                                     status="ok", solve_time_s=solve)

@@ -24,11 +24,12 @@ from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
 from ..geometry import MUSCLES
+from ..limits import THETA_MAX_DEG, Range
 from ..params import PlantParams
+from ..validation import check_angle, check_forces, check_params, validate_theta_max
 from .closed_form import closed_form_forces
-from .exact import qp_forces_exact
+from .exact import check_qp_settings, qp_forces_exact
 from .result import InverseResult
-from .validation import THETA_MAX_DEG
 
 __all__ = ["co_contraction_index", "CCI_DEFINITION", "Comparison", "compare_methods", "MAX_GRID_POINTS"]
 
@@ -41,9 +42,7 @@ _SILENT_N = 1e-9
 
 def co_contraction_index(forces: ArrayLike) -> np.ndarray:
     """Co-contraction index of forces (..., 4) [N], in [0, 1] (module docstring)."""
-    f = np.asarray(forces, dtype=float)
-    if f.ndim == 0 or f.shape[-1] != 4:
-        raise InvalidInput(f"forces must have shape (..., 4), got {f.shape}")
+    f = check_forces(forces)
     cancelled = 2.0 * (np.minimum(f[..., 0], f[..., 2]) + np.minimum(f[..., 1], f[..., 3]))
     total = np.sum(f, axis=-1)
     return np.divide(cancelled, total, out=np.zeros_like(total), where=total > 0)
@@ -118,12 +117,7 @@ class Comparison:
         return out
 
 
-def _grid(theta_max: float, step: float) -> np.ndarray:
-    if not (math.isfinite(step) and step > 0):
-        raise InvalidInput(f"step must be a positive angle, got {step!r}")
-    if not (math.isfinite(theta_max) and theta_max >= 0):
-        raise InvalidInput(f"theta_max must be a non-negative angle, got {theta_max!r}")
-    count = int(math.floor(theta_max / step + 1e-9)) + 1
+def _grid(theta_max: float, step: float, count: int) -> np.ndarray:
     grid = step * np.arange(count)
     if theta_max - grid[-1] > 1e-9 * max(1.0, theta_max):
         grid = np.append(grid, theta_max)
@@ -155,14 +149,27 @@ def compare_methods(
     -------
     Comparison
         Both results on the grid; ``rows()`` and ``summary()`` give the table.
+
+    Raises
+    ------
+    InvalidInput
+        A setting outside ``RANGES`` (before anything is allocated), ``theta_max`` beyond
+        ``theta_limit``, or a grid of more than ``MAX_GRID_POINTS`` points.
     """
-    thetas = _grid(theta_max, step)
-    if not (math.isfinite(alpha_step) and 0 < alpha_step <= 2 * math.pi):
-        raise InvalidInput(f"alpha_step must lie in (0, 360] degrees, got {math.degrees(alpha_step):g}")
-    alphas = alpha_step * np.arange(int(math.ceil(2 * math.pi / alpha_step - 1e-9)))
-    if alphas.size * thetas.size > MAX_GRID_POINTS:
-        raise InvalidInput(f"the grid has {alphas.size * thetas.size} points, more than {MAX_GRID_POINTS}; "
+    params = check_params(params)
+    limit = validate_theta_max(theta_limit)
+    theta_max = check_angle("theta", theta_max, "theta_max",
+                            rng=Range(0.0, math.degrees(limit), "deg", "up to theta_limit"))
+    step = check_angle("step", step)
+    alpha_step = check_angle("alpha_step", alpha_step)
+    check_qp_settings(tone, fmin, fmax)
+    n_theta = int(math.floor(theta_max / step + 1e-9)) + 2  # at most: the steps, and theta_max itself
+    n_alpha = int(math.ceil(2 * math.pi / alpha_step - 1e-9))
+    if n_alpha * n_theta > MAX_GRID_POINTS:
+        raise InvalidInput(f"the grid has about {n_alpha * n_theta} points, more than {MAX_GRID_POINTS}; "
                            "use a larger step")
+    thetas = _grid(theta_max, step, n_theta - 1)
+    alphas = alpha_step * np.arange(n_alpha)
     alpha, theta = np.meshgrid(alphas, thetas, indexing="ij")
     cf = closed_form_forces(alpha, theta, params, theta_max=theta_limit)
     qp = qp_forces_exact(alpha, theta, params, tone=tone, fmin=fmin, fmax=fmax, theta_max=theta_limit)

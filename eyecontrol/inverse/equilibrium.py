@@ -17,6 +17,7 @@ residual helpers use the numpy geometry, an independent path.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import casadi as ca
@@ -24,10 +25,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from ..geometry import casadi_geometry, insertion_points, torque_directions_half_angle
+from ..geometry import casadi_geometry, insertion_points, n_omega_R_parts, torque_directions_half_angle
+from ..limits import THETA_MAX_LIMIT_DEG
 from ..params import PlantParams
+from ..validation import check_forces, check_params, validate_listing_angles
 
-__all__ = ["equilibrium_matrix", "equilibrium_rows", "torque", "equilibrium_residual", "check_forces_array"]
+__all__ = ["equilibrium_matrix", "equilibrium_rows", "torque", "equilibrium_residual", "residual_torque"]
 
 NUMPY_ROWS_MIN = 256  # batches at least this large use the numpy rows (a CasADi map costs ~0.5 us per case)
 
@@ -59,8 +62,8 @@ def equilibrium_rows(alpha: np.ndarray, theta: np.ndarray,
     ``A0``, ``A1`` are (4, ...) [dimensionless], the rows ``v . m_i`` and
     ``e2 . m_i``; ``b0 = K theta / r`` [N] (the second entry of b is 0).  In the
     frame rotated back to primary (eq. 26), ``R^T m_i = n^R x c_i / w_i`` with
-    ``n^R = (-s sin a, s cos a, c)`` (eq. 20, plus sign; s, c of theta/2) and
-    ``w_i = |n^R x c_i|``, ``R^T v = v`` and ``R^T e2 = n^R x v``, so::
+    ``n^R = (-s sin a, s cos a, c)`` (eq. 20, plus sign, :func:`n_omega_R_parts`;
+    s, c of theta/2) and ``w_i = |n^R x c_i|``, ``R^T v = v`` and ``R^T e2 = n^R x v``, so::
 
         v . m_i  = c_i . (v x n^R) / w_i,   v x n^R = (c sin a, -c cos a, s)
         e2 . m_i = (v . c_i) / w_i           (as n^R . v = 0)
@@ -70,7 +73,7 @@ def equilibrium_rows(alpha: np.ndarray, theta: np.ndarray,
     sa, ca_ = np.sin(alpha), np.cos(alpha)
     s = np.sin(theta / 2)
     c = np.sqrt(1.0 - s * s)  # cos(theta/2) > 0 for theta < pi: one sqrt instead of a cos
-    n = (-s * sa, s * ca_, c)
+    n = n_omega_R_parts(s * ca_, s * sa, c)
     vxn = (c * sa, -c * ca_, s)
     v = (ca_, sa, None)
     C = insertion_points(params)
@@ -102,10 +105,16 @@ def equilibrium_matrix(
     A : (..., 2, 4) [m], rows ``r v . m_i`` and ``r (n_omega x v) . m_i``.
     b : (..., 2) [N m], ``(K theta, 0)``.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     if backend not in ("auto", "casadi", "numpy"):
         raise InvalidInput(f"backend must be 'auto', 'casadi' or 'numpy', got {backend!r}")
-    a, t = np.broadcast_arrays(np.asarray(alpha, dtype=float), np.asarray(theta, dtype=float))
+    a, t = validate_listing_angles(alpha, theta, theta_max=math.radians(THETA_MAX_LIMIT_DEG))
+    return matrix_rows(a, t, params, backend)
+
+
+def matrix_rows(a: np.ndarray, t: np.ndarray, params: PlantParams,
+                backend: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+    """:func:`equilibrium_matrix` of checked float arrays of one shape (the solvers' internal call)."""
     shape = a.shape
     n = int(a.size)
     if n == 0:
@@ -121,26 +130,24 @@ def equilibrium_matrix(
     return A.reshape(shape + (2, 4)), b.reshape(shape + (2,))
 
 
-def check_forces_array(forces: ArrayLike) -> np.ndarray:
-    """Forces as a float array (..., 4), finite; an InvalidInput otherwise."""
+def _checked(forces: ArrayLike, alpha: ArrayLike, theta: ArrayLike,
+             params: PlantParams | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, PlantParams]:
+    """Forces (..., 4) and a Listing orientation (...) that broadcast together, and the parameters."""
+    params = check_params(params)
+    f = check_forces(forces)
+    a, t = validate_listing_angles(alpha, theta, theta_max=math.radians(THETA_MAX_LIMIT_DEG))
     try:
-        f = np.asarray(forces, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"forces must be numbers [N], got {forces!r}") from None
-    if f.ndim == 0 or f.shape[-1] != 4:
-        raise InvalidInput(
-            f"forces must have shape (..., 4) (lateral, superior, medial, inferior) [N], got shape {f.shape}"
-        )
-    if not np.all(np.isfinite(f)):
-        raise InvalidInput("forces must be finite numbers [N]; got NaN or infinity")
-    return f
+        np.broadcast_shapes(f.shape[:-1], a.shape)
+    except ValueError:
+        raise InvalidInput(f"forces (..., 4) and the angles (...) must have shapes that broadcast together, "
+                           f"got {f.shape} and {a.shape}") from None
+    return f, a, t, params
 
 
 def torque(forces: ArrayLike, alpha: ArrayLike, theta: ArrayLike, params: PlantParams | None = None) -> np.ndarray:
     """Muscle torque ``sum_i f_i r m_i`` in the head frame, eqs. (23)-(24) with eq. (7) [N m], (..., 3)."""
-    params = params or PlantParams()
-    f = check_forces_array(forces)
-    m = torque_directions_half_angle(np.asarray(alpha, float), np.asarray(theta, float), params)
+    f, a, t, params = _checked(forces, alpha, theta, params)
+    m = torque_directions_half_angle(a, t, params)
     return params.radius * np.einsum("...i,...ij->...j", f, m)
 
 
@@ -152,13 +159,18 @@ def equilibrium_residual(
     Computed in the frame rotated back to primary position, eq. (26):
     ``n^R x c_i / |n^R x c_i|`` is ``R^T m_i``, and ``R^T v = v``.
     """
-    params = params or PlantParams()
-    f = check_forces_array(forces)
-    alpha, theta = np.asarray(alpha, float), np.asarray(theta, float)
+    return residual_torque(*_checked(forces, alpha, theta, params))
+
+
+def residual_torque(f: np.ndarray, alpha: np.ndarray, theta: np.ndarray, params: PlantParams) -> np.ndarray:
+    """:func:`equilibrium_residual` of checked arrays: the solvers' independent check of their answers.
+
+    NaN forces give a NaN residual, so a check ``residual <= tol`` refuses them.
+    """
     C = insertion_points(params)
     # component-wise on (...) arrays: several times faster than (..., 4, 3) cross products
     s, sa, ca_ = np.sin(theta / 2), np.sin(alpha), np.cos(alpha)
-    n = (-s * sa, s * ca_, np.cos(theta / 2))  # n^R (eq. 20, plus sign), unit
+    n = n_omega_R_parts(s * ca_, s * sa, np.cos(theta / 2))  # n^R (eq. 20, plus sign), unit
     S = [0.0, 0.0, 0.0]
     for i in range(4):
         d = n[0] * C[i, 0] + n[1] * C[i, 1] + n[2] * C[i, 2]

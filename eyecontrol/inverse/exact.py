@@ -23,6 +23,11 @@ optimum: the iteration only chooses which face to solve exactly.  Cases that
 do not settle within a few steps, or whose face is rank-deficient (theta = 0),
 go to the full enumeration.  Both write ``A`` as the two rows ``A0``, ``A1``
 (4, N) to work on contiguous (N,) component arrays.
+
+The tone and the bounds are scalars (the inverse problem's QP, the fast path)
+or per-muscle arrays broadcast over the batch (the saccade's least-effort
+holding drives, :mod:`eyecontrol.saccade.holding`); both paths run the same
+arithmetic.
 """
 
 from __future__ import annotations
@@ -38,10 +43,11 @@ from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, InvalidInput
 from ..geometry import MUSCLES
+from ..limits import RANGES, THETA_MAX_DEG, check, fmt
 from ..params import PlantParams
-from .equilibrium import NUMPY_ROWS_MIN, equilibrium_matrix, equilibrium_rows
+from ..validation import check_params, float_array, validate_listing_angles
+from .equilibrium import NUMPY_ROWS_MIN, equilibrium_rows, matrix_rows
 from .result import InverseResult
-from .validation import THETA_MAX_DEG, validate_listing_angles
 
 __all__ = ["qp_forces_exact", "solve_box_qp", "check_qp_settings", "BoxQPSolution", "binding_bound_message"]
 
@@ -52,19 +58,27 @@ _RANK_TOL = 1e-14  # det / trace^2 below this: the 2 x 2 Gram matrix is treated 
 
 
 def check_qp_settings(tone: float, fmin: float, fmax: float) -> tuple[float, float, float]:
-    """Validate the tonic level and the bounds [N]: finite, non-negative, ``fmin <= fmax``."""
-    try:
-        tone, fmin, fmax = float(tone), float(fmin), float(fmax)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"tone, fmin and fmax must be numbers [N], got {tone!r}, {fmin!r}, {fmax!r}") from None
-    for name, value in (("tone", tone), ("fmin", fmin)):
-        if not math.isfinite(value) or value < 0:
-            raise InvalidInput(f"{name} must be a finite force >= 0 N (muscles only pull), got {value!r}")
-    if math.isnan(fmax) or fmax < 0 or fmax == -math.inf:
-        raise InvalidInput(f"fmax must be a force >= 0 N or inf, got {fmax!r}")
+    """The tonic level and the bounds [N] inside ``RANGES`` (``fmax`` may be inf), with ``fmin <= fmax``."""
+    tone, fmin, fmax = check("tone", tone), check("fmin", fmin), check("fmax", fmax)
     if fmin > fmax:
-        raise InvalidInput(f"fmin = {fmin:g} N is larger than fmax = {fmax:g} N; expected fmin <= fmax")
+        raise InvalidInput(f"fmin = {fmt(fmin)} N is larger than fmax = {fmt(fmax)} N; expected fmin <= fmax")
     return tone, fmin, fmax
+
+
+def _per_muscle(name: str, value: object, shape: tuple[int, ...]) -> np.ndarray:
+    """A tone or bound [N] broadcast to ``shape + (4,)`` and checked elementwise against ``RANGES[name]``."""
+    arr = float_array(name, value, " [N]")
+    try:
+        arr = np.broadcast_to(arr, shape + (4,))
+    except ValueError:
+        raise InvalidInput(f"{name} must be a number or broadcast to the batch's (..., 4) = {shape + (4,)}, "
+                           f"got shape {arr.shape}") from None
+    r = RANGES[name]
+    bad = ~((arr >= r.lo) & (arr <= r.hi))  # also NaN
+    if np.any(bad):
+        raise InvalidInput(f"{name} = {fmt(float(arr[bad].flat[0]))} is outside the supported range "
+                           f"{r.describe()} ({r.why})")
+    return arr
 
 
 @lru_cache(maxsize=4)
@@ -94,17 +108,21 @@ class BoxQPSolution:
     feasible: np.ndarray
 
 
-def _solve_chunk(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float,
+def _solve_chunk(A: np.ndarray, b: np.ndarray, t: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                  generic: bool) -> tuple[np.ndarray, ...]:
     """All face candidates of N problems at once; arrays are (N, faces) or (N, 4, faces).
 
-    Returns forces, multipliers y and z, feasibility, and whether the chosen
-    candidate passes the dual (sign) part of the KKT conditions.
+    ``t``, ``lo``, ``hi`` are (N, 4).  Returns forces, multipliers y and z,
+    feasibility, and whether the chosen candidate passes the dual (sign) part
+    of the KKT conditions.
     """
-    faces = _faces(math.isfinite(hi), generic)
+    upper = np.isfinite(hi)
+    faces = _faces(bool(upper.any()), generic)
     F = (faces == 0).T.astype(float)  # (4, P): 1 where the force is free
-    fixed = np.where(faces == 1, lo, np.where(faces == 2, hi if math.isfinite(hi) else 0.0, 0.0)).T
-    base = fixed + t * F  # (4, P): value of fixed forces, and the tone of free ones
+    # fixed forces at their bound, free ones at the tone; a muscle without an upper bound has no
+    # face there (NaN makes that candidate fail every check)
+    at_hi = np.where(upper, hi, np.nan)[:, :, None]
+    base = np.where((faces == 1).T, lo[:, :, None], np.where((faces == 2).T, at_hi, t[:, :, None]))  # (N, 4, P)
     a0, a1 = A[:, 0, :], A[:, 1, :]  # (N, 4)
     # Gram matrix of the free columns, G = A_F A_F^T, one per case and face
     g00, g01, g11 = (a0 * a0) @ F, (a0 * a1) @ F, (a1 * a1) @ F
@@ -118,13 +136,15 @@ def _solve_chunk(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float,
     inv_tr2 = np.where(tr > 0, 1.0 / np.where(tr > 0, tr * tr, 1.0), 0.0)
     lam0 = np.where(full, (g11 * r0 - g01 * r1) * inv_det, (g00 * r0 + g01 * r1) * inv_tr2)
     lam1 = np.where(full, (g00 * r1 - g01 * r0) * inv_det, (g01 * r0 + g11 * r1) * inv_tr2)
-    f = base[None] + F[None] * (a0[:, :, None] * lam0[:, None, :] + a1[:, :, None] * lam1[:, None, :])
+    f = base + F[None] * (a0[:, :, None] * lam0[:, None, :] + a1[:, :, None] * lam1[:, None, :])
     res = A @ f - b[:, :, None]  # (N, 2, P)
     eq_res = np.sqrt(res[:, 0] ** 2 + res[:, 1] ** 2)
     scale = 1.0 + np.abs(b).sum(-1)[:, None] + np.abs(f).sum(1)
-    tol_b = 1e-12 * (1.0 + max(abs(lo), abs(hi) if math.isfinite(hi) else 0.0, t))
-    ok = (eq_res <= 1e-11 * scale) & np.all(f >= lo - tol_b, 1) & np.all(f <= hi + tol_b, 1)
-    obj = np.where(ok, np.sum((f - t) ** 2, 1), np.inf)
+    size = np.maximum(np.maximum(np.abs(lo), np.where(upper, np.abs(hi), 0.0)), np.abs(t)).max(-1)
+    tol_b = (1e-12 * (1.0 + size))[:, None, None]
+    with np.errstate(invalid="ignore"):
+        ok = (eq_res <= 1e-11 * scale) & np.all(f >= lo[:, :, None] - tol_b, 1) & np.all(f <= hi[:, :, None] + tol_b, 1)
+    obj = np.where(ok, np.sum((f - t[:, :, None]) ** 2, 1), np.inf)
     best = np.argmin(obj, axis=1)  # (N,)
     n = np.arange(A.shape[0])
     fb = np.clip(f[n, :, best], lo, hi)
@@ -132,9 +152,10 @@ def _solve_chunk(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float,
     z = -(fb - t + np.einsum("nij,ni->nj", A, y)) * (1.0 - F.T[best])
     feasible = np.isfinite(obj[n, best])
     # KKT signs: z <= 0 at fmin, z >= 0 at fmax (free entries are zero by construction)
-    tol_z = 1e-10 * (1.0 + t + np.abs(fb).sum(-1))[:, None]
+    tol_z = 1e-10 * (1.0 + np.abs(t).max(-1) + np.abs(fb).sum(-1))[:, None]
     state = faces[best]
-    dual_ok = np.all(((state != 1) | (z <= tol_z)) & ((state != 2) | (z >= -tol_z)), axis=-1)
+    with np.errstate(invalid="ignore"):
+        dual_ok = np.all(((state != 1) | (z <= tol_z)) & ((state != 2) | (z >= -tol_z)), axis=-1)
     fb[~feasible] = np.nan
     return fb, y, z, feasible, feasible & dual_ok
 
@@ -144,9 +165,11 @@ def _rowsum(X: np.ndarray) -> np.ndarray:
     return (X[0] + X[1]) + (X[2] + X[3])
 
 
-def _active_set(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, t: float,
-                lo: float, hi: float) -> tuple[np.ndarray, ...]:
+def _active_set(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, t: float | np.ndarray,
+                lo: float | np.ndarray, hi: float | np.ndarray) -> tuple[np.ndarray, ...]:
     """Primal-dual active-set solve of N problems given by rows (4, N) and right-hand sides (N,).
+
+    ``t``, ``lo``, ``hi`` are floats (the fast path) or per-muscle (4, N) arrays.
 
     Returns f (4, N), y (2, N), z (4, N), the squared residual ``|A f - b|^2``
     (N,) and ``ok`` (N,).  Where ``ok`` is False the case did not settle on a
@@ -155,9 +178,11 @@ def _active_set(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray |
     exact candidate.  Settled cases stay settled (the same face gives the same
     y), so every case runs every step: cheaper than compacting the arrays.
     """
-    upper = math.isfinite(hi)
+    scalar = isinstance(t, float)
+    upper = math.isfinite(hi) if isinstance(hi, float) else bool(np.isfinite(hi).any())
     P, Q, S = A0 * A0, A0 * A1, A1 * A1
-    tA0, tA1 = t * _rowsum(A0), t * _rowsum(A1)  # A t, the free forces' tone
+    # A t, the free forces' tone
+    tA0, tA1 = (t * _rowsum(A0), t * _rowsum(A1)) if scalar else (_rowsum(t * A0), _rowsum(t * A1))
     rb1 = 0.0 if b1 is None else b1
     g00, g01, g11 = _rowsum(P), _rowsum(Q), _rowsum(S)  # start: every force free
     r0, r1 = tA0 - b0, tA1 - rb1
@@ -194,46 +219,79 @@ def _active_set(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray |
     return f, np.stack([y0, y1]), u - f, res2, ok
 
 
-def solve_box_qp(A: ArrayLike, b: ArrayLike, tone: float = 0.0, fmin: float = 0.0,
-                 fmax: float = math.inf) -> BoxQPSolution:
-    """Exact solution of ``min 1/2 sum (f_i - tone)^2 s.t. A f = b, fmin <= f_i <= fmax``.
+def solve_box_qp(A: ArrayLike, b: ArrayLike, tone: ArrayLike = 0.0, fmin: ArrayLike = 0.0,
+                 fmax: ArrayLike = math.inf) -> BoxQPSolution:
+    """Exact solution of ``min 1/2 sum (f_i - tone_i)^2 s.t. A f = b, fmin_i <= f_i <= fmax_i``.
 
     Parameters
     ----------
     A : (..., 2, 4) equality rows; b : (..., 2).  Best conditioned when the rows are O(1).
-    tone, fmin, fmax : scalars (``fmax`` may be inf).
+    tone, fmin, fmax : the tonic level and the bounds [N]: scalars (the fast path), or
+        per-muscle arrays that broadcast to ``(..., 4)`` (``fmax`` may be inf), each inside
+        ``RANGES`` and with ``fmin <= fmax``.
+
+    Returns
+    -------
+    BoxQPSolution
+        ``feasible`` is False (and ``f`` NaN) where no forces within the bounds satisfy ``A f = b``.
     """
-    A = np.asarray(A, dtype=float)
-    b = np.asarray(b, dtype=float)
-    shape = A.shape[:-2]
-    A2, b2 = A.reshape(-1, 2, 4), b.reshape(-1, 2)
+    A = float_array("A", A)
+    b = float_array("b", b)
+    if A.ndim < 2 or A.shape[-2:] != (2, 4) or b.ndim < 1 or b.shape[-1] != 2:
+        raise InvalidInput(f"A must have shape (..., 2, 4) and b (..., 2), got {A.shape} and {b.shape}")
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
+        raise InvalidInput("A and b must be finite")
+    try:
+        shape = np.broadcast_shapes(A.shape[:-2], b.shape[:-1])
+    except ValueError:
+        raise InvalidInput(f"A (..., 2, 4) and b (..., 2) must broadcast together, got {A.shape} and "
+                           f"{b.shape}") from None
+    A2 = np.broadcast_to(A, shape + (2, 4)).reshape(-1, 2, 4)
+    b2 = np.broadcast_to(b, shape + (2,)).reshape(-1, 2)
+    if all(np.ndim(x) == 0 for x in (tone, fmin, fmax)):
+        settings = check_qp_settings(tone, fmin, fmax)
+    else:
+        t, lo, hi = (_per_muscle(n, x, shape).reshape(-1, 4) for n, x in
+                     (("tone", tone), ("fmin", fmin), ("fmax", fmax)))
+        bad = lo > hi
+        if np.any(bad):
+            raise InvalidInput(f"fmin = {fmt(float(lo[bad][0]))} N is larger than fmax = {fmt(float(hi[bad][0]))} "
+                               "N; expected fmin <= fmax for every muscle")
+        settings = tuple(np.ascontiguousarray(x.T) for x in (t, lo, hi))
     sol, _ = _solve_rows(np.ascontiguousarray(A2[:, 0].T), np.ascontiguousarray(A2[:, 1].T), b2[:, 0],
-                         b2[:, 1], tone, fmin, fmax)
+                         b2[:, 1], *settings)
     return BoxQPSolution(sol.f.reshape(shape + (4,)), sol.y.reshape(shape + (2,)),
                          sol.z.reshape(shape + (4,)), sol.feasible.reshape(shape))
 
 
-def _enumerate(A: np.ndarray, b: np.ndarray, t: float, lo: float, hi: float) -> tuple[np.ndarray, ...]:
-    """Face enumeration of (N, 2, 4) problems, in blocks: f, y, z, feasible."""
+def _enumerate(A: np.ndarray, b: np.ndarray, t: np.ndarray, lo: np.ndarray,
+               hi: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Face enumeration of (N, 2, 4) problems with (N, 4) tones and bounds, in blocks: f, y, z, feasible."""
     n = A.shape[0]
     f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
     feasible = np.empty(n, dtype=bool)
     for start in range(0, n, _CHUNK):
         sl = slice(start, start + _CHUNK)
-        fc, yc, zc, okc, kkt = _solve_chunk(A[sl], b[sl], t, lo, hi, generic=True)
+        fc, yc, zc, okc, kkt = _solve_chunk(A[sl], b[sl], t[sl], lo[sl], hi[sl], generic=True)
         redo = ~kkt
         if np.any(redo):  # degenerate cases: every face; the least feasible objective is the optimum
-            fc[redo], yc[redo], zc[redo], okc[redo], _ = _solve_chunk(A[sl][redo], b[sl][redo], t, lo, hi,
-                                                                     generic=False)
+            fc[redo], yc[redo], zc[redo], okc[redo], _ = _solve_chunk(
+                A[sl][redo], b[sl][redo], t[sl][redo], lo[sl][redo], hi[sl][redo], generic=False)
         f[sl], y[sl], z[sl], feasible[sl] = fc, yc, zc, okc
     return f, y, z, feasible
 
 
-def _solve_rows(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, tone: float,
-                fmin: float, fmax: float) -> tuple[BoxQPSolution, np.ndarray]:
+def _columns(x: float | np.ndarray, index: slice | np.ndarray) -> float | np.ndarray:
+    """The columns ``index`` of a per-muscle (4, N) array; a scalar stays a scalar."""
+    return x if isinstance(x, float) else x[:, index]
+
+
+def _solve_rows(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray | None, tone: float | np.ndarray,
+                fmin: float | np.ndarray, fmax: float | np.ndarray) -> tuple[BoxQPSolution, np.ndarray]:
     """:func:`solve_box_qp` on rows (4, N) and right-hand sides (N,) (``b1 = None``: zero).
 
-    Returns the solution ((N, ...) arrays) and ``|A f - b|`` (N,).
+    ``tone``, ``fmin``, ``fmax`` are floats or per-muscle (4, N) arrays.  Returns the
+    solution ((N, ...) arrays) and ``|A f - b|`` (N,), computed from the returned forces.
     """
     n = A0.shape[1]
     f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
@@ -241,15 +299,17 @@ def _solve_rows(A0: np.ndarray, A1: np.ndarray, b0: np.ndarray, b1: np.ndarray |
     ok = np.empty(n, dtype=bool)
     for start in range(0, n, _PDAS_CHUNK):
         sl = slice(start, start + _PDAS_CHUNK)
-        fc, yc, zc, res2[sl], ok[sl] = _active_set(A0[:, sl], A1[:, sl], b0[sl],
-                                                   None if b1 is None else b1[sl], tone, fmin, fmax)
+        fc, yc, zc, res2[sl], ok[sl] = _active_set(A0[:, sl], A1[:, sl], b0[sl], None if b1 is None else b1[sl],
+                                                   _columns(tone, sl), _columns(fmin, sl), _columns(fmax, sl))
         f[sl], y[sl], z[sl] = fc.T, yc.T, zc.T
     feasible = np.ones(n, dtype=bool)
     rest = np.flatnonzero(~ok)
     if rest.size:
         A = np.stack([A0[:, rest].T, A1[:, rest].T], 1)
         b = np.stack([b0[rest], np.zeros(rest.size) if b1 is None else b1[rest]], -1)
-        f[rest], y[rest], z[rest], feasible[rest] = _enumerate(A, b, tone, fmin, fmax)
+        t, lo, hi = (np.ascontiguousarray(np.broadcast_to(_columns(x, rest), (4, rest.size)).T)
+                     for x in (tone, fmin, fmax))
+        f[rest], y[rest], z[rest], feasible[rest] = _enumerate(A, b, t, lo, hi)
         r = np.einsum("nij,nj->ni", A, f[rest]) - b
         res2[rest] = np.sum(r * r, -1)
     return BoxQPSolution(f, y, z, feasible), np.sqrt(res2)
@@ -304,13 +364,24 @@ def qp_forces_exact(
     fmin, fmax : force bounds [N].
     theta_max : largest accepted ``theta`` [rad].
 
+    Returns
+    -------
+    InverseResult
+        Converged only if every equilibrium residual, computed from the returned forces
+        by the equilibrium rows, is at most ``RESIDUAL_TOL_NM``.  An empty batch gives an
+        empty result.
+
     Raises
     ------
+    InvalidInput
+        Bad angles, parameters or settings (``RANGES``).
     Infeasible
         When some orientation cannot be held within the bounds; the message names
         the first such orientation and the binding bound.
+    NotConverged
+        Some answer does not hold its orientation (never seen; checked all the same).
     """
-    params = params or PlantParams()
+    params = check_params(params)
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
     shape = a.shape
@@ -319,7 +390,7 @@ def qp_forces_exact(
     if a.size >= NUMPY_ROWS_MIN:
         A0, A1, b0 = equilibrium_rows(a.ravel(), t.ravel(), params)
     else:
-        A, b = equilibrium_matrix(a.ravel(), t.ravel(), params, backend="casadi")
+        A, b = matrix_rows(a.ravel(), t.ravel(), params, "casadi")
         A0, A1, b0 = np.ascontiguousarray(A[:, 0].T) / params.radius, np.ascontiguousarray(A[:, 1].T) / params.radius, \
             b[:, 0] / params.radius
     t1 = time.perf_counter()
@@ -343,6 +414,6 @@ def qp_forces_exact(
             message = f"{count} of {sol.feasible.size} orientations infeasible; first at index {where}: {message}"
         raise Infeasible(message, status="infeasible")
     return InverseResult.from_forces(sol.f, a, t, params, method="qp", solver="exact", status="optimal",
-                                     converged=True, tone=tone, fmin=fmin, fmax=fmax, lagrange_eq=y,
+                                     tone=tone, fmin=fmin, fmax=fmax, lagrange_eq=y,
                                      lagrange_box=sol.z, build_time_s=t1 - t0, solve_time_s=t2 - t1,
                                      residual_torque_Nm=residual)

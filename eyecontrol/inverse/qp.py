@@ -20,12 +20,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import Infeasible, NotConverged, SolverNotFound
+from ..errors import Infeasible, InvalidInput, NotConverged, SolverNotFound
+from ..limits import THETA_MAX_DEG
 from ..params import PlantParams
-from .equilibrium import equilibrium_matrix
+from ..validation import check_params, float_array, validate_listing_angles
+from .equilibrium import matrix_rows
 from .exact import binding_bound_message, check_qp_settings, qp_forces_exact, solve_box_qp
 from .result import InverseResult
-from .validation import THETA_MAX_DEG, validate_listing_angles
 
 __all__ = ["qp_forces", "available_qp_solvers", "resolve_qp_solver", "SOLVER_SETTINGS", "EXACT", "OSQPSession"]
 
@@ -75,7 +76,10 @@ def available_qp_solvers() -> list[str]:
 
 def resolve_qp_solver(name: str) -> str:
     """Normalise a backend name; SolverNotFound (listing the installed ones) when it is not usable."""
-    key = str(name).strip().lower()
+    if not isinstance(name, str):
+        raise SolverNotFound(f"the QP solver must be named by a string, got {name!r}; installed: "
+                             f"{', '.join(available_qp_solvers())}, or {EXACT!r}")
+    key = name.strip().lower()
     installed = available_qp_solvers()
     if key == EXACT or key in installed:
         return key
@@ -163,18 +167,31 @@ def qp_forces(
     theta_max : largest accepted ``theta`` [rad].
     settings : solver options that replace the defaults of :data:`SOLVER_SETTINGS`.
 
+    Returns
+    -------
+    InverseResult
+        ``iterations`` per orientation (an int array for a batch) where the backend reports
+        them, else 0.  Converged only if every equilibrium residual, recomputed from the
+        returned forces by the numpy geometry, is at most ``RESIDUAL_TOL_NM``, whatever
+        the backend's own status says.  An empty batch gives an empty result.
+
     Raises
     ------
+    InvalidInput
+        Bad angles, parameters, settings (``RANGES``) or ``settings`` that is not a dict.
     SolverNotFound
         Unknown or uninstalled backend; the message lists the installed ones.
     Infeasible
         No forces within the bounds hold an orientation; the message names the binding bound.
     NotConverged
-        The backend stopped without a solution although one exists.
+        The backend stopped without a solution although one exists, or its answer does not
+        hold the orientation.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     name = resolve_qp_solver(solver)
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
+    if settings is not None and not isinstance(settings, dict):
+        raise InvalidInput(f"settings must be a dict of solver options or None, got {type(settings).__name__}")
     if name == EXACT:
         return qp_forces_exact(alpha, theta, params, tone=tone, fmin=fmin, fmax=fmax, theta_max=theta_max)
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
@@ -182,12 +199,12 @@ def qp_forces(
     opts = dict(SOLVER_SETTINGS.get(name, {})) if settings is None else dict(settings)
     sparse = name in _qpsolvers().sparse_solvers
     t0 = time.perf_counter()
-    A, b = equilibrium_matrix(a, t, params)
+    A, b = matrix_rows(a, t, params)
     As, bs = A.reshape(-1, 2, 4) / params.radius, b.reshape(-1, 2) / params.radius
     build = time.perf_counter() - t0
     n = As.shape[0]
     f, y, z = np.empty((n, 4)), np.empty((n, 2)), np.empty((n, 4))
-    iterations, statuses, solve = 0, set(), 0.0
+    iterations, statuses, solve = np.zeros(n, dtype=int), set(), 0.0
     for k in range(n):
         t1 = time.perf_counter()
         problem = _problem(As[k], bs[k], tone, fmin, fmax, sparse)
@@ -201,7 +218,7 @@ def qp_forces(
             error = exc
         solve += time.perf_counter() - t1
         status, iters = _status(solution)
-        iterations = max(iterations, iters)
+        iterations[k] = iters
         x = None if solution is None or not solution.found else solution.x
         if x is not None and (not np.all(np.isfinite(x)) or np.any(x < fmin - _BOUND_SLACK_N)
                               or np.any(x > fmax + _BOUND_SLACK_N)):
@@ -217,7 +234,7 @@ def qp_forces(
     f = f.reshape(a.shape + (4,))
     return InverseResult.from_forces(
         f, a, t, params, method="qp", solver=name, status=", ".join(sorted(statuses)) or "optimal",
-        converged=True, iterations=iterations, tone=tone, fmin=fmin, fmax=fmax,
+        iterations=iterations, tone=tone, fmin=fmin, fmax=fmax,
         lagrange_eq=(y / params.radius).reshape(a.shape + (2,)), lagrange_box=z.reshape(a.shape + (4,)),
         build_time_s=build, solve_time_s=solve)
 
@@ -255,13 +272,15 @@ class OSQPSession:
         import osqp
         import scipy.sparse as sp
 
-        self.params = params or PlantParams()
+        self.params = check_params(params)
         self.tone, self.fmin, self.fmax = check_qp_settings(tone, fmin, fmax)
+        if settings is not None and not isinstance(settings, dict):
+            raise InvalidInput(f"settings must be a dict of OSQP options or None, got {type(settings).__name__}")
         opts = dict(SOLVER_SETTINGS["osqp"] if settings is None else settings)
         opts.setdefault("verbose", False)
         indptr = np.arange(0, 13, 3)
         indices = np.array([[0, 1, 2 + j] for j in range(4)]).ravel()
-        A0, b0 = equilibrium_matrix(0.0, 0.1, self.params)
+        A0, b0 = matrix_rows(np.array(0.0), np.array(0.1), self.params)
         self._osqp = osqp.OSQP()
         self._osqp.setup(sp.eye(4, format="csc"), np.full(4, -self.tone),
                          sp.csc_matrix((self._data(A0 / self.params.radius), indices, indptr), shape=(6, 4)),
@@ -277,6 +296,10 @@ class OSQPSession:
 
     def solve_rows(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, str]:
         """Solve for one orientation given its rows ``A`` (2 x 4) [m] and ``b`` (2) [N m]."""
+        A, b = float_array("A", A), float_array("b", b)
+        if A.shape != (2, 4) or b.shape != (2,) or not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
+            raise InvalidInput(f"A must be finite (2, 4) rows [m] and b a finite (2,) vector [N m], got shapes "
+                               f"{A.shape} and {b.shape}")
         r = self.params.radius
         lower, upper = self._bounds(b / r)
         self._osqp.update(Ax=self._data(A / r), l=lower, u=upper)
