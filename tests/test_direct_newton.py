@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from eyecontrol import PlantParams
-from eyecontrol.direct import direct_newton, direct_recursive, newton_iterates, solve_direct
+from eyecontrol.direct import NOT_REPORTED, direct_newton, direct_recursive, newton_iterates, solve_direct
 from eyecontrol.direct._result import listing_torque, pulley_torque
 from eyecontrol.errors import Infeasible, InvalidInput, NotConverged, SolverNotFound
 from tolerances import (
@@ -101,7 +101,7 @@ def test_jit_fast_newton_agrees():
         pytest.skip(str(exc))
     ref = direct_newton(FIG14_FORCES, model="pulley")
     np.testing.assert_allclose(r.rotation_vector, ref.rotation_vector, atol=1e-14)
-    assert r.iterations is None  # a compiled rootfinder does not report them
+    assert r.iterations == NOT_REPORTED  # a compiled rootfinder does not report them
 
 
 @pytest.mark.parametrize("guess", ["recursive", [0.3, 0.2, 0.0]])
@@ -124,7 +124,8 @@ def test_mapped_batch_matches_single_solves(model):
     F = rng.uniform(0.0, 0.3, (3, 5, 4))
     batch = direct_newton(F, model=model)
     assert batch.rotation_vector.shape == (3, 5, 3) and batch.converged_mask.all()
-    assert batch.iterations is None  # the mapped rootfinder does not report them
+    # the mapped rootfinder does not report them: one int per case all the same
+    assert batch.iterations.shape == (3, 5) and np.all(batch.iterations == NOT_REPORTED)
     for f, u in zip(F.reshape(-1, 4), batch.rotation_vector.reshape(-1, 3)):
         np.testing.assert_allclose(np.degrees(u), np.degrees(direct_newton(f, model=model).rotation_vector),
                                    atol=DIRECT_BATCH_DEG)

@@ -116,9 +116,13 @@ def test_out_of_range_is_infeasible():
         direct_recursive([0.9, 0.0, 0.0, 0.8])
     assert info.value.status == "out_of_range"
     assert info.value.result.theta > math.radians(50)
-    # the range is configurable both ways
-    wide = direct_recursive([0.9, 0.0, 0.0, 0.8], theta_max=math.radians(120))
-    assert wide.converged and math.degrees(wide.theta) > 100
+    # the range is configurable both ways, up to the half-angle model's reach of 90 deg
+    with pytest.raises(Infeasible, match="outside the supported range"):
+        direct_recursive([0.6, 0.0, 0.0, 0.5])
+    wide = direct_recursive([0.6, 0.0, 0.0, 0.5], theta_max=math.radians(90))
+    assert wide.converged and math.degrees(wide.theta) > 60
+    with pytest.raises(InvalidInput, match=r"theta_max = .* \(120 deg\) is outside the supported range \(0, 90\]"):
+        direct_recursive([0.6, 0.0, 0.0, 0.5], theta_max=math.radians(120))
     with pytest.raises(Infeasible, match="15 deg"):
         direct_recursive(FIG14_FORCES, theta_max=math.radians(15))
 

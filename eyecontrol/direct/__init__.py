@@ -9,12 +9,14 @@
 
 from __future__ import annotations
 
+import inspect
+
+from ..errors import InvalidInput
 from ..params import PlantParams
-from ._result import THETA_MAX_DEFAULT, DirectResult
+from ._result import NOT_REPORTED, RESIDUAL_TOL_FACTOR, THETA_MAX_DEFAULT, DirectResult
 from .newton import MODELS, SOLVERS, direct_newton, newton_iterates
 from .recursive import direct_recursive
 from .sweep import PulleySweep, pulley_displacement_sweep
-from ..errors import InvalidInput
 
 __all__ = [
     "DirectResult",
@@ -28,22 +30,31 @@ __all__ = [
     "MODELS",
     "SOLVERS",
     "THETA_MAX_DEFAULT",
+    "RESIDUAL_TOL_FACTOR",
+    "NOT_REPORTED",
 ]
 
 METHODS = ("recursive", "newton")
 
 
 def solve_direct(forces: object, params: PlantParams | None = None, *, method: str = "newton",
-           model: str = "listing", **options: object) -> DirectResult:
+                 model: str = "listing", **options: object) -> DirectResult:
     """Dispatch to :func:`direct_recursive` or :func:`direct_newton` by name.
 
-    The recursive algorithm solves the Listing model (eq. 16) only.
+    The recursive algorithm solves the Listing model (eq. 16) only.  ``options``
+    are the chosen solver's keyword arguments; any other name is refused.
     """
+    if not isinstance(method, str) or method not in METHODS:
+        raise InvalidInput(f"unknown method {method!r}; expected one of {list(METHODS)}")
+    if method == "recursive" and model != "listing":
+        raise InvalidInput("the recursive algorithm (eqs. 17-21) solves the listing model only; "
+                           f"got model {model!r}; use method='newton' for model='pulley'")
+    fn = direct_recursive if method == "recursive" else direct_newton
+    known = [p for p in inspect.signature(fn).parameters if p not in ("forces", "params", "model")]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InvalidInput(f"unknown option(s) {', '.join(map(repr, unknown))} for method {method!r}; "
+                           f"expected some of {known}")
     if method == "recursive":
-        if model != "listing":
-            raise InvalidInput("the recursive algorithm (eqs. 17-21) solves the listing model only; "
-                               f"got model {model!r}; use method='newton' for model='pulley'")
         return direct_recursive(forces, params, **options)  # type: ignore[arg-type]
-    if method == "newton":
-        return direct_newton(forces, params, model=model, **options)  # type: ignore[arg-type]
-    raise InvalidInput(f"unknown method {method!r}; expected one of {METHODS}")
+    return direct_newton(forces, params, model=model, **options)  # type: ignore[arg-type]

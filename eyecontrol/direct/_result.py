@@ -1,9 +1,11 @@
-"""The result of the static direct problem, input checks and equilibrium residuals.
+"""The result of the static direct problem, its settings and equilibrium residuals.
 
-Both solvers share these pieces: :class:`DirectResult`, the validation of
-a (..., 4) force array, the eq. (16) and eq. (5) torque residuals in numpy
-(an independent check of whatever a solver returns), and the rule that
-turns per-case convergence into a result or an exception.
+Both solvers share these pieces: :class:`DirectResult`, the check of their
+settings against :data:`eyecontrol.limits.RANGES`, the eq. (16) and eq. (5)
+torque residuals in numpy, and the rule that turns per-case residuals into
+a result or an exception: a case is converged only when the torque residual
+``|K u - tau(u)|``, recomputed from the returned orientation apart from the
+solver, is at most ``RESIDUAL_TOL_FACTOR * K * tol``.
 """
 
 from __future__ import annotations
@@ -13,16 +15,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import Infeasible, InvalidInput, NotConverged
-from ..geometry import insertion_points, listing_from_rotvec, rotvec_to_quat, torque_directions
+from ..errors import Infeasible, NotConverged
+from ..geometry import insertion_points, n_omega_R_from_rotvec, split_rotvec, torque_directions
+from ..limits import THETA_MAX_DEG, check, check_int
 from ..params import PlantParams
 from ..results import SolveResult
+from ..validation import check_angle
 
 __all__ = [
     "DirectResult",
     "THETA_MAX_DEFAULT",
-    "check_forces",
-    "n_omega_R_from_rotvec",
+    "RESIDUAL_TOL_FACTOR",
+    "NOT_REPORTED",
+    "check_settings",
     "listing_torque",
     "pulley_torque",
     "finish",
@@ -30,8 +35,14 @@ __all__ = [
     "gamma_scale",
 ]
 
-# Largest supported equilibrium angle [rad]; the paper's tables stop at 30-45 degrees.
-THETA_MAX_DEFAULT = math.radians(50.0)
+# Largest supported equilibrium angle by default [rad]; the paper's tables stop at 30-45 degrees.
+THETA_MAX_DEFAULT = math.radians(THETA_MAX_DEG)
+# A case is converged when |K u - tau(u)| <= RESIDUAL_TOL_FACTOR K tol [N m], recomputed from the returned u.
+# The stopping tests leave at most 1.8 K tol (Newton's |g|_inf <= tol bounds the 2-norm by sqrt(3) K tol;
+# the recursion's last change bounds its remaining error), seen over 4000 realistic force sets.
+RESIDUAL_TOL_FACTOR = 10.0
+# ``iterations`` of a case whose rootfinder does not report its count (kinsol, compiled or mapped).
+NOT_REPORTED = -1
 
 
 @dataclass(kw_only=True)
@@ -53,13 +64,18 @@ class DirectResult(SolveResult):
     torsion : (...) ``u_z``, the component out of Listing's plane.
     trace_theta : (..., n) theta after each iteration (recursive only).  In a
         batch, a case that has converged keeps its final value in later columns.
-    iterations : iterations used (int, or (...) per case).  ``None`` for a
-        batch solved by a mapped CasADi rootfinder, which does not report them.
-    converged_mask : (...) True where the case met the tolerance and the range.
+    iterations : iterations used: an int for one case, an int array (...) for a
+        batch; ``NOT_REPORTED`` (-1) where the rootfinder does not count them
+        (kinsol, compiled rootfinders, mapped batches).
+    converged_mask : (...) True where the case's residual met the tolerance and
+        its angle the range.
     case_status : (...) per case: "converged", "not_converged", "diverged"
         or "out_of_range".
-    residuals : (...) equilibrium torque residual per case [N m].
-    residual : the largest of ``residuals`` [N m].
+    residual_torque_Nm : (...) equilibrium torque residual ``|K u - tau(u)|`` per
+        case [N m], recomputed from the returned ``u`` (for ``listing``, tau is
+        eq. 16's right-hand side; for ``pulley``, eq. 5's torque).
+    residual : the largest of ``residual_torque_Nm`` [N m]; a case is converged
+        when its residual is at most ``RESIDUAL_TOL_FACTOR * K * tol``.
     theta_max : the supported range of theta [rad].
     tol : the stopping tolerance used.
     """
@@ -73,10 +89,10 @@ class DirectResult(SolveResult):
     rotation_vector: np.ndarray
     torsion: np.ndarray
     trace_theta: np.ndarray | None = None
-    iterations: int | np.ndarray | None = 0  # type: ignore[assignment]
+    iterations: int | np.ndarray = 0  # type: ignore[assignment]
     converged_mask: np.ndarray = field(default_factory=lambda: np.array(True))
     case_status: np.ndarray = field(default_factory=lambda: np.array("converged"))
-    residuals: np.ndarray = field(default_factory=lambda: np.array(0.0))
+    residual_torque_Nm: np.ndarray = field(default_factory=lambda: np.array(0.0))
     theta_max: float = THETA_MAX_DEFAULT
     tol: float = 1e-12
 
@@ -86,33 +102,9 @@ class DirectResult(SolveResult):
         return tuple(np.shape(self.forces)[:-1])
 
 
-def check_forces(forces: object) -> np.ndarray:
-    """Return ``forces`` as a float array (..., 4) of finite non-negative newtons.
-
-    Raises
-    ------
-    InvalidInput
-        For a wrong last dimension, NaN or infinity, or a negative force.
-    """
-    try:
-        f = np.asarray(forces, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput(f"forces must be numbers [N], got {forces!r}") from exc
-    # one reduction for the common, valid case: a NaN or inf makes the sum non-finite
-    if f.ndim and f.shape[-1] == 4 and f.size and math.isfinite(f.sum()) and f.min() >= 0:
-        return f
-    if f.ndim == 0 or f.shape[-1] != 4:
-        raise InvalidInput(
-            f"forces must have shape (..., 4) (lateral, superior, medial, inferior) in N, "
-            f"got shape {f.shape}"
-        )
-    if not np.all(np.isfinite(f)):
-        raise InvalidInput("forces must be finite; got NaN or infinity - check the input")
-    if np.any(f < 0):
-        raise InvalidInput(
-            f"forces must be non-negative (muscles only pull), got a minimum of {f.min():.6g} N"
-        )
-    return f
+def check_settings(tol: object, max_iter: object, theta_max: object) -> tuple[float, int, float]:
+    """``tol`` and ``max_iter`` inside ``RANGES``, ``theta_max`` [rad] inside ``RANGES["theta_max"]``."""
+    return check("tol", tol), check_int("max_iter", max_iter), check_angle("theta_max", theta_max)
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -128,17 +120,6 @@ def gamma_scale(nR: np.ndarray, C: np.ndarray) -> np.ndarray:
     ``|n x c|^2 = 1 - (n . c)^2`` for unit vectors.
     """
     return 1.0 / np.sqrt(1.0 - (nR @ C.T) ** 2)
-
-
-def n_omega_R_from_rotvec(u: np.ndarray) -> np.ndarray:
-    """``n_omega^R = h3 cos(theta/2) + (h3 x v) sin(theta/2)`` from u = theta v (..., 3).
-
-    With the quaternion ``q = (cos(theta/2), sin(theta/2) v)`` this is
-    ``(-q_y, q_x, q_w)``; smooth at primary position.  PLUS sign, see SEED-NOTES
-    (eq. 20 prints minus).
-    """
-    q = rotvec_to_quat(u)
-    return np.stack([-q[..., 2], q[..., 1], q[..., 0]], -1)
 
 
 def listing_torque(u: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.ndarray:
@@ -165,29 +146,34 @@ def _orientation(u: np.ndarray) -> dict[str, np.ndarray]:
         return {"theta": np.float64(theta), "axis": axis,
                 "alpha": np.float64(math.atan2(u[1], u[0]) if theta > 0 else 0.0),
                 "rotation_vector": u, "torsion": u[2]}
-    alpha, theta, torsion = listing_from_rotvec(u)
+    alpha, theta, torsion = split_rotvec(u)
     safe = np.where(theta > 0, theta, 1.0)[..., None]
     axis = np.where(theta[..., None] > 0, u / safe, np.array([1.0, 0.0, 0.0]))
     return {"theta": theta, "axis": axis, "alpha": np.where(theta > 0, alpha, 0.0),
             "rotation_vector": u, "torsion": torsion}
 
 
-def finish(*, u: np.ndarray, forces: np.ndarray, converged: np.ndarray, diverged: np.ndarray,
-           residuals: np.ndarray, theta_max: float, **fields: object) -> DirectResult:
-    """Assemble a :class:`DirectResult`; raise if any case failed.
+def finish(*, u: np.ndarray, forces: np.ndarray, diverged: np.ndarray, residuals: np.ndarray, theta_max: float,
+           tol: float, params: PlantParams, **fields: object) -> DirectResult:
+    """Assemble a :class:`DirectResult` from the returned ``u`` and its residuals; raise if any case failed.
 
-    A case is "out_of_range" when its last iterate has theta > ``theta_max``
-    (:class:`Infeasible`), "diverged" or "not_converged" otherwise
-    (:class:`NotConverged`).  The exception carries the whole result
-    (``result=``), last iterates included, so nothing wrong is returned as if
-    it had converged.
+    A case is "converged" only when its residual (recomputed from ``u`` by the
+    caller, apart from the solver) is finite and at most ``RESIDUAL_TOL_FACTOR *
+    K * tol``, and its angle within ``theta_max``; whatever the solver's own
+    flag says.  Otherwise it is "out_of_range" when its last iterate has
+    theta > ``theta_max`` (:class:`Infeasible`), "diverged" (the iteration left
+    the rotations) or "not_converged" (:class:`NotConverged`).  The exception
+    carries the whole result (``result=``), last iterates included, so nothing
+    wrong is returned as if it had converged.  An empty batch gives an empty result.
     """
     orient = _orientation(u)
-    if forces.ndim == 1 and converged and not diverged and orient["theta"] <= theta_max:
+    limit = RESIDUAL_TOL_FACTOR * params.K * tol
+    if forces.ndim == 1 and not diverged and residuals <= limit and orient["theta"] <= theta_max:
         return DirectResult(forces=forces, converged=True, status="converged", converged_mask=np.array(True),
-                            case_status=np.array("converged"), residuals=residuals,
-                            residual=float(residuals), theta_max=theta_max,
+                            case_status=np.array("converged"), residual_torque_Nm=residuals,
+                            residual=float(residuals), theta_max=theta_max, tol=tol,
                             **orient, **fields)  # type: ignore[arg-type]
+    converged = residuals <= limit  # False for NaN
     out_of_range = orient["theta"] > theta_max
     status = np.where(out_of_range, "out_of_range",
                       np.where(diverged, "diverged", np.where(converged, "converged", "not_converged")))
@@ -196,8 +182,8 @@ def finish(*, u: np.ndarray, forces: np.ndarray, converged: np.ndarray, diverged
     overall = "converged" if all_ok else str(next(s for s in ("out_of_range", "diverged", "not_converged")
                                                    if np.any(status == s)))
     result = DirectResult(forces=forces, converged=all_ok, status=overall, converged_mask=ok,
-                          case_status=status, residuals=residuals,
-                          residual=float(np.max(residuals, initial=0.0)), theta_max=theta_max,
+                          case_status=status, residual_torque_Nm=residuals,
+                          residual=float(np.max(residuals, initial=0.0)), theta_max=theta_max, tol=tol,
                           **orient, **fields)  # type: ignore[arg-type]
     if all_ok:
         return result
@@ -209,7 +195,9 @@ def finish(*, u: np.ndarray, forces: np.ndarray, converged: np.ndarray, diverged
             f"the equilibrium lies outside the supported range{where}: theta = {theta_deg:.4g} deg "
             f"> {math.degrees(theta_max):.4g} deg; lower the forces' imbalance or raise theta_max",
             status=overall, result=result)
+    worst = float(np.ravel(residuals)[bad[0]])
     raise NotConverged(
         f"the {fields.get('method')} solve did not converge ({overall}){where}; last theta = "
-        f"{theta_deg:.4g} deg; try more iterations, a looser tol or the other method",
+        f"{theta_deg:.4g} deg, torque residual {worst:.3g} N m (tolerance {limit:.3g} N m); try more "
+        "iterations, a looser tol or the other method",
         status=overall, result=result)

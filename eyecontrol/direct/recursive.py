@@ -21,21 +21,12 @@ import time
 
 import numpy as np
 
-from ..errors import InvalidInput
-from ..geometry import insertion_points
+from ..geometry import insertion_points, n_omega_R_parts
 from ..params import PlantParams
-from ._result import THETA_MAX_DEFAULT, DirectResult, check_forces, cross, finish, gamma_scale, listing_torque
+from ..validation import check_forces, check_params
+from ._result import THETA_MAX_DEFAULT, DirectResult, check_settings, cross, finish, gamma_scale, listing_torque
 
 __all__ = ["direct_recursive"]
-
-
-def _check_settings(tol: float, max_iter: int, theta_max: float) -> None:
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
-        raise InvalidInput(f"tol must be a positive finite number, got {tol!r}")
-    if not (isinstance(max_iter, (int, np.integer)) and max_iter >= 1):
-        raise InvalidInput(f"max_iter must be a positive integer, got {max_iter!r}")
-    if not (isinstance(theta_max, (int, float)) and 0 < theta_max < math.pi):
-        raise InvalidInput(f"theta_max must lie in (0, pi) rad, got {theta_max!r}")
 
 
 def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: float = 1e-12,
@@ -50,11 +41,11 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
     params
         Plant parameters (default ``PlantParams()``, r = 11 mm).
     tol
-        Stop when ``|n_omega^R[K] - n_omega^R[K-1]| < tol``.
+        Stop when ``|n_omega^R[K] - n_omega^R[K-1]| < tol``; in ``RANGES["tol"]``.
     max_iter
-        Largest number of steps.
+        Largest number of steps, in ``RANGES["max_iter"]``.
     theta_max
-        Supported range [rad]; a larger equilibrium raises :class:`Infeasible`.
+        Supported range [rad], at most 90 deg; a larger equilibrium raises :class:`Infeasible`.
 
     Returns
     -------
@@ -62,20 +53,24 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
         With ``trace_theta`` (theta after every step) and ``iterations``.
         The rotation vector is ``theta[K] v[K]`` of the last step; its torsion
         is of the order of ``tol`` (v[K] is orthogonal to n_omega^R[K-1]).
+        ``residual_torque_Nm`` is eq. (16)'s residual recomputed from it in numpy;
+        converged means at most ``RESIDUAL_TOL_FACTOR * K * tol``.  An empty batch
+        gives an empty result.
 
     Raises
     ------
     InvalidInput
-        Bad forces or settings.
+        Bad forces, parameters or settings.
     NotConverged
-        ``max_iter`` reached, or the iteration left the sphere of rotations
-        (theta > pi: "diverged").  ``result=`` holds the last iterate.
+        The residual is not within tolerance (``max_iter`` reached), or the
+        iteration left the sphere of rotations (theta > pi: "diverged").
+        ``result=`` holds the last iterate.
     Infeasible
         The last iterate has theta > ``theta_max`` ("out_of_range").
     """
-    params = PlantParams() if params is None else params
+    params = check_params(params)
     f = check_forces(forces)
-    _check_settings(tol, max_iter, theta_max)
+    tol, max_iter, theta_max = check_settings(tol, max_iter, theta_max)
     t0 = time.perf_counter()
     shape = f.shape[:-1]
     flat = f.reshape(-1, 4)
@@ -85,7 +80,6 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
 
     u = np.zeros((n, 3))
     iterations = np.zeros(n, dtype=int)
-    converged = np.zeros(n, dtype=bool)
     diverged = np.zeros(n, dtype=bool)
     # the working arrays hold the active cases only; they shrink as cases finish
     idx = np.arange(n)
@@ -93,13 +87,15 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
     fa = flat * scale  # eq. (17)'s f r, divided by K for eq. (19)
     steps: list[tuple[np.ndarray, np.ndarray]] = []  # (indices, theta) of every step, for the trace
     for k in range(1, max_iter + 1):
+        if idx.size == 0:  # every case has stopped (or the batch is empty)
+            break
         w = cross(nr, (fa * gamma_scale(nr, C)) @ C)  # eqs. (17)-(18)
         theta = np.sqrt(np.einsum("ij,ij->i", w, w))  # eq. (19), in rad
         # zero torque (zero forces) stays at primary, with the conventional axis h1
         v = w / np.where(theta > 0, theta, 1.0)[:, None]
         v[theta == 0] = (1.0, 0.0, 0.0)
         s, c = np.sin(theta / 2), np.cos(theta / 2)
-        new = np.stack([-v[:, 1] * s, v[:, 0] * s, c], -1)  # eq. (20) with the plus sign
+        new = np.stack(n_omega_R_parts(v[:, 0] * s, v[:, 1] * s, c), -1)  # eq. (20) with the plus sign
         d = new - nr
         done = np.einsum("ij,ij->i", d, d) < tol * tol
         bad = ~(theta <= math.pi)  # also NaN: the iteration left the rotations
@@ -112,12 +108,9 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
             fin = idx[stop]
             u[fin] = theta[stop, None] * v[stop]
             iterations[fin] = k
-            converged[fin] = done[stop] & ~bad[stop]
             diverged[fin] = bad[stop]
             keep = ~stop
             idx, nr, fa = idx[keep], nr[keep], fa[keep]
-            if idx.size == 0:
-                break
 
     trace = np.empty((len(steps), n))
     last = np.zeros(n)
@@ -127,9 +120,9 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
     residuals = np.linalg.norm(params.K * u - listing_torque(u, flat, params), axis=-1)
     trace_arr = np.moveaxis(trace, 0, -1).reshape(shape + (len(steps),))
     return finish(
-        u=u.reshape(shape + (3,)), forces=f, converged=converged.reshape(shape),
-        diverged=diverged.reshape(shape), residuals=residuals.reshape(shape), theta_max=theta_max,
+        u=u.reshape(shape + (3,)), forces=f, diverged=diverged.reshape(shape),
+        residuals=residuals.reshape(shape), theta_max=theta_max, tol=tol, params=params,
         method="recursive", model="listing", solver="recursive (eqs. 17-21)",
         trace_theta=trace_arr, iterations=int(iterations[0]) if not shape else iterations.reshape(shape),
-        solve_time_s=time.perf_counter() - t0, tol=tol,
+        solve_time_s=time.perf_counter() - t0,
     )

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInput
+from ..limits import RANGES, fmt
 from ..params import PlantParams
-from ._result import check_forces
+from ..validation import check_forces, check_params, check_vectors, float_array
 from .newton import direct_newton
 
 __all__ = ["PulleySweep", "pulley_displacement_sweep"]
@@ -63,20 +64,29 @@ def pulley_displacement_sweep(shifts: object, forces: object, params: PlantParam
     Raises
     ------
     InvalidInput
-        Bad shifts or forces.
+        Bad shifts (none, non-finite, or longer than ``RANGES["pulley_shift"]``), forces or direction.
     NotConverged, Infeasible
         From :func:`direct_newton`, for a shift whose equilibrium is not found.
     """
-    params = PlantParams() if params is None else params
+    params = check_params(params)
     f = check_forces(forces)
-    s = np.asarray(shifts, dtype=float)
+    s = float_array("shifts", shifts, " [m]")
     if s.ndim == 1:
-        d = np.asarray(direction, dtype=float)
-        if d.shape != (3,) or not np.isfinite(d).all() or np.linalg.norm(d) == 0:
+        try:
+            d = check_vectors("direction", direction, 3)
+        except InvalidInput:
+            d = np.zeros(0)
+        if d.shape != (3,) or np.linalg.norm(d) == 0:
             raise InvalidInput(f"direction must be a non-zero 3-vector, got {direction!r}")
         s = s[:, None] * (d / np.linalg.norm(d))
-    if s.ndim != 2 or s.shape[1] != 3 or not np.isfinite(s).all():
-        raise InvalidInput(f"shifts must be (S,) distances or (S, 3) vectors in metres, got shape {s.shape}")
+    if s.ndim != 2 or s.shape[1] != 3 or s.shape[0] == 0 or not np.isfinite(s).all():
+        raise InvalidInput(f"shifts must be (S,) distances or (S, 3) vectors in metres, S >= 1, finite; got "
+                           f"shape {s.shape}")
+    r = RANGES["pulley_shift"]
+    longest = float(np.max(np.linalg.norm(s, axis=-1)))
+    if longest > r.hi:
+        raise InvalidInput(f"a pulley shift of {fmt(longest)} m is outside the supported range {r.describe()} "
+                           f"({r.why}: the pulleys sit {fmt(params.pulley_distance * params.radius)} m from the centre)")
     # one rootfinder per geometry: the loop runs over a handful of plants, not over cases
     u = np.stack([direct_newton(f, params.replace(pulley_shift=tuple(shift)), model="pulley",
                                 tol=tol).rotation_vector for shift in s])
