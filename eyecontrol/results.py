@@ -4,6 +4,20 @@ Every solver returns a dataclass derived from :class:`SolveResult`.  It
 carries ``status`` and ``converged``, the ``solver`` name, ``iterations``,
 the timings ``build_time_s`` and ``solve_time_s``, and a ``residual``.
 ``to_dict()`` gives plain JSON-ready values (numpy arrays become lists).
+
+The contract every result keeps:
+
+- ``converged`` is True only when ``residual``, recomputed from the returned
+  numbers apart from the solver's own flag, is finite and within the result
+  type's stated tolerance; a solver that cannot say so raises instead.
+- ``residual`` has one meaning and unit per result type: the equilibrium
+  torque residual [N m] (inverse, direct), the drift of the quaternion's norm
+  [1] (simulate), the multiple-shooting continuity defect [scaled state]
+  (saccade).  A per-case array of the same quantity is ``residual_torque_Nm``.
+- ``iterations`` is an int for one case and an int array (...) for a batch,
+  with :data:`NOT_REPORTED` where the solver does not count them.
+- The same quantity has the same name everywhere: ``forces`` for tensions [N],
+  ``drive`` for neural drives [N], ``rotation_vector`` [rad].
 """
 
 from __future__ import annotations
@@ -15,7 +29,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SolveResult", "to_jsonable"]
+__all__ = ["SolveResult", "to_jsonable", "NOT_REPORTED"]
+
+# ``iterations`` of a case whose solver does not count them (kinsol, compiled or mapped functions).
+NOT_REPORTED = -1
 
 
 def to_jsonable(value: Any) -> Any:
@@ -50,7 +67,7 @@ class SolveResult:
     status : the solver's status string ("optimal", "converged", "solved", ...).
     converged : True only when the tolerance was met.
     solver : name of the method or backend that produced the numbers.
-    iterations : iterations used (0 for closed forms).
+    iterations : iterations used (0 for closed forms), an int or, for a batch, an int array.
     build_time_s, solve_time_s : wall-clock seconds to build and to solve.
     residual : the size of the equation the result should satisfy, in its
         natural unit (documented by each subclass).

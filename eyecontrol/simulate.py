@@ -10,14 +10,21 @@ import numpy as np
 
 from .errors import Infeasible, InvalidInput, NotConverged
 from .geometry import quat_to_rotvec, rotvec_to_quat
+from .limits import GEOMETRY_THETA_MAX_DEG, RANGES, check, check_int, fmt
+from .muscles import MUSCLE_MODELS
 from .params import PlantParams
 from .plant import build_plant
-from .results import SolveResult
+from .results import NOT_REPORTED, SolveResult
+from .validation import check_choice, check_forces, check_params, check_vectors
 
-__all__ = ["SimulationResult", "simulate", "MAX_DURATION_S"]
+__all__ = ["SimulationResult", "simulate", "MAX_DURATION_S", "DRIFT_TOL_PER_RTOL"]
 
-MAX_DURATION_S = 60.0
-MAX_THETA = np.deg2rad(80.0)  # past this an insertion nears its pulley and eq. (5) degenerates
+MAX_DURATION_S = RANGES["sim_duration"].hi
+MAX_THETA = np.deg2rad(GEOMETRY_THETA_MAX_DEG)  # past this an insertion nears its pulley and eq. (5) degenerates
+# |q| drifts from 1 by about rtol / 2 over a run (5e-11 at 1e-10, 4e-5 at 1e-3): a drift beyond 100 rtol
+# (and beyond DRIFT_FLOOR, the round-off of a long run) means the integration went wrong.
+DRIFT_TOL_PER_RTOL = 100.0
+DRIFT_FLOOR = 1e-10
 
 
 @dataclass(kw_only=True)
@@ -28,41 +35,48 @@ class SimulationResult(SolveResult):
     ----------
     t : (T,) time [s].
     quaternion : (..., T, 4); rotation_vector : (..., T, 3) [rad];
-    angular_velocity : (..., T, 3) [rad/s]; tension : (..., T, 4) [N];
+    angular_velocity : (..., T, 3) [rad/s]; forces : (..., T, 4) muscle tensions [N];
     active_state : (..., T, 4) [N] with a muscle model, else None.
     final_rotation_vector : (..., 3) [rad]; max_torsion : (...,) [rad], the
         largest |u_z| over the run, the departure from Listing's plane.
     muscle : the muscle model, or None for tension inputs.
-    residual : the largest drift of |q| from 1.
+    residual : the largest drift of the integrated quaternion's norm from 1 [dimensionless];
+        converged means it is at most ``DRIFT_TOL_PER_RTOL * rtol`` (and ``DRIFT_FLOOR``).
+    iterations : CVODES steps of one simulation; ``NOT_REPORTED`` (-1) per case for a batch.
     """
 
     t: np.ndarray
     quaternion: np.ndarray
     rotation_vector: np.ndarray
     angular_velocity: np.ndarray
-    tension: np.ndarray
+    forces: np.ndarray
     active_state: np.ndarray | None
     final_rotation_vector: np.ndarray
     max_torsion: np.ndarray
     muscle: str | None = None
 
 
-def _inputs(values: np.ndarray | None, name: str, nonneg: bool = True) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if arr.ndim == 0 or arr.shape[-1] != 4:
-        raise InvalidInput(f"{name} must have 4 values (lateral, superior, medial, inferior) in N, "
-                           f"got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInput(f"{name} must be finite, got {arr.tolist()}")
-    if nonneg and np.any(arr < 0):
-        raise InvalidInput(f"{name} must be non-negative (muscles only pull), got {arr.tolist()}")
-    return arr
+def _start(u0: object, n: int) -> np.ndarray:
+    """Start rotation vectors (n, 3) [rad] within the pulley geometry's reach."""
+    if u0 is None:
+        return np.zeros((n, 3))
+    u = check_vectors("initial_rotation_vector", u0, 3, " [rad]")
+    if u.ndim > 1 and u.reshape(-1, 3).shape[0] != n:
+        raise InvalidInput(f"initial_rotation_vector must be one (3,) vector or one per case ({n}), got shape "
+                           f"{u.shape}")
+    u = np.broadcast_to(u.reshape(-1, 3), (n, 3))
+    theta = np.degrees(np.linalg.norm(u, axis=-1))
+    r = RANGES["start_theta"]
+    if np.any(theta > r.hi):
+        raise InvalidInput(f"initial_rotation_vector is {fmt(round(float(theta.max()), 10))} deg from primary, outside "
+                           f"the supported range {r.describe()} ({r.why}); start from a smaller rotation")
+    return u
 
 
 def simulate(
     forces: np.ndarray | None = None,
     *,
-    drives: np.ndarray | None = None,
+    drive: np.ndarray | None = None,
     duration: float = 3.0,
     params: PlantParams | None = None,
     muscle: str = "linear",
@@ -77,16 +91,16 @@ def simulate(
     Parameters
     ----------
     forces : (..., 4) constant muscle tensions [N]; the plant has no muscle
-        dynamics then.  Exactly one of ``forces`` and ``drives`` is given.
-    drives : (..., 4) constant neural drives [N] through ``muscle``.
-    duration : simulated time [s], in (0, 60].
-    muscle : "linear" or "hill", with ``drives``.
-    initial_rotation_vector : (3,) or (..., 3) start orientation [rad], at rest;
-        primary position by default.
+        dynamics then.  Exactly one of ``forces`` and ``drive`` is given.
+    drive : (..., 4) constant neural drives [N] through ``muscle``.
+    duration : simulated time [s], in ``RANGES["sim_duration"]`` (0, 60].
+    muscle : "linear" or "hill", with ``drive``.
+    initial_rotation_vector : (3,) or (..., 3) start orientation [rad], at rest, within
+        80 deg of primary (``RANGES["start_theta"]``); primary position by default.
     initial_active_state : (..., 4) active-state tensions at t = 0 [N]; by
-        default equal to the drives (muscles already activated).
-    n_points : samples of the output grid (>= 2).
-    rtol, atol : integrator tolerances.
+        default equal to the drive (muscles already activated).
+    n_points : samples of the output grid, in ``RANGES["points"]``.
+    rtol, atol : integrator tolerances, in ``RANGES["tol"]``.
 
     Returns
     -------
@@ -96,33 +110,44 @@ def simulate(
     Raises
     ------
     InvalidInput
-        Negative, non-finite or wrongly sized inputs; a bad duration.
+        Negative, non-finite, too large or wrongly sized inputs, an empty batch, a start
+        orientation beyond the geometry's reach, settings outside ``RANGES``.
     NotConverged
-        The integrator failed.
+        The integrator failed, or the quaternion's norm drifted beyond ``DRIFT_TOL_PER_RTOL * rtol``.
     Infeasible
         The eye left the range of the geometry (80 deg).
     """
-    if (forces is None) == (drives is None):
-        raise InvalidInput("give exactly one of forces (tensions) or drives (neural drives)")
-    if not (np.isfinite(duration) and 0 < duration <= MAX_DURATION_S):
-        raise InvalidInput(f"duration must be in (0, {MAX_DURATION_S:g}] s, got {duration!r}")
-    if int(n_points) < 2:
-        raise InvalidInput(f"n_points must be at least 2, got {n_points!r}")
-    inputs = _inputs(forces if forces is not None else drives, "forces" if forces is not None else "drives")
-    plant = build_plant(params or PlantParams.paper(), None if forces is not None else muscle)
+    if (forces is None) == (drive is None):
+        raise InvalidInput("give exactly one of forces (tensions) or drive (neural drives)")
+    duration = check("sim_duration", duration, "duration")
+    n_points = check_int("points", n_points, "n_points")
+    rtol, atol = check("tol", rtol, "rtol"), check("tol", atol, "atol")
+    params = check_params(params)
+    inputs = check_forces(forces if forces is not None else drive, "forces" if forces is not None else "drive")
+    if inputs.size == 0:
+        raise InvalidInput("forces or drive must hold at least one case, got an empty batch")
+    if drive is not None:
+        check_choice("muscle model", muscle, MUSCLE_MODELS)
+    plant = build_plant(params, None if forces is not None else muscle)
 
     batch = inputs.shape[:-1]
     U = inputs.reshape(-1, 4)
     n = U.shape[0]
-    u0 = np.zeros(3) if initial_rotation_vector is None else np.asarray(initial_rotation_vector, dtype=float)
-    if u0.shape[-1] != 3 or not np.all(np.isfinite(u0)):
-        raise InvalidInput(f"initial_rotation_vector must be 3 finite numbers [rad], got {u0.tolist()}")
-    q0 = np.broadcast_to(rotvec_to_quat(u0), (n, 4)) if u0.ndim == 1 else rotvec_to_quat(u0).reshape(n, 4)
+    q0 = rotvec_to_quat(_start(initial_rotation_vector, n))
     X0 = np.concatenate([q0, np.zeros((n, 3))], axis=1)
     if plant.muscle is not None:
-        F0 = U if initial_active_state is None else np.broadcast_to(
-            _inputs(initial_active_state, "initial_active_state"), U.shape)
+        if initial_active_state is None:
+            F0 = U
+        else:
+            F0 = check_forces(initial_active_state, "initial_active_state")
+            try:
+                F0 = np.broadcast_to(F0.reshape(-1, 4) if F0.ndim > 1 else F0, U.shape)
+            except ValueError:
+                raise InvalidInput(f"initial_active_state must be one (4,) set or one per case ({n}), got shape "
+                                   f"{F0.shape}") from None
         X0 = np.concatenate([X0, F0], axis=1)
+    elif initial_active_state is not None:
+        raise InvalidInput("initial_active_state needs drive (a muscle model); forces drive the plant directly")
 
     t = np.linspace(0.0, float(duration), int(n_points))
     x, p = ca.MX.sym("x", plant.nx), ca.MX.sym("p", 4)
@@ -160,21 +185,29 @@ def simulate(
     tension = np.array(plant.tension.map(n * len(t))(X.reshape(-1, plant.nx).T,
                                                        np.repeat(U, len(t), axis=0).T)).T.reshape(n, len(t), 4)
     shape = batch + (len(t),)
+    # the independent check: the integrated quaternion keeps its unit norm to the integrator's accuracy
+    drift = float(np.max(np.abs(np.linalg.norm(X[..., :4], axis=-1) - 1.0)))
+    drift_tol = max(DRIFT_TOL_PER_RTOL * rtol, DRIFT_FLOOR)
     result = SimulationResult(
-        status="ok",
-        converged=True,
+        status="ok" if drift <= drift_tol else "not_converged",
+        converged=drift <= drift_tol,
         solver="cvodes",
+        iterations=int(integ.stats().get("nsteps", NOT_REPORTED)) if n == 1 else np.full(batch, NOT_REPORTED),
         build_time_s=build,
         solve_time_s=solve,
-        residual=float(np.max(np.abs(np.linalg.norm(X[..., :4], axis=-1) - 1.0))),
+        residual=drift,
         t=t,
         quaternion=quat.reshape(shape + (4,)),
         rotation_vector=rv.reshape(shape + (3,)),
         angular_velocity=X[..., 4:7].reshape(shape + (3,)),
-        tension=tension.reshape(shape + (4,)),
+        forces=tension.reshape(shape + (4,)),
         active_state=None if plant.muscle is None else X[..., 7:11].reshape(shape + (4,)),
         final_rotation_vector=rv[:, -1].reshape(batch + (3,)),
         max_torsion=np.max(np.abs(rv[..., 2]), axis=-1).reshape(batch),
         muscle=plant.muscle,
     )
+    if not result.converged:
+        raise NotConverged(f"the integrated quaternion's norm drifted by {drift:.3g} from 1, more than "
+                           f"{drift_tol:.3g} ({DRIFT_TOL_PER_RTOL:g} rtol); tighten rtol", status="not_converged",
+                           result=result)
     return result

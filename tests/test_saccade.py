@@ -53,7 +53,7 @@ def test_20_deg_lands_on_target_and_stays(sac20):
     np.testing.assert_allclose(r.angular_velocity[-1], 0.0, atol=1e-9)
     # tensions at the end equal the static holding forces: after the saccade the eye stays
     np.testing.assert_allclose(r.forces[-1], r.holding_forces_target, atol=SACCADE_HOLDING_N)
-    after = simulate(drives=r.drive[-1], duration=0.3, initial_rotation_vector=r.rotation_vector[-1],
+    after = simulate(drive=r.drive[-1], duration=0.3, initial_rotation_vector=r.rotation_vector[-1],
                      initial_active_state=r.active_state[-1], n_points=31)
     np.testing.assert_allclose(after.final_rotation_vector, r.target_rotation_vector,
                                atol=SACCADE_LANDING_DEG * DEG)

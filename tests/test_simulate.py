@@ -55,23 +55,24 @@ def test_drives_through_a_muscle_model_hold_the_orientation(muscle):
     plant = build_plant(PlantParams.paper(), muscle)
     u = res0 = simulate(FIG11_ALPHA30, duration=3.0).final_rotation_vector
     N = np.array(plant.holding_drive(rotvec_to_quat(u), FIG11_ALPHA30)).ravel()
-    res = simulate(drives=N, muscle=muscle, duration=0.5, initial_rotation_vector=res0, n_points=11)
+    res = simulate(drive=N, muscle=muscle, duration=0.5, initial_rotation_vector=res0, n_points=11)
     np.testing.assert_allclose(res.final_rotation_vector, u, atol=1e-9)
-    np.testing.assert_allclose(res.tension[-1], FIG11_ALPHA30, atol=1e-8)
+    np.testing.assert_allclose(res.forces[-1], FIG11_ALPHA30, atol=1e-8)
     assert np.rad2deg(res.max_torsion) < FIG13_TORSION_DEG
 
 
 def test_active_state_follows_eq15():
     """Eq. (15): F rises with tau_act and falls with tau_deact, away from the blend of the switch."""
     p = PlantParams.paper()
-    rise = simulate(drives=[1.0] * 4, muscle="linear", duration=0.010, initial_active_state=[0.0] * 4, n_points=11)
+    rise = simulate(drive=[1.0] * 4, muscle="linear", duration=0.010, initial_active_state=[0.0] * 4, n_points=11)
     np.testing.assert_allclose(rise.active_state[:, 0], 1.0 - np.exp(-rise.t / p.linear.tau_act), atol=ACTIVE_STATE_ATOL)
-    fall = simulate(drives=[0.0] * 4, muscle="linear", duration=0.006, initial_active_state=[1.0] * 4, n_points=7)
+    fall = simulate(drive=[0.0] * 4, muscle="linear", duration=0.006, initial_active_state=[1.0] * 4, n_points=7)
     np.testing.assert_allclose(fall.active_state[:, 0], np.exp(-fall.t / p.linear.tau_deact), atol=ACTIVE_STATE_ATOL)
 
 
 @pytest.mark.parametrize("forces,match", [
-    ([1, 2, 3], "must have 4 values"),
+    ([1, 2, 3], r"must have shape \(\.\.\., 4\)"),
+    ([1, 2, 3, 1e308], "must be at most 100 N"),
     ([1, 2, 3, np.nan], "must be finite"),
     ([1, 2, 3, np.inf], "must be finite"),
     ([1, 2, 3, -1], "must be non-negative"),
@@ -83,7 +84,7 @@ def test_bad_forces(forces, match):
 
 @pytest.mark.parametrize("duration", [0.0, -1.0, np.nan, 61.0])
 def test_bad_duration(duration):
-    with pytest.raises(InvalidInput, match="duration must be in"):
+    with pytest.raises(InvalidInput, match=r"duration = .* is outside the supported range \(0, 60\] s"):
         simulate(FIG11_ALPHA30, duration=duration)
 
 

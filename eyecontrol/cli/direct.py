@@ -90,7 +90,7 @@ def _rows(r: DirectResult) -> list[list[Any]]:
     deg = np.degrees
     its = r.iterations if r.iterations is not None else np.full(r.batch_shape, "")
     cols = [deg(r.theta), deg(r.alpha), *r.axis.T, *deg(r.rotation_vector).T, deg(r.torsion),
-            np.broadcast_to(its, r.batch_shape), r.residuals, r.case_status]
+            np.broadcast_to(its, r.batch_shape), r.residual_torque_Nm, r.case_status]
     return [list(row) for row in zip(*cols)]
 
 

@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f"--from-theta must be in [0, 90] deg, got {args.from_theta:g}")
     check_writable(args.plot)
     u0 = listing_rotvec(np.deg2rad(args.from_alpha), np.deg2rad(args.from_theta))
-    kw = {"forces": values} if args.forces is not None else {"drives": values, "muscle": args.muscle}
+    kw = {"forces": values} if args.forces is not None else {"drive": values, "muscle": args.muscle}
     res = simulate(**kw, duration=args.duration, params=plant_from_args(args),
                    initial_rotation_vector=u0, n_points=args.points)
     alpha, theta, _ = listing_from_rotvec(res.final_rotation_vector)
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         "t": res.t,
         "rotation_vector_deg": np.rad2deg(res.rotation_vector),
         "angular_velocity_deg_s": np.rad2deg(res.angular_velocity),
-        "forces_N": res.tension,
+        "forces_N": res.forces,
     }
     if res.active_state is not None:
         payload["active_state_N"] = res.active_state
@@ -86,6 +86,6 @@ def run(args: argparse.Namespace) -> int:
             ["final theta [deg]", f"{np.rad2deg(theta):.6f}"],
             ["final alpha [deg]", f"{np.rad2deg(alpha):.6f}"],
             ["max torsion [deg]", f"{np.rad2deg(res.max_torsion):.3e}"],
-            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.tension[-1])]]
+            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.forces[-1])]]
     emit(args, payload, format_table(["quantity", "value"], rows))
     return 0

@@ -19,7 +19,7 @@ from ..errors import Infeasible, NotConverged
 from ..geometry import insertion_points, n_omega_R_from_rotvec, split_rotvec, torque_directions
 from ..limits import THETA_MAX_DEG, check, check_int
 from ..params import PlantParams
-from ..results import SolveResult
+from ..results import NOT_REPORTED, SolveResult
 from ..validation import check_angle
 
 __all__ = [
@@ -41,8 +41,6 @@ THETA_MAX_DEFAULT = math.radians(THETA_MAX_DEG)
 # The stopping tests leave at most 1.8 K tol (Newton's |g|_inf <= tol bounds the 2-norm by sqrt(3) K tol;
 # the recursion's last change bounds its remaining error), seen over 4000 realistic force sets.
 RESIDUAL_TOL_FACTOR = 10.0
-# ``iterations`` of a case whose rootfinder does not report its count (kinsol, compiled or mapped).
-NOT_REPORTED = -1
 
 
 @dataclass(kw_only=True)
