@@ -93,7 +93,9 @@ RANGES: dict[str, Range] = {
     "pulley_shift": Range(0.0, 0.01, "m", "a pulley displacement"),
     # saccade grid: fewer than 5 intervals cannot shape a pulse; 1000 already takes minutes and GBs
     "intervals": Range(5, 1000, "", "control intervals"),
-    "substeps": Range(1, 100, "", "RK4 substeps per interval"),
+    "substeps": Range(1, 200, "", "RK4 substeps per interval (0.5 s in 5 intervals needs 200 at 0.5 ms)"),
+    # every RK4 substep is a node of the NLP: the defaults never exceed 2000 (0.5 s at 0.5 ms, plus one per interval)
+    "shooting_steps": Range(5, 2000, "", "intervals x substeps, the NLP's nodes"),
     "amplitude": Range(0.0, MAX_AMPLITUDE_DEG, "deg", "saccade amplitude (the OCP's tuned range)", lo_open=True),
     "eccentricity": Range(0.0, MAX_ECCENTRICITY_DEG, "deg", "a saccade's start or target, from primary"),
     "saccade_duration": Range(0.005, 0.5, "s", "saccade duration"),

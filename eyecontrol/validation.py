@@ -28,6 +28,7 @@ __all__ = [
     "THETA_MAX_LIMIT_DEG",
     "check_params",
     "check_choice",
+    "check_finite",
     "check_angle",
     "float_array",
     "check_vectors",
@@ -63,6 +64,14 @@ def _number(value: Any, what: str) -> float:
         return float(value)
     except (TypeError, ValueError, OverflowError):
         raise InvalidInput(f"{what} must be a number, got {value!r}") from None
+
+
+def check_finite(what: str, value: Any) -> float:
+    """``value`` as a finite float (an axis angle or direction, meaningful for any turn), else InvalidInput."""
+    x = _number(value, what)
+    if not math.isfinite(x):
+        raise InvalidInput(f"{what} must be finite, got {value!r}")
+    return x
 
 
 def check_angle(name: str, value: Any, what: str | None = None, *, rng: Range | None = None) -> float:

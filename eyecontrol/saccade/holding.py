@@ -21,22 +21,22 @@ the many equilibrium force sets holds the eye there is a choice.
   bound unless the cost of time is large, and the agonist needs no burst
   (the antagonist's release moves the eye).  Offered for comparison.
 
-The least-effort QP has four variables and two equality rows; it is solved
-exactly by enumerating its 16 faces (which drives sit at their lower bound),
-vectorised over a batch of orientations, as :mod:`eyecontrol.inverse.exact`
-does for the force QP.
+The least-effort QP has four variables and two equality rows, with a lower
+bound per muscle and case; it is solved exactly, vectorised over a batch of
+orientations, by the inverse problem's own box-QP solver
+(:func:`eyecontrol.inverse.solve_box_qp`, tone 0, per-muscle lower bounds).
 """
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from ..errors import Infeasible, InvalidInput
-from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat
-from ..inverse import closed_form_forces, equilibrium_matrix
+from ..geometry import listing_axis, n_omega, rotvec_to_quat, split_rotvec
+from ..inverse import closed_form_forces, equilibrium_matrix, solve_box_qp
+from ..limits import THETA_MAX_LIMIT_DEG, check
 from ..plant import Plant
+from ..validation import check_choice, check_vectors
 
 __all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state"]
 
@@ -48,28 +48,19 @@ __all__ = ["HOLDING_MODELS", "REST_TONE_N", "holding_state", "least_effort_state
 # (start or end) pins its deactivation control between two constraints, which stalls IPOPT.
 REST_TONE_N = 0.05
 HOLDING_MODELS = ("least_effort", "closed_form")
-_FACES = np.array(list(itertools.product((0, 1), repeat=4)), dtype=bool)  # True: drive at its bound
 
 
-def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray) -> np.ndarray:
-    """``argmin 1/2 |N|^2 s.t. A N = b, N >= lo`` for (n, 2, 4), (n, 2), (n, 4) arrays, by face enumeration."""
-    n = A.shape[0]
-    free = (~_FACES).astype(float)  # (P, 4)
-    base = lo[:, None, :] * _FACES[None]  # (n, P, 4): bound drives at lo, free ones 0
-    AF = A[:, None, :, :] * free[None, :, None, :]  # (n, P, 2, 4) free columns
-    rhs = b[:, None, :] - np.einsum("npj,nij->npi", base, A)
-    G = AF @ np.swapaxes(AF, -1, -2)  # (n, P, 2, 2)
-    # least-norm solution on the face; pinv copes with faces of rank < 2
-    y = np.einsum("npij,npj->npi", np.linalg.pinv(G, rcond=1e-12), rhs)
-    N = base + np.einsum("npij,npi->npj", AF, y)
-    res = np.linalg.norm(np.einsum("nij,npj->npi", A, N) - b[:, None, :], axis=-1)
-    scale = 1.0 + np.abs(b).sum(-1)[:, None] + np.abs(A).sum((-1, -2))[:, None] * np.abs(N).sum(-1)
-    ok = (res <= 1e-11 * scale) & np.all(N >= lo[:, None, :] - 1e-12, axis=-1)
-    obj = np.where(ok, np.sum(N * N, axis=-1), np.inf)
-    best = np.argmin(obj, axis=1)
-    if not np.all(np.isfinite(obj[np.arange(n), best])):
-        raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0)")
-    return np.maximum(N[np.arange(n), best], lo)
+def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, radius: float) -> np.ndarray:
+    """``argmin 1/2 |N|^2 s.t. A N = b, N >= lo`` for (n, 2, 4) rows [m], (n, 2) [N m], (n, 4) [N] bounds.
+
+    The rows are divided by the radius, as the force QP's are, so that the exact
+    solver's absolute tolerances are in newtons.
+    """
+    sol = solve_box_qp(A / radius, b / radius, 0.0, lo)
+    if not np.all(sol.feasible):
+        raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0)",
+                         status="infeasible")
+    return np.maximum(sol.f, lo)
 
 
 def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -109,7 +100,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
     shape = u.shape[:-1]
     u2 = u.reshape(-1, 3)
     n = u2.shape[0]
-    alpha, theta, _ = listing_from_rotvec(u2)
+    alpha, theta, _ = split_rotvec(u2)
     w = np.zeros((n, 3)) if omega is None else np.asarray(omega, dtype=float).reshape(n, 3)
     a, c = _affine_tension(plant, rotvec_to_quat(u2), w)
     A, b = equilibrium_matrix(alpha, theta, plant.params)
@@ -121,7 +112,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
         b = np.stack([np.sum(tau * e1, -1), np.sum(tau * e2, -1)], -1)
     # f = a F + c:  (A a) F = b - A c,  F >= 0,  f >= 0  <=>  F >= -c / a
     A_F = A * a[:, None, :]
-    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, floor))
+    F = _least_effort_drives(A_F, b - np.einsum("nij,nj->ni", A, c), np.maximum(-c / a, floor), plant.params.radius)
     f = np.maximum(a * F + c, 0.0)
     return f.reshape(shape + (4,)), F.reshape(shape + (4,))
 
@@ -140,14 +131,29 @@ def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort",
     Returns
     -------
     f, N : (..., 4) tendon forces and the drives (= active states at rest) that hold them.
+
+    Raises
+    ------
+    InvalidInput
+        A plant without a muscle model, rotation vectors that are not finite (..., 3) Listing
+        orientations within ``RANGES["theta_max"]``, an unknown model, a tone outside ``RANGES["tone"]``.
+    Infeasible
+        No taut-tendon, non-negative drives hold an orientation.
     """
-    if holding not in HOLDING_MODELS:
-        raise InvalidInput(f"unknown holding model {holding!r}; expected one of {list(HOLDING_MODELS)}")
+    check_choice("holding model", holding, HOLDING_MODELS)
+    if not isinstance(plant, Plant) or plant.muscle is None:
+        raise InvalidInput(f"plant must be a Plant with a muscle model (build_plant(params, 'linear' or 'hill')), "
+                           f"got {plant!r}"[:200])
+    tone = check("tone", tone)
+    u = check_vectors("u", u, 3, " [rad]")
+    if np.any(np.abs(u[..., 2]) > 1e-9 * (1.0 + np.linalg.norm(u, axis=-1))):
+        raise InvalidInput("u must be Listing orientations (rotation vectors in Listing's plane, u_z = 0)")
+    if u.size and np.degrees(np.max(np.linalg.norm(u, axis=-1))) > THETA_MAX_LIMIT_DEG:
+        raise InvalidInput(f"u must lie within {THETA_MAX_LIMIT_DEG:g} deg of primary (the half-angle model's reach)")
     if holding == "least_effort":
         return least_effort_state(plant, u, floor=tone)
-    u = np.asarray(u, dtype=float)
     u2 = u.reshape(-1, 3)
-    alpha, theta, _ = listing_from_rotvec(u2)
+    alpha, theta, _ = split_rotvec(u2)
     n = u2.shape[0]
     f = closed_form_forces(alpha, theta, plant.params).forces.reshape(n, 4)
     N = np.array(plant.holding_drive.map(n)(rotvec_to_quat(u2).T, f.T)).T

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
+from ..validation import check_angle, check_finite, float_array
 from .result import MainSequenceResult, SaccadeResult
 from .solve import solve_saccade
 
@@ -34,7 +35,8 @@ def main_sequence(
 
     Parameters
     ----------
-    amplitudes : (n,) saccade amplitudes [rad], each in (0, 40 deg].
+    amplitudes : (n,) saccade amplitudes [rad], each in ``RANGES["amplitude"]`` (0, 40] deg,
+        all checked before the first solve.
     direction : angle alpha [rad] of the movement's Listing-plane direction (eq. 41).
     intervals, muscle, params, weights : as in :func:`solve_saccade`.
     warm : warm-start each solve from the previous one.
@@ -48,15 +50,18 @@ def main_sequence(
     Raises
     ------
     InvalidInput
-        An empty, non-finite or out-of-range amplitude list.
+        An empty, non-finite or out-of-range amplitude list, a bad direction or ``progress``.
     NotConverged, Infeasible
         A saccade failed; ``.result`` holds the partial main sequence.
     """
-    amps = np.atleast_1d(np.asarray(amplitudes, dtype=float))
+    amps = np.atleast_1d(float_array("amplitudes", amplitudes, " [rad]"))
     if amps.ndim != 1 or amps.size == 0:
         raise InvalidInput(f"amplitudes must be a non-empty list of numbers [rad], got shape {amps.shape}")
-    if not np.all(np.isfinite(amps)):
-        raise InvalidInput(f"amplitudes must be finite, got {np.degrees(amps).tolist()} deg")
+    for k, a in enumerate(amps):
+        check_angle("amplitude", a, f"amplitudes[{k}]")
+    direction = check_finite("direction", direction)
+    if progress is not None and not callable(progress):
+        raise InvalidInput(f"progress must be callable or None, got {type(progress).__name__}")
     order = np.argsort(amps, kind="stable")
     results: list[SaccadeResult | None] = [None] * amps.size
     prev: SaccadeResult | None = None
@@ -84,7 +89,7 @@ def _collect(amps: np.ndarray, direction: float, results: list[SaccadeResult], w
         status="ok" if ok else "not_converged",
         converged=ok,
         solver="ipopt",
-        iterations=int(sum(r.iterations for r in results)),
+        iterations=np.array([r.iterations for r in results], dtype=int),
         build_time_s=float(sum(r.build_time_s for r in results[:1])),
         solve_time_s=wall,
         residual=float(max((r.residual for r in results), default=0.0)),

@@ -70,8 +70,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import EyeControlError, InvalidInput
+from ..limits import RANGES, check_int
 from ..params import PlantParams
 from ..plant import Plant, build_plant
+from ..validation import check_choice, check_params
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 
 __all__ = [
@@ -88,6 +90,7 @@ __all__ = [
     "MIN_INTERVALS",
     "N_PARAMS",
     "NU",
+    "DEFECT_TOL",
 ]
 
 T_REF_S = 0.1  # duration scale of the decision variable [s]
@@ -97,14 +100,17 @@ OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
 # that mode is still damped, and the driven motion (time scale > 5 ms) is
 # integrated far better than the 1 % that interval refinement is held to.
 MAX_STEP_S = 0.5e-3
-FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.09 s)
+FREE_DURATION_BOUNDS_S = (RANGES["saccade_duration"].lo, 0.15)  # free final time lies here (40 deg needs ~0.09 s)
 # Free time is also bounded by this multiple of the human duration 2.2 A + 21 ms: the optima lie
 # within 0.8-1.1 of it, and a tighter bound needs fewer RK4 substeps (a smaller NLP).  A solve
 # whose duration reaches the bound is reported as not converged, never as an optimum.
 FREE_DURATION_SPAN = 1.5
-MAX_DURATION_S = 0.5  # longest fixed duration [s]
+MAX_DURATION_S = RANGES["saccade_duration"].hi  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
-MIN_INTERVALS = 5
+MIN_INTERVALS = int(RANGES["intervals"].lo)
+# A solve is converged only when its continuity defect, recomputed from the solution, is at most this
+# (the scaled state's units, see solve.continuity_defect); IPOPT is told the same (constr_viol_tol).
+DEFECT_TOL = 1e-6
 N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
@@ -211,6 +217,7 @@ def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
         "print_time": bool(verbose),
         "ipopt.sb": "yes",
         "ipopt.tol": 1e-6,
+        "ipopt.constr_viol_tol": DEFECT_TOL,
         "ipopt.acceptable_iter": 0,  # no early "acceptable" stop: only a full solve counts (solve.py)
         "ipopt.max_iter": 300,
         "ipopt.mu_strategy": "adaptive",
@@ -291,22 +298,15 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     Raises
     ------
     InvalidInput
-        Fewer than 5 intervals, a bad substep count, an unknown muscle model,
-        ``tau_act <= tau_deact``.
+        ``intervals`` or ``substeps`` outside ``RANGES`` (5-1000, 1-100), an unknown muscle
+        model or mode, ``tau_act <= tau_deact``.
     """
-    params = params or PlantParams.paper()
-    if isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer)):
-        raise InvalidInput(f"intervals must be an integer, got {intervals!r}")
-    if int(intervals) < MIN_INTERVALS:
-        raise InvalidInput(f"intervals must be at least {MIN_INTERVALS}, got {intervals!r}; use e.g. 100")
-    if muscle not in ("linear", "hill"):
-        raise InvalidInput(f"unknown muscle model {muscle!r}; expected 'linear' or 'hill'")
-    if mode not in ("free", "fixed"):
-        raise InvalidInput(f"unknown mode {mode!r}; expected 'free' or 'fixed'")
-    K = int(intervals)
-    M = default_substeps(K) if substeps is None else int(substeps)
-    if M < 1:
-        raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
+    params = check_params(params)
+    K = check_int("intervals", intervals)
+    check_choice("muscle model", muscle, ("linear", "hill"))
+    check_choice("mode", mode, ("free", "fixed"))
+    M = default_substeps(K) if substeps is None else check_int("substeps", substeps)
+    check_int("shooting_steps", K * M, f"intervals x substeps = {K} x {M}")
     return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
 
 

@@ -50,7 +50,13 @@ class SaccadeResult(SolveResult):
     cost : the optimal objective; weights : the cost weights used.
     muscle, intervals, substeps, mode : the problem solved ("free" or "fixed" time).
     lam_g, lam_x, w : IPOPT's solution and multipliers (for warm starts).
-    residual : the largest multiple-shooting continuity defect (scaled units).
+    residual : the largest multiple-shooting continuity defect
+        ``|phi(x_j, u_k(j), T) - x_{j+1}|`` over every RK4 step, recomputed from
+        ``w`` (:func:`eyecontrol.saccade.solve.continuity_defect`), in the NLP's
+        scaled state (quaternion [1], angular velocity per 10 rad/s, active states
+        per 1 N), so dimensionless; converged means at most ``DEFECT_TOL`` (1e-6).
+        The JSON key is ``continuity_defect``.
+    iterations : IPOPT's iterations over every attempt (int).
     """
 
     amplitude: float
@@ -104,6 +110,7 @@ class SaccadeResult(SolveResult):
             "status": self.status,
             "converged": self.converged,
             "iterations": self.iterations,
+            "continuity_defect": self.residual,
             "build_time_s": self.build_time_s,
             "solve_time_s": self.solve_time_s,
             "muscle": self.muscle,
@@ -130,6 +137,8 @@ class MainSequenceResult(SolveResult):
     ----------
     amplitudes : (n,) [rad]; duration_s, peak_velocity [rad/s],
     acceleration_fraction : (n,) per amplitude; statuses : IPOPT's status per saccade.
+    iterations : (n,) int, IPOPT's iterations per saccade.
+    residual : the largest continuity defect of the saccades (as :class:`SaccadeResult`'s).
     saccades : the individual :class:`SaccadeResult` objects.
     """
 
@@ -146,7 +155,7 @@ class MainSequenceResult(SolveResult):
         return [to_jsonable({
             "amplitude_deg": np.degrees(a), "duration_s": d, "peak_velocity_deg_s": np.degrees(v),
             "acceleration_fraction": f, "status": s, "iterations": r.iterations,
-            "solve_time_s": r.solve_time_s,
+            "solve_time_s": r.solve_time_s, "continuity_defect": r.residual,
         }) for a, d, v, f, s, r in zip(self.amplitudes, self.duration_s, self.peak_velocity,
                                         self.acceleration_fraction, self.statuses, self.saccades)]
 

@@ -54,26 +54,25 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
-from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
+from ..geometry import listing_axis, quat_multiply, quat_to_rotvec, rotvec_to_quat
+from ..limits import MAX_ECCENTRICITY_DEG, RANGES, check, check_int, fmt
 from ..params import PlantParams
-from .holding import holding_state, least_effort_state
-from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem,
-                  default_substeps)
+from ..validation import check_angle, check_choice, check_finite, check_params
+from .holding import HOLDING_MODELS, holding_state, least_effort_state
+from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, N_MAX, NU, T_REF_S, SaccadeProblem,
+                  build_problem, default_substeps)
 from .result import SaccadeResult, peak_of
 
 __all__ = [
     "DEFAULT_WEIGHTS",
-    "MAX_AMPLITUDE_DEG",
-    "MAX_ECCENTRICITY_DEG",
     "saccade_endpoints",
     "reference_duration",
     "solve_saccade",
+    "continuity_defect",
 ]
 
 # The defaults (see the module docstring for what they give and what they do not):
 DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0}
-MAX_AMPLITUDE_DEG = 40.0
-MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
 # IPOPT's "Solved_To_Acceptable_Level" can stop a crawl far from the optimum (seen: 30 deg in 66 ms
 # instead of 80 ms), so only a full solve counts; anything else goes to the retry, then fails.
 SUCCESS = ("Solve_Succeeded",)
@@ -82,16 +81,6 @@ SUCCESS = ("Solve_Succeeded",)
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
     """The human main sequence, ``D = 2.2 A + 21`` ms with ``A`` in degrees; amplitude in rad, result in s."""
     return (2.2 * np.degrees(amplitude) + 21.0) * 1e-3
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InvalidInput(f"{name} must be finite, got {value!r}")
-    return v
 
 
 def _angle_between(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
@@ -108,17 +97,13 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
     Raises
     ------
     InvalidInput
-        Non-finite values, ``amplitude`` outside ``(0, MAX_AMPLITUDE_DEG]``, or a
-        start or target beyond ``MAX_ECCENTRICITY_DEG``.
+        Non-finite values, ``amplitude`` outside ``RANGES["amplitude"]`` (0, 40] deg, or a
+        start or target beyond ``RANGES["eccentricity"]`` (45 deg).
     """
-    A = _finite("amplitude", amplitude)
-    alpha, a0, t0 = (_finite(n, v) for n, v in (("direction", direction), ("from_alpha", from_alpha),
-                                                ("from_theta", from_theta)))
-    if not 0 < A <= math.radians(MAX_AMPLITUDE_DEG) + 1e-12:
-        raise InvalidInput(f"amplitude must be in (0, {MAX_AMPLITUDE_DEG:g}] deg, got {math.degrees(A):g} deg")
-    if abs(t0) > math.radians(MAX_ECCENTRICITY_DEG):
-        raise InvalidInput(f"the start's theta must be within {MAX_ECCENTRICITY_DEG:g} deg of primary, "
-                           f"got {math.degrees(t0):g} deg")
+    A = check_angle("amplitude", amplitude)
+    alpha, a0, t0 = (check_finite(n, v) for n, v in (("direction", direction), ("from_alpha", from_alpha),
+                                                     ("from_theta", from_theta)))
+    check_angle("eccentricity", abs(t0), "the start's theta (|from_theta|)")
     u0 = listing_axis(a0) * t0
     e = listing_axis(alpha)
     q0 = rotvec_to_quat(u0)
@@ -132,7 +117,8 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
     u1 = u0 + 0.5 * (lo + hi) * e
     if np.linalg.norm(u1) > math.radians(MAX_ECCENTRICITY_DEG) + 1e-12:
         raise InvalidInput(f"the target lies {math.degrees(np.linalg.norm(u1)):.3g} deg from primary, beyond "
-                           f"the supported {MAX_ECCENTRICITY_DEG:g} deg; use a smaller amplitude or another start")
+                           f"the supported {fmt(MAX_ECCENTRICITY_DEG)} deg ({RANGES['eccentricity'].why}); use a "
+                           "smaller amplitude or another start")
     return u0, u1
 
 
@@ -185,13 +171,14 @@ def _controls(problem: SaccadeProblem, F: np.ndarray, dt: float) -> np.ndarray:
 
 
 def _weights(weights: Mapping[str, float] | None) -> dict[str, float]:
+    """The cost weights: :data:`DEFAULT_WEIGHTS` with ``weights`` over them, each inside ``RANGES``."""
+    if weights is not None and not isinstance(weights, Mapping):
+        raise InvalidInput(f"weights must be a mapping of cost weights or None, got {type(weights).__name__}")
     out = dict(DEFAULT_WEIGHTS)
     for key, value in (weights or {}).items():
         if key not in out:
             raise InvalidInput(f"unknown cost weight {key!r}; expected some of {sorted(out)}")
-        out[key] = _finite(key, value)
-    if out["time_weight"] < 0 or out["time_exponent"] <= 0:
-        raise InvalidInput(f"time_weight must be >= 0 and time_exponent > 0, got {out}")
+        out[key] = check(key, value)
     return out
 
 
@@ -250,21 +237,22 @@ def solve_saccade(
     NotConverged
         Any other IPOPT failure; ``.result`` holds the last iterate.
     """
-    params = params or PlantParams.paper()
+    params = check_params(params)
     u0, u1 = saccade_endpoints(amplitude, direction, from_alpha, from_theta)
     if duration is not None:
-        duration = _finite("duration", duration)
-        lo, hi = FREE_DURATION_BOUNDS_S[0], MAX_DURATION_S
-        if not lo <= duration <= hi:
-            raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
+        duration = check("saccade_duration", duration, "duration")
+    check_choice("holding model", holding, HOLDING_MODELS)
+    if warm_start is not None and not isinstance(warm_start, SaccadeResult):
+        raise InvalidInput(f"warm_start must be a SaccadeResult or None, got {type(warm_start).__name__}")
     w_cost = _weights(weights)
     if duration is None:
         T_bounds = (FREE_DURATION_BOUNDS_S[0],
                     min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
     else:
         T_bounds = (duration, duration)
-    if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:
-        substeps = default_substeps(int(intervals), T_bounds[1])
+    intervals = check_int("intervals", intervals)
+    if substeps is None:
+        substeps = default_substeps(intervals, T_bounds[1])
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
                             verbose=bool(verbose))
@@ -340,18 +328,40 @@ def solve_saccade(
     result.iterations += extra_iterations
     if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
         status = result.status = "Duration_At_Bound"
-    if status not in SUCCESS or not np.all(np.isfinite(result.w)):
+    if status in SUCCESS and not result.residual <= DEFECT_TOL:  # the independent check (also NaN)
+        status = result.status = "Defect_Above_Tolerance"
+    if status not in SUCCESS:
         result.converged = False
         cls = Infeasible if "Infeasible" in status else NotConverged
         hint = (" the duration may be too short for the drive bounds 0 <= N <= "
                 f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
                 f" the free duration reached its bound {T_bounds[1] * 1e3:.1f} ms (FREE_DURATION_SPAN times the "
                 "human duration); raise the time_weight" if status == "Duration_At_Bound" else
+                f" the continuity defect recomputed from the solution is {result.residual:.3g}, above "
+                f"{DEFECT_TOL:g}" if status == "Defect_Above_Tolerance" else
                 " try more intervals, another start or the default weights")
-        source = "status" if status == "Duration_At_Bound" else "IPOPT status"
+        source = "IPOPT status" if status not in ("Duration_At_Bound", "Defect_Above_Tolerance") else "status"
         raise cls(f"the saccade's NLP was not solved: {source} {status} after {result.iterations} "
                   f"iterations;{hint}", status=status, result=result)
     return result
+
+
+def continuity_defect(problem: SaccadeProblem, w: np.ndarray) -> float:
+    """The largest multiple-shooting defect ``|phi(x_j, u_k(j), T) - x_{j+1}|`` of a decision vector ``w``.
+
+    Recomputed from ``w`` with the NLP's own RK4 step, apart from IPOPT's
+    constraint values.  In the NLP's scaled state: quaternion components [1],
+    angular velocity in units of ``OMEGA_REF`` (10 rad/s) [1], active states in
+    newtons (per 1 N) [1]; so the defect is dimensionless.  NaN if ``w`` is not finite.
+    """
+    w = np.asarray(w, dtype=float).ravel()
+    nx, S, K, M = problem.nx, problem.n_steps, problem.intervals, problem.substeps
+    nX = nx * (S + 1)
+    Xs = w[:nX].reshape(S + 1, nx)
+    U = w[nX:nX + NU * K].reshape(K, NU)
+    k = np.repeat(np.arange(K), M)
+    nxt = np.array(problem.steps.step.map(S)(Xs[:-1].T, U[k].T, w[-K:][k][None], T_REF_S / S))
+    return float(np.max(np.abs(nxt - Xs[1:].T))) if np.all(np.isfinite(nxt)) else math.nan
 
 
 def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np.ndarray, u1: np.ndarray,
@@ -379,7 +389,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
         iterations=int(stats.get("iter_count", 0)),
         build_time_s=build_time,
         solve_time_s=solve_time,
-        residual=float(np.max(np.abs(np.array(sol["g"])))) if problem.ng else 0.0,
+        residual=continuity_defect(problem, w),
         amplitude=float(amplitude),
         direction=float(direction),
         start_rotation_vector=u0,
