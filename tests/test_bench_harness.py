@@ -24,7 +24,7 @@ from eyecontrol.cli import main
 from eyecontrol.errors import InvalidInput, SolverNotFound
 
 JSON_ROW_KEYS = {"suite", "case", "solver", "settings", "n", "median_s", "p95_s", "found",
-                 "max_error"}
+                 "max_error", "error_unit"}
 MACHINE_KEYS = {"cpu", "cores", "python", "numpy", "casadi", "osqp", "qpsolvers", "date"}
 
 
@@ -43,7 +43,7 @@ def _synthetic_run(quick: bool = False, solvers=None) -> Suite:
         err = np.abs(out - ref)
         suite.rows.append(BenchRow.timed("synthetic", "sqrt batch", name, "budget 0.01 s", x.size,
                                          times, found=int(np.sum(err <= 1e-12)),
-                                         max_error=float(err.max())))
+                                         max_error=float(err.max()), error_unit="1"))
     names = [r.solver for r in suite.rows]
     if {"loop", "numpy"} <= set(names):
         suite.ratios.append(Ratio.between("numpy vs loop", suite.row("sqrt batch", "loop"),
@@ -113,9 +113,9 @@ def test_summarize():
 
 
 def test_row_ok_and_ratio_refuses_failed_rows():
-    good = BenchRow("s", "c", "a", "", 10, 1e-3, 2e-3, 1.0, 0.0, 10, 0.0)
-    fast = BenchRow("s", "c", "b", "", 100, 1e-4, 2e-4, 1.0, 0.0, 100, 0.0)
-    bad = BenchRow("s", "c", "x", "", 100, 1e-4, 2e-4, 1.0, 0.0, 99, 1.0)
+    good = BenchRow("s", "c", "a", "", 10, 1e-3, 2e-3, 1.0, 0.0, 10, 0.0, "N")
+    fast = BenchRow("s", "c", "b", "", 100, 1e-4, 2e-4, 1.0, 0.0, 100, 0.0, "N")
+    bad = BenchRow("s", "c", "x", "", 100, 1e-4, 2e-4, 1.0, 0.0, 99, 1.0, "N")
     assert good.ok and not bad.ok
     ratio = Ratio.between("b vs a", good, fast, goal=50)
     np.testing.assert_allclose(ratio.value, (1e-3 / 10) / (1e-4 / 100))

@@ -3,7 +3,7 @@
 One CLI run covers every suite, through ``--suite all``, with a small solver
 filter per suite so that the test stays short on two cores; each timed row
 must have found every answer (``found == n``) with ``max_error`` below the
-suite's tolerance, in the unit the suite documents.
+tolerance of its ``error_unit``.
 """
 
 from __future__ import annotations
@@ -27,10 +27,13 @@ FILTER = {
     "saccade": ("ocp", "opti"),
 }
 
+# (suite, error_unit) -> the largest max_error a row may report, in that unit
 MAX_ERROR = {
-    "inverse": tol.BENCH_INVERSE_MAX_ERROR,
-    "direct": tol.BENCH_DIRECT_MAX_ERROR_DEG,
-    "saccade": getattr(tol, "BENCH_SACCADE_MAX_ERROR", None),  # set when the suite lands
+    ("inverse", "N m"): tol.BENCH_INVERSE_MAX_ERROR_NM,
+    ("inverse", "N"): tol.BENCH_INVERSE_MAX_ERROR,
+    ("direct", "deg"): tol.BENCH_DIRECT_MAX_ERROR_DEG,
+    ("saccade", "deg"): tol.BENCH_SACCADE_MAX_ERROR,
+    ("saccade", "%"): tol.BENCH_SACCADE_SWEEP_MAX_ERROR_PCT,
 }
 
 
@@ -68,8 +71,6 @@ def quick_run(tmp_path_factory):
 def test_quick_suite_is_correct(quick_run, suite):
     if not _present(suite):
         pytest.skip(f"suite {suite} is not built yet")
-    if MAX_ERROR[suite] is None:
-        pytest.fail(f"add BENCH_{suite.upper()}_MAX_ERROR (with its reason) to tests/tolerances.py")
     code, data, _ = quick_run
     assert code == 0
     rows = [r for r in data["rows"] if r["suite"] == suite]
@@ -77,7 +78,9 @@ def test_quick_suite_is_correct(quick_run, suite):
     for r in rows:
         label = f"{r['case']} / {r['solver']}"
         assert r["found"] == r["n"], f"{label}: found {r['found']} of {r['n']}"
-        assert r["max_error"] is not None and r["max_error"] <= MAX_ERROR[suite], label
+        # every row names the unit of its error, and is held to that unit's tolerance
+        assert (suite, r["error_unit"]) in MAX_ERROR, f"{label}: error_unit {r['error_unit']!r}"
+        assert r["max_error"] is not None and r["max_error"] <= MAX_ERROR[suite, r["error_unit"]], label
         assert r["median_s"] > 0 and r["p95_s"] >= r["median_s"]  # a measurement, not its value
 
 

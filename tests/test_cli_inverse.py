@@ -1,4 +1,4 @@
-"""``eyecontrol inverse`` and ``eyecontrol compare``: outputs and every exit code of the issue's table."""
+"""``eyecontrol inverse`` and ``eyecontrol compare``: outputs and every exit code of the command-line contract."""
 
 import csv
 import re

@@ -59,7 +59,7 @@ def test_round_trip_batches():
 
 
 def test_minimum_effort_forces_have_silent_muscles():
-    # the hard case of the issue: zero forces in the set, started from primary position
+    # the hard case: zero forces in the set, started from primary position
     alpha, theta = math.radians(30.0), math.radians(40.0)
     forces = qp_forces_exact(alpha, theta).forces
     assert np.sum(forces == 0.0) >= 1

@@ -1,4 +1,4 @@
-"""Optimal saccades (issue 5): the OCP's solutions checked against the model's invariants."""
+"""Optimal saccades: the OCP's solutions checked against the model's invariants."""
 
 import math
 

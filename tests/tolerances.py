@@ -45,9 +45,9 @@ QP_KKT_SIGN_N = 1e-10
 # radius (1.1e-2 m) times unit vectors that agree to GEOMETRY_ATOL.
 INVERSE_MATRIX_M = 1e-13
 
-# --- direct (issue 4)
+# --- direct (static direct problem)
 # Newton runs to 1e-12 in the scaled residual [rad] take at most this many
-# steps for forces holding up to 45 deg (the issue's requirement, not a fudge).
+# steps for forces holding up to 45 deg (the project's requirement, not a fudge).
 NEWTON_MAX_STEPS = 8
 # Method agreement to DIRECT_AGREE_DEG needs every method run below it: at
 # tol = 1e-12 the linear recursion stops ~1e-9 deg short and Newton's last
@@ -59,10 +59,11 @@ DIRECT_BATCH_DEG = 1e-12
 # (tol 1e-15): double round-off on ~0.3 rad rotation vectors (the "~1e-17" claim).
 PULLEY_TORSION_ROUNDOFF_RAD = 1e-15
 
-# bench --quick: the largest max_error a suite's row may report, in the suite's unit.
-# inverse: N for the QP rows (backends against the exact solver, as QP_FORCE_ATOL) and
-# N m for the closed-form residual row (~1e-17, far below).
+# bench --quick: the largest max_error a row may report, in the row's error_unit.
+# inverse, N: the QP rows (KKT stationarity of the exact solver, the backends against it), as QP_FORCE_ATOL.
 BENCH_INVERSE_MAX_ERROR = QP_FORCE_ATOL
+# inverse, N m: the closed form's equilibrium residual (~1e-17), held to the torque tolerance.
+BENCH_INVERSE_MAX_ERROR_NM = TORQUE_RESIDUAL_NM
 # direct: degrees against the converged (tol 1e-14) Newton solution: the round-trip tolerance.
 BENCH_DIRECT_MAX_ERROR_DEG = ROUND_TRIP_DEG
 
@@ -79,23 +80,26 @@ ACTIVE_STATE_ATOL = 1e-6
 
 # --- saccade (multiple-shooting OCP)
 # Landing: the end orientation is fixed by bounds, so it is met to IPOPT's constraint
-# tolerance (~1e-10 deg); the issue's acceptance is 0.01 deg.
+# tolerance (~1e-10 deg); the project's acceptance is 0.01 deg.
 SACCADE_LANDING_DEG = 0.01
 # Torsion in flight: Listing's law in this ideal plant (observed ~1e-8 deg); acceptance 0.1 deg.
 SACCADE_TORSION_DEG = 0.1
 # Physiological peak velocity of a 20 deg saccade (SEED-NOTES: 400-450 deg/s; acceptance 300-700).
 SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
-# Doubling the intervals (50 -> 100) changes the duration and the peak velocity by < 1 %: the issue's.
+# Doubling the intervals (50 -> 100) changes the duration and the peak velocity by < 1 %: the project's acceptance.
 SACCADE_REFINEMENT_REL = 0.01
-# Free-time durations within +-30 % of the human 2.2 A + 21 ms: the issue's acceptance
+# Free-time durations within +-30 % of the human 2.2 A + 21 ms: the project's acceptance
 # (observed within 12 % over 5-30 deg).
 SACCADE_DURATION_REL = 0.30
-# The agonist's tendon force and drive peak at least 1.3x their holding levels: the issue's
+# The agonist's tendon force and drive peak at least 1.3x their holding levels: the project's
 # pulse-step acceptance (observed 1.35x at 20 deg, more at smaller amplitudes).
 SACCADE_PULSE_RATIO = 1.3
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
 # Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; each
-# stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
+# stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the project's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+# Bench saccade sweep [%]: the free-time durations' largest deviation from the human main sequence,
+# held to SACCADE_DURATION_REL (observed within 12 %).
+BENCH_SACCADE_SWEEP_MAX_ERROR_PCT = 100 * SACCADE_DURATION_REL

@@ -5,9 +5,12 @@ microsecond solves): time in-process with ``time.perf_counter``, warm up
 first, repeat until a time budget is used, report the median and the 95th
 percentile per call and the total.  Build (set-up) time is kept apart from
 solve time.  Each timed result is checked against a reference by the
-suite; the number of answers that matched goes in ``found`` and the largest
-deviation in ``max_error``.  A row with ``found < n`` is a failure: it is
-shown, and ratios built on it are not claimed (:meth:`Ratio.between`).
+suite; the number of answers that matched goes in ``found``, the largest
+deviation in ``max_error`` and its unit in ``error_unit`` (each suite compares
+a different quantity: N m, N, deg or %).  A row with ``found < n`` is a
+failure: it is shown, and no speed-up is claimed from it.  Every speed ratio
+is built by :meth:`Ratio.between`, which refuses (NaN, "not claimed") a row
+that missed its reference.
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidInput
+
 __all__ = [
     "BenchRow",
     "Ratio",
@@ -38,7 +43,7 @@ __all__ = [
 ]
 
 ROW_FIELDS = ("suite", "case", "solver", "settings", "n", "median_s", "p95_s",
-              "total_s", "build_s", "found", "max_error")
+              "total_s", "build_s", "found", "max_error", "error_unit")
 
 # Distribution names of the QP backends the bench extra installs, by the
 # solver name qpsolvers gives them; their versions go into machine_info().
@@ -61,8 +66,7 @@ class BenchRow:
     ``total_s`` is the whole timed span; ``build_s`` the one-off set-up
     (0 where there is none).  ``found`` is the number of the ``n`` answers
     that matched the reference within tolerance, ``max_error`` the largest
-    deviation seen, in the suite's unit (named in ``settings`` or the
-    suite's notes).
+    deviation seen, in ``error_unit`` ("N m", "N", "deg", "%").
     """
 
     suite: str
@@ -76,16 +80,17 @@ class BenchRow:
     build_s: float
     found: int
     max_error: float
+    error_unit: str
 
     @classmethod
     def timed(cls, suite: str, case: str, solver: str, settings: str, n: int,
-              times: np.ndarray, *, found: int, max_error: float,
+              times: np.ndarray, *, found: int, max_error: float, error_unit: str,
               build_s: float = 0.0) -> "BenchRow":
         """A row from the per-call ``times`` that :func:`time_call` returned."""
         median, p95, total = summarize(times)
         return cls(suite=suite, case=case, solver=solver, settings=settings, n=int(n),
                    median_s=median, p95_s=p95, total_s=total, build_s=float(build_s),
-                   found=int(found), max_error=float(max_error))
+                   found=int(found), max_error=float(max_error), error_unit=str(error_unit))
 
     @property
     def ok(self) -> bool:
@@ -112,9 +117,9 @@ class Ratio:
 
     ``numerator`` names the slow side, ``denominator`` the fast side, and
     ``value`` is how many times faster the fast side is (per solve).
-    ``value`` is NaN when a side failed its correctness check: a speed-up
-    is not claimed for wrong answers.  ``goal``, where the issue sets one,
-    is the value to reach.
+    Build every ratio with :meth:`between`: ``value`` is NaN when a side
+    failed its correctness check, so that no speed-up is claimed for wrong
+    answers.  ``goal``, where the project sets one, is the value to reach.
     """
 
     name: str
@@ -124,11 +129,17 @@ class Ratio:
     goal: float | None = None
 
     @classmethod
-    def between(cls, name: str, slow: BenchRow, fast: BenchRow,
-                goal: float | None = None) -> "Ratio":
-        """The per-solve ratio of two rows; NaN when either row failed."""
+    def between(cls, name: str, slow: BenchRow, fast: BenchRow, goal: float | None = None, *,
+                slow_label: str | None = None, fast_label: str | None = None) -> "Ratio":
+        """The per-solve ratio of two rows, the one way to build a ratio; NaN when either row missed its reference.
+
+        ``slow_label`` and ``fast_label`` name the sides (the rows' ``case / solver`` by default).
+        """
+        if not (isinstance(slow, BenchRow) and isinstance(fast, BenchRow)):
+            raise InvalidInput(f"a ratio is between two BenchRows, got {type(slow).__name__} and "
+                               f"{type(fast).__name__}")
         value = slow.per_solve_s / fast.per_solve_s if slow.ok and fast.ok else math.nan
-        return cls(name, slow.label, fast.label, float(value), goal)
+        return cls(name, slow_label or slow.label, fast_label or fast.label, float(value), goal)
 
     @property
     def met(self) -> bool | None:
@@ -185,9 +196,14 @@ def time_call(fn: Callable[[], Any], *, budget_s: float = 0.5, warmup: int = 1,
     Runs ``warmup`` untimed calls, then at least ``min_reps`` timed calls
     and more until ``budget_s`` is used or ``max_reps`` is reached.
     """
-    if min_reps < 1 or max_reps < min_reps:
-        raise ValueError(f"need 1 <= min_reps <= max_reps, got min_reps={min_reps}, "
-                         f"max_reps={max_reps}")
+    if not callable(fn):
+        raise InvalidInput(f"time_call needs a callable, got {type(fn).__name__}")
+    if not all(isinstance(k, int) and not isinstance(k, bool) for k in (warmup, min_reps, max_reps)) \
+            or warmup < 0 or min_reps < 1 or max_reps < min_reps:
+        raise InvalidInput(f"need integers 0 <= warmup and 1 <= min_reps <= max_reps, got warmup={warmup!r}, "
+                           f"min_reps={min_reps!r}, max_reps={max_reps!r}")
+    if not (isinstance(budget_s, (int, float)) and math.isfinite(budget_s) and budget_s >= 0):
+        raise InvalidInput(f"budget_s must be a finite number of seconds >= 0, got {budget_s!r}")
     out = None
     for _ in range(warmup):
         out = fn()
@@ -206,9 +222,14 @@ def time_call(fn: Callable[[], Any], *, budget_s: float = 0.5, warmup: int = 1,
 
 def summarize(times: np.ndarray) -> tuple[float, float, float]:
     """(median, p95, total) of per-call times."""
-    times = np.asarray(times, dtype=float)
+    try:
+        times = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"summarize needs an array of seconds, got {times!r}") from None
     if times.size == 0:
-        raise ValueError("summarize needs at least one timing, got none")
+        raise InvalidInput("summarize needs at least one timing, got none")
+    if not np.all(np.isfinite(times)):
+        raise InvalidInput("summarize needs finite timings")
     return float(np.median(times)), float(np.percentile(times, 95)), float(np.sum(times))
 
 

@@ -4,7 +4,8 @@ The sample is realistic: forces that hold random Listing orientations up to
 45 degrees, half from the paper's closed form (co-contracting) and half from
 the minimum-effort QP (antagonists silent).  Every answer is checked against
 the converged Newton solution of the pulley model (tol 1e-14); ``found``
-counts the answers within ``AGREE_DEG`` of it, ``max_error`` is in degrees.
+counts the answers within ``AGREE_DEG`` of it, ``max_error`` is in degrees
+(``error_unit`` "deg").
 
 Rows: looped single solves (``n`` solves per timed call, one API call each)
 and whole batches (one call: numpy for the recursive algorithm, a mapped
@@ -25,7 +26,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..direct import direct_newton, direct_recursive
+from ..direct import NOT_REPORTED, direct_newton, direct_recursive
 from ..errors import SolverNotFound
 from ..inverse import closed_form_forces, qp_forces_exact
 from .core import BenchRow, Ratio, Suite, summarize, time_call
@@ -63,10 +64,10 @@ def _check(u: np.ndarray, ref: np.ndarray) -> tuple[int, float]:
 
 
 def _iterations(results: Sequence[object]) -> str:
-    its = [r.iterations for r in results if getattr(r, "iterations", None) is not None]
-    if not its:
+    its = np.concatenate([np.ravel(r.iterations) for r in results])
+    its = its[its != NOT_REPORTED]
+    if not its.size:
         return "iterations not reported"
-    its = np.concatenate([np.ravel(i) for i in its])
     return f"iterations median {np.median(its):.0f}, max {its.max()}"
 
 
@@ -83,7 +84,7 @@ def _looped(suite: Suite, model: str, solver: str, forces: np.ndarray, ref: np.n
     found, err = _check(np.array([r.rotation_vector for r in results]), ref)
     med, p95, total = summarize(times)
     row = BenchRow("direct", f"single/{model}", solver, f"tol={TOL:g}; {_iterations(results)}",
-                   len(forces), med, p95, total, results[0].build_time_s, found, err)
+                   len(forces), med, p95, total, results[0].build_time_s, found, err, "deg")
     suite.rows.append(row)
     return row
 
@@ -101,7 +102,7 @@ def _batched(suite: Suite, model: str, solver: str, forces: np.ndarray, ref: np.
     found, err = _check(result.rotation_vector, ref)
     med, p95, total = summarize(times)
     row = BenchRow("direct", f"batch/{model}", solver, f"tol={TOL:g}; {_iterations([result])}",
-                   len(forces), med, p95, total, first.build_time_s, found, err)
+                   len(forces), med, p95, total, first.build_time_s, found, err, "deg")
     suite.rows.append(row)
     return row
 
@@ -127,14 +128,12 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     rec = loops.get(("listing", "recursive"))
     for (model, solver), row in loops.items():
         if rec is not None and row is not None and solver != "recursive":
-            suite.ratios.append(Ratio(f"per-solve time, recursive / newton ({model}, {solver})",
-                                      "recursive", f"{solver} ({model})",
-                                      (rec.median_s / rec.n) / (row.median_s / row.n), goal=10.0))
+            suite.ratios.append(Ratio.between(f"per-solve time, recursive / newton ({model}, {solver})", rec, row,
+                                              10.0, slow_label="recursive", fast_label=f"{solver} ({model})"))
         brow = batches.get((model, solver))
         if row is not None and brow is not None:
-            suite.ratios.append(Ratio(f"per-solve time, looped / batched ({model}, {solver})",
-                                      f"{solver} looped", f"{solver} batched",
-                                      (row.median_s / row.n) / (brow.median_s / brow.n)))
+            suite.ratios.append(Ratio.between(f"per-solve time, looped / batched ({model}, {solver})", row, brow,
+                                              slow_label=f"{solver} looped", fast_label=f"{solver} batched"))
     for (model, solver), row in batches.items():
         if row is not None:
             rate = row.n / row.median_s

@@ -26,7 +26,10 @@ Rows
 
 Ratios: looped backend over exact batched, per solve: the loop's time over its
 n calls against the batch's time over its N cases (goal >= 100); OSQP fresh
-over reused.  A backend that misses the goal gets a note saying why.  The closed-form throughput (goal >= 1e6 orientations/s) is a note.
+over reused; each built by :meth:`Ratio.between`, so a row that missed its
+reference claims nothing.  A backend that misses the goal gets a note saying
+why.  The closed-form throughput (goal >= 1e6 orientations/s) is a note.
+Every row names the unit of its ``max_error`` in ``error_unit``.
 """
 
 from __future__ import annotations
@@ -65,7 +68,7 @@ def _closed_form(suite: Suite, alpha: np.ndarray, theta: np.ndarray, budget: flo
     med, p95, total = summarize(times)
     suite.rows.append(BenchRow("inverse", "closed-form/batch", "closed-form", "numpy, residual included",
                                len(alpha), med, p95, total, 0.0,
-                               int(np.sum(r.residual_torque_Nm < RESIDUAL_NM)), float(r.residual)))
+                               int(np.sum(r.residual_torque_Nm < RESIDUAL_NM)), float(r.residual), "N m"))
     rate = len(alpha) / med
     suite.notes.append(f"closed-form throughput: {rate:,.0f} orientations/s "
                        f"(goal >= {THROUGHPUT_GOAL:,.0f}: {'met' if rate >= THROUGHPUT_GOAL else 'NOT met'})")
@@ -84,7 +87,7 @@ def _exact(suite: Suite, alpha: np.ndarray, theta: np.ndarray, budget: float) ->
     ok = (err <= KKT_N) & (residual < RESIDUAL_NM) & np.all(r.forces >= 0, -1)
     med, p95, total = summarize(times)
     row = BenchRow("inverse", "qp/batch", "exact", "vectorised active set (enumeration fallback), rows included",
-                   len(alpha), med, p95, total, r.build_time_s, int(np.sum(ok)), float(err.max()))
+                   len(alpha), med, p95, total, r.build_time_s, int(np.sum(ok)), float(err.max()), "N")
     suite.rows.append(row)
     return row, r.forces
 
@@ -125,7 +128,7 @@ def _loop(suite: Suite, name: str, alpha: np.ndarray, theta: np.ndarray, ref: np
     med, p95, total = summarize(times)
     settings = ", ".join(f"{k}={v}" for k, v in opts.items()) or "defaults"
     row = BenchRow("inverse", "qp/loop", name, settings, len(alpha), med, p95, total, 0.0,
-                   int(np.sum(err <= AGREE_N)), float(err.max()))
+                   int(np.sum(err <= AGREE_N)), float(err.max()), "N")
     suite.rows.append(row)
     return row
 
@@ -152,7 +155,7 @@ def _latency(suite: Suite, alpha: np.ndarray, theta: np.ndarray, ref: np.ndarray
     err = np.where(np.isfinite(err), err, np.inf)
     med, p95, total = summarize(times)
     reused = BenchRow("inverse", "osqp/latency", "osqp-reused", "one osqp.OSQP, update(Ax, l, u), warm start",
-                      len(alpha), med, p95, total, 0.0, int(np.sum(err <= AGREE_N)), float(err.max()))
+                      len(alpha), med, p95, total, 0.0, int(np.sum(err <= AGREE_N)), float(err.max()), "N")
     suite.rows.append(reused)
     return fresh, reused
 
@@ -186,12 +189,12 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.notes.append(f"{name}: skipped, not installed (installed: {', '.join(sorted(installed))})")
             continue
         row = _loop(suite, name, la, lt, lref, budget)
-        ratio = (row.median_s / row.n) / (exact_row.median_s / exact_row.n)
-        suite.ratios.append(Ratio(f"per-solve time, looped {name} / exact batched", f"{name} loop", "exact batch",
-                                  ratio, goal=LOOP_GOAL))
-        if ratio < LOOP_GOAL:
+        ratio = Ratio.between(f"per-solve time, looped {name} / exact batched", row, exact_row, LOOP_GOAL,
+                              slow_label=f"{name} loop", fast_label="exact batch")
+        suite.ratios.append(ratio)
+        if ratio.met is False:
             suite.notes.append(
-                f"{name} loop / exact batch = {ratio:.0f}x < {LOOP_GOAL:.0f}x: one {name} call costs "
+                f"{name} loop / exact batch = {ratio.value:.0f}x < {LOOP_GOAL:.0f}x: one {name} call costs "
                 f"{row.median_s / row.n * 1e6:.1f} us, near the floor of a qpsolvers call from Python "
                 f"(problem checks and conversions around a compiled solver); the goal would need the batch "
                 f"below {row.median_s / row.n / LOOP_GOAL * 1e9:.0f} ns per case, while the vectorised "
@@ -200,8 +203,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     if "osqp" in installed and (wanted is None or {"osqp", "osqp-fresh", "osqp-reused"} & wanted):
         step = n_batch // n_lat
         fresh, reused = _latency(suite, a[::step][:n_lat], t[::step][:n_lat], ref[::step][:n_lat], budget)
-        suite.ratios.append(Ratio("OSQP per-call latency, fresh setup / reused workspace", "osqp-fresh",
-                                  "osqp-reused", (fresh.median_s / fresh.n) / (reused.median_s / reused.n)))
+        suite.ratios.append(Ratio.between("OSQP per-call latency, fresh setup / reused workspace", fresh, reused,
+                                          slow_label="osqp-fresh", fast_label="osqp-reused"))
     elif "osqp" not in installed and (wanted is None or {"osqp", "osqp-fresh", "osqp-reused"} & wanted):
         suite.notes.append("osqp latency: skipped, osqp not installed")
     return suite

@@ -8,7 +8,7 @@ made again from a saved ``--json`` file:
     one object per timed case with the fields of
     :data:`eyecontrol.bench.core.ROW_FIELDS` (``suite``, ``case``,
     ``solver``, ``settings``, ``n``, ``median_s``, ``p95_s``, ``total_s``,
-    ``build_s``, ``found``, ``max_error``);
+    ``build_s``, ``found``, ``max_error``, ``error_unit``);
 ``ratios``
     ``name``, ``slow``, ``fast``, ``ratio`` (per solve), ``goal``, ``met``;
 ``machine``
@@ -66,8 +66,8 @@ def format_seconds(value: float | None) -> str:
     return f"{value * 1e9:.3g} ns"
 
 
-def _error(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:.1e}"
+def _error(value: float | None, unit: str | None = None) -> str:
+    return "n/a" if value is None else f"{value:.1e}" + (f" {unit}" if unit else "")
 
 
 def _md_table(headers: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
@@ -85,7 +85,7 @@ def _rows_table(rows: list[dict[str, Any]]) -> list[str]:
         body.append([r["case"], r["solver"], r["settings"], str(r["n"]),
                      format_seconds(r["median_s"]), format_seconds(r["p95_s"]),
                      format_seconds(per), format_seconds(r["build_s"]) if r["build_s"] else "-",
-                     found, _error(r["max_error"])])
+                     found, _error(r["max_error"], r.get("error_unit"))])
     headers = ["case", "solver", "settings", "n", "median / call", "p95 / call",
                "median / solve", "build", "found", "max error"]
     return _md_table(headers, body)
@@ -158,5 +158,5 @@ def write_csv(path: str, payload: dict[str, Any] | Sequence[BenchRow]) -> None:
         writer = csv.writer(handle)
         writer.writerow(ROW_FIELDS)
         for r in rows:
-            writer.writerow(["" if r[k] is None else (repr(float(r[k])) if isinstance(r[k], float)
-                                                       else r[k]) for k in ROW_FIELDS])
+            writer.writerow(["" if r.get(k) is None else (repr(float(r[k])) if isinstance(r[k], float)
+                                                           else r[k]) for k in ROW_FIELDS])

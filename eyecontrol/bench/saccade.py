@@ -16,12 +16,13 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
   (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
   timed once as a batch; ``max_error`` is its largest duration error [%]
   against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
-  within the issue's 30 %.
+  within the project's 30 % (``SWEEP_DURATION_REL``).
 
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
-runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
-(goal >= 20); cold over warm.
+runs that converged and agree within ``AGREE_DEG``; ``error_unit`` names the
+unit ("deg", or "%" for the sweep).  Ratios (by :meth:`Ratio.between`): Opti
+over cold OCP (goal >= 20); cold over warm.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
 SOLVERS = ("ocp", "opti", "sweep")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
-AGREE_DEG = 0.01  # the issue's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
+AGREE_DEG = 0.01  # the project's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
+SWEEP_DURATION_REL = 0.3  # free-time durations within 30 % of the human main sequence
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
 
 
@@ -67,15 +69,14 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
             continue
         ref_u = _boundaries(ref)
-        ocp_median = warm_median = None
+        ocp_row = warm_row = None
         if "ocp" in chosen:
             times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=budget, warmup=0)
             err = _error(_boundaries(res), ref_u)
             med, p95, total = summarize(times)
-            ocp_median = med
-            suite.rows.append(BenchRow("saccade", case, "ocp", f"cold, K={K} M={M}, {res.iterations} it", 1,
-                                       med, p95, total, ref.build_time_s,
-                                       int(res.converged and err <= AGREE_DEG), err))
+            ocp_row = BenchRow("saccade", case, "ocp", f"cold, K={K} M={M}, {res.iterations} it", 1,
+                               med, p95, total, ref.build_time_s, int(res.converged and err <= AGREE_DEG), err, "deg")
+            suite.rows.append(ocp_row)
             try:
                 near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
             except EyeControlError as exc:
@@ -86,11 +87,12 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                        budget_s=budget, warmup=0)
                 err = _error(_boundaries(res), ref_u)
                 med, p95, total = summarize(times)
-                warm_median = med
-                suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
-                                           med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
-        if ocp_median and warm_median:
-            suite.ratios.append(Ratio(f"ocp cold / warm, K={K}", "ocp", "ocp-warm", ocp_median / warm_median, None))
+                warm_row = BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
+                                    med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err, "deg")
+                suite.rows.append(warm_row)
+        if ocp_row and warm_row:
+            suite.ratios.append(Ratio.between(f"ocp cold / warm, K={K}", ocp_row, warm_row,
+                                              slow_label="ocp", fast_label="ocp-warm"))
         if "opti" in chosen and (quick or K <= 100):
             try:
                 base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
@@ -100,10 +102,12 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             err = _error(base["rotation_vector"], ref_u)
             ok = base["status"] == "Solve_Succeeded" and err <= AGREE_DEG
             t = base["solve_time_s"]
-            suite.rows.append(BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
-                                       t, t, t, base["build_time_s"], int(ok), err))
-            if ocp_median:
-                suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
+            opti_row = BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
+                                t, t, t, base["build_time_s"], int(ok), err, "deg")
+            suite.rows.append(opti_row)
+            if ocp_row:
+                suite.ratios.append(Ratio.between(f"opti / ocp (cold), K={K}", opti_row, ocp_row, 20.0,
+                                                  slow_label="opti", fast_label="ocp"))
     if "sweep" in chosen:
         _sweep(suite, quick)
     return suite
@@ -120,5 +124,6 @@ def _sweep(suite: Suite, quick: bool) -> None:
         return
     err = np.abs(res.duration_s / reference_duration(amps) - 1)
     med, p95, total = summarize(times)
-    suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, warm, {res.iterations} it", len(amps),
-                               med, p95, total, res.build_time_s, int(np.sum(err <= 0.3)), float(100 * err.max())))
+    suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, warm, {int(np.sum(res.iterations))} it",
+                               len(amps), med, p95, total, res.build_time_s, int(np.sum(err <= SWEEP_DURATION_REL)),
+                               float(100 * err.max()), "%"))
