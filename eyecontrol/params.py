@@ -17,6 +17,25 @@ from .errors import InvalidInput
 __all__ = ["LinearMuscleParams", "HillMuscleParams", "PlantParams", "PRESETS", "preset"]
 
 
+def _floats(values: Any) -> tuple[float, ...] | None:
+    """``values`` as a tuple of floats, or None when they are not a sequence of numbers."""
+    if isinstance(values, (str, bytes)):
+        return None
+    try:
+        return tuple(float(v) for v in values)
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
+def _floats_ok(values: Any) -> bool:
+    """``values`` is a sequence (of rows) that can be iterated."""
+    try:
+        iter(values)
+    except TypeError:
+        return False
+    return not isinstance(values, (str, bytes))
+
+
 def _check_positive(obj: Any, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -133,15 +152,15 @@ class PlantParams:
             raise InvalidInput(
                 f"PlantParams.beta must lie in (0, pi/2) rad, i.e. (0, 90) degrees, got {self.beta!r}"
             )
-        shift = tuple(float(s) for s in self.pulley_shift)
-        if len(shift) != 3 or not all(math.isfinite(s) for s in shift):
+        shift = _floats(self.pulley_shift)
+        if shift is None or len(shift) != 3 or not all(math.isfinite(s) for s in shift):
             raise InvalidInput(
                 f"PlantParams.pulley_shift must be 3 finite numbers [m], got {self.pulley_shift!r}"
             )
         object.__setattr__(self, "pulley_shift", shift)
         if self.pulleys is not None:
-            pts = tuple(tuple(float(x) for x in p) for p in self.pulleys)
-            if len(pts) != 4 or any(len(p) != 3 for p in pts):
+            pts = tuple(_floats(p) for p in self.pulleys) if _floats_ok(self.pulleys) else ()
+            if len(pts) != 4 or any(p is None or len(p) != 3 for p in pts):
                 raise InvalidInput(
                     "PlantParams.pulleys must be four (x, y, z) positions in metres, "
                     f"got {self.pulleys!r}"
@@ -196,7 +215,7 @@ def preset(name: str) -> PlantParams:
     """Return a named preset: ``"paper"`` (r = 11 mm) or ``"text"`` (r = 12 mm)."""
     try:
         return PRESETS[name]()
-    except KeyError:
+    except (KeyError, TypeError):
         raise InvalidInput(
             f"unknown parameter preset {name!r}; expected one of {sorted(PRESETS)}"
         ) from None

@@ -33,6 +33,7 @@ from .muscles import (
     linear_tension,
 )
 from .params import PlantParams
+from .validation import check_params
 
 __all__ = ["Plant", "build_plant", "quat_rate"]
 
@@ -80,7 +81,6 @@ class Plant:
         return x
 
 
-@lru_cache(maxsize=16)
 def build_plant(params: PlantParams | None = None, muscle: str | None = None) -> Plant:
     """Build (once, then cached) the plant ODE for ``params`` and ``muscle``.
 
@@ -90,9 +90,14 @@ def build_plant(params: PlantParams | None = None, muscle: str | None = None) ->
     muscle : ``None`` for tension inputs, ``"linear"`` (Section 3.4) or
         ``"hill"`` (Section 3.3) for neural-drive inputs.
     """
-    params = params or PlantParams.paper()
-    if muscle is not None and muscle not in MUSCLE_MODELS:
+    params = check_params(params)
+    if muscle is not None and (not isinstance(muscle, str) or muscle not in MUSCLE_MODELS):
         raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {list(MUSCLE_MODELS)} or None")
+    return _build_plant(params, muscle)
+
+
+@lru_cache(maxsize=16)
+def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
     geo = casadi_geometry(params)
     r = params.radius
 

@@ -308,3 +308,18 @@ def test_cli_json_error_object(registry, capsys):
     assert main(["bench", "--json", "--solver", "madeupqp"]) == 2
     error = json.loads(capsys.readouterr().out)
     assert error["exit_code"] == 2 and "madeupqp" in error["error"]
+
+
+def test_suite_ratios_refuse_rows_that_missed_their_reference(monkeypatch):
+    """The inverse suite with a backend that answers wrongly: its row fails and no speed-up is claimed."""
+    import qpsolvers
+
+    from eyecontrol.bench import inverse as inverse_suite
+
+    wrong = type("Wrong", (), {"found": True, "x": np.full(4, 0.5)})()
+    monkeypatch.setattr(qpsolvers, "solve_problem", lambda *a, **k: wrong)
+    suite = inverse_suite.run(quick=True, solvers=["exact", "daqp"])
+    loop = suite.row("qp/loop", "daqp")
+    assert not loop.ok and loop.error_unit == "N" and suite.row("qp/batch", "exact").ok
+    (ratio,) = [q for q in suite.ratios if "daqp" in q.name]
+    assert math.isnan(ratio.value) and ratio.as_dict()["ratio"] is None and ratio.met is None

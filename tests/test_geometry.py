@@ -147,3 +147,21 @@ def test_batched_numpy_shapes():
     assert g.rotvec_to_matrix(u).shape == (2, 5, 3, 3)
     assert g.torque_directions(u, P).shape == (2, 5, 4, 3)
     assert g.muscle_lengths(u, P).shape == (2, 5, 4)
+
+
+@fast
+@given(alphas, thetas)
+def test_n_omega_R_has_one_definition_in_every_form(alpha, theta):
+    """n_omega^R = R^T n_omega (eq. 20 with the plus sign): numpy, CasADi and the quaternion form agree."""
+    v = np.array([np.cos(alpha), np.sin(alpha), 0.0])
+    n_eq1 = g.H3 * np.cos(theta / 2) - np.cross(g.H3, v) * np.sin(theta / 2)  # eq. (1), written out here
+    expected = g.rotvec_to_matrix(theta * v).T @ n_eq1
+    np.testing.assert_allclose(g.n_omega_R(alpha, theta), expected, atol=GEOMETRY_ATOL)
+    np.testing.assert_allclose(np.array(G.n_omega_R(alpha, theta)).ravel(), expected, atol=GEOMETRY_ATOL)
+    np.testing.assert_allclose(g.n_omega_R_from_rotvec(theta * v), expected, atol=GEOMETRY_ATOL)
+    q = ca.SX.sym("q", 4)
+    kernel = ca.Function("kernel", [q], [ca.vertcat(*g.n_omega_R_parts(q[1], q[2], q[0]))])
+    np.testing.assert_allclose(np.array(kernel(g.rotvec_to_quat(theta * v))).ravel(), expected, atol=GEOMETRY_ATOL)
+    # the sign the paper prints wrong: turning about +h1 tilts the normal towards +h2
+    np.testing.assert_allclose(g.n_omega_R(0.0, theta), [0.0, np.sin(theta / 2), np.cos(theta / 2)],
+                               atol=GEOMETRY_ATOL)

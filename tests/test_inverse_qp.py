@@ -209,3 +209,29 @@ def test_solve_box_qp_degenerate_faces():
     # f1 - f2 = 1 cannot hold within [0, 0.5]
     sol = solve_box_qp(A, np.array([1.0, 0.0]), fmax=0.5)
     assert not sol.feasible and np.all(np.isnan(sol.f))
+
+
+@settings(max_examples=40, deadline=None)
+@given(o=orientations, lo=st.lists(st.floats(0.0, 0.3), min_size=4, max_size=4),
+       width=st.lists(st.floats(0.2, 2.0), min_size=4, max_size=4),
+       tone=st.lists(st.floats(0.0, 0.5), min_size=4, max_size=4))
+def test_exact_solver_takes_per_muscle_tone_and_bounds(o, lo, width, tone):
+    """Per-muscle tone and bounds (the saccade's holding QP): the exact solver against quadprog."""
+    from qpsolvers import solve_qp
+
+    A, b = equilibrium_matrix(*o)
+    A, b = A / PlantParams().radius, b / PlantParams().radius  # O(1) rows, as the solvers use them
+    lo, tone = np.array(lo), np.array(tone)
+    hi = lo + np.array(width)
+    ref = solve_qp(np.eye(4), -tone, A=A, b=b, lb=lo, ub=hi, solver="quadprog")
+    sol = solve_box_qp(A, b, tone, lo, hi)
+    assert bool(sol.feasible) == (ref is not None)
+    if ref is not None:
+        np.testing.assert_allclose(sol.f, ref, atol=QP_FORCE_ATOL)
+    # the scalar fast path and the per-muscle path are the same solver
+    scalar = solve_box_qp(A, b, 0.1, 0.05, 1.5)
+    per_muscle = solve_box_qp(A, b, np.full(4, 0.1), np.full(4, 0.05), np.full(4, 1.5))
+    np.testing.assert_allclose(per_muscle.f, scalar.f, atol=QP_KKT_N)
+    # a batch with one row of bounds per case
+    batch = solve_box_qp(np.stack([A, A]), np.stack([b, b]), tone, np.stack([lo, np.zeros(4)]), np.inf)
+    np.testing.assert_allclose(batch.f[1], solve_box_qp(A, b, tone, 0.0, np.inf).f, atol=QP_KKT_N)

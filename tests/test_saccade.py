@@ -11,6 +11,7 @@ from eyecontrol.params import PlantParams
 from eyecontrol.saccade import build_problem, main_sequence, saccade_endpoints, solve_saccade
 from eyecontrol.saccade.ocp import N_MAX
 from eyecontrol.saccade.result import peak_of
+from eyecontrol.saccade.solve import continuity_defect
 from eyecontrol.simulate import simulate
 from tolerances import (
     SACCADE_DURATION_REL,
@@ -176,8 +177,9 @@ def test_peak_of_refines_a_parabola():
 
 
 @pytest.mark.parametrize("amplitude, match", [
-    (0.0, "amplitude must be in"), (-5 * DEG, "amplitude must be in"), (45 * DEG, "amplitude must be in"),
-    (float("nan"), "amplitude must be finite"),
+    (0.0, r"amplitude = 0 rad \(0 deg\) is outside the supported range \(0, 40\] deg"),
+    (-5 * DEG, r"amplitude = .* \(-5 deg\) is outside"), (45 * DEG, r"\(45 deg\) is outside"),
+    (float("nan"), "amplitude = nan"),
 ])
 def test_bad_amplitude(amplitude, match):
     with pytest.raises(InvalidInput, match=match):
@@ -185,12 +187,28 @@ def test_bad_amplitude(amplitude, match):
 
 
 def test_bad_intervals_and_duration():
-    with pytest.raises(InvalidInput, match="at least 5"):
+    with pytest.raises(InvalidInput, match=r"intervals = 4 is outside the supported range \[5, 1000\]"):
         solve_saccade(10 * DEG, 0.0, intervals=4)
-    with pytest.raises(InvalidInput, match="duration must be in"):
+    with pytest.raises(InvalidInput, match=r"duration = 1 is outside the supported range \[0.005, 0.5\] s"):
         solve_saccade(10 * DEG, 0.0, duration=1.0)
     with pytest.raises(InvalidInput, match="direction must be finite"):
         solve_saccade(10 * DEG, float("inf"))
+
+
+def test_residual_is_the_continuity_defect():
+    """A converged 10 deg saccade's residual is its continuity defect (< 1e-6), not the largest |g|.
+
+    The path inequalities F - P- >= 0 and F + P+ <= N_max are far from zero at the
+    optimum (their largest value was once reported as a 0.74 "residual").
+    """
+    r = solve_saccade(10 * DEG, 0.0, intervals=50)
+    assert r.converged and 0.0 <= r.residual < 1e-6
+    assert r.summary()["continuity_defect"] == r.residual
+    problem = build_problem(intervals=50, substeps=r.substeps)
+    assert continuity_defect(problem, r.w) == r.residual
+    w = r.w.copy()
+    w[problem.nx * 10 + 4] += 1e-3  # one node's angular velocity off its RK4 step
+    assert continuity_defect(problem, w) >= 1e-3 - 1e-12
 
 
 def test_too_short_duration_is_not_solved():

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..params import PRESETS, PlantParams, preset
 from ..results import to_jsonable
 
@@ -102,15 +103,10 @@ def plant_from_args(args: argparse.Namespace) -> PlantParams:
 
 
 def check_forces(values: Sequence[float], what: str = "--forces") -> np.ndarray:
-    """Four finite, non-negative forces [N], or a CliError."""
-    f = np.asarray(values, dtype=float)
-    if f.shape != (4,):
+    """Four forces [N]: the count here, every other rule the API's (:func:`eyecontrol.validation.check_forces`)."""
+    if len(values) != 4:
         raise CliError(f"{what} needs 4 forces (lateral superior medial inferior) in N, got {len(values)}")
-    if not np.all(np.isfinite(f)):
-        raise CliError(f"{what} must be finite numbers, got {list(values)}")
-    if np.any(f < 0):
-        raise CliError(f"{what} must be non-negative (muscles only pull), got {list(values)}")
-    return f
+    return validation.check_forces(values, what)
 
 
 def emit(args: argparse.Namespace, payload: dict[str, Any], table: str) -> None:

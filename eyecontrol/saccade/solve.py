@@ -57,7 +57,7 @@ from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..limits import MAX_ECCENTRICITY_DEG, RANGES, check, check_int, fmt
 from ..params import PlantParams
-from ..validation import check_angle, check_choice, check_finite, check_params
+from ..validation import check_angle, check_choice, check_finite, check_params, float_array
 from .holding import HOLDING_MODELS, holding_state, least_effort_state
 from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, N_MAX, NU, T_REF_S, SaccadeProblem,
                   build_problem, default_substeps)
@@ -79,8 +79,11 @@ SUCCESS = ("Solve_Succeeded",)
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
-    """The human main sequence, ``D = 2.2 A + 21`` ms with ``A`` in degrees; amplitude in rad, result in s."""
-    return (2.2 * np.degrees(amplitude) + 21.0) * 1e-3
+    """The human main sequence, ``D = 2.2 A + 21`` ms with ``A`` in degrees; amplitude [rad] (finite, >= 0), in s."""
+    a = float_array("amplitude", amplitude, " [rad]")
+    if not (np.all(np.isfinite(a)) and np.all(a >= 0)):
+        raise InvalidInput(f"amplitude must be finite and non-negative [rad], got {amplitude!r}")
+    return (2.2 * np.degrees(a) + 21.0) * 1e-3
 
 
 def _angle_between(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
