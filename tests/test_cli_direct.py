@@ -77,7 +77,9 @@ def test_not_converged_exit_3(capsys):
 
 
 def test_theta_max_option(capsys):
-    assert main(["direct", "--forces", "0.9", "0", "0", "0.8", "--theta-max", "120"]) == 0
+    assert main(["direct", "--forces", "0.6", "0", "0", "0.5"]) == 3  # 70 deg, beyond the default 50
+    assert main(["direct", "--forces", "0.6", "0", "0", "0.5", "--theta-max", "90"]) == 0
+    assert main(["direct", "--forces", "0.6", "0", "0", "0.5", "--theta-max", "120"]) == 2  # beyond the model
     assert main(["direct", "--forces", *FIG14, "--theta-max", "15"]) == 3
 
 

@@ -66,7 +66,7 @@ def test_batch_csv_round_trip(capsys, tmp_path):
     (["--alpha", "0", "--theta", "55"], r"outside the supported range \[0, 50\] deg"),
     (["--alpha", "0", "--theta", "-1"], "outside the supported range"),
     (["--alpha", "0", "--theta", "70", "--theta-max", "60"], r"outside the supported range \[0, 60\] deg"),
-    (["--alpha", "0", "--theta", "10", "--theta-max", "120"], r"theta_max must lie in \(0, 90\] deg"),
+    (["--alpha", "0", "--theta", "10", "--theta-max", "120"], r"theta_max = .* \(120 deg\) is outside the supported range \(0, 90\] deg"),
     (["--alpha", "0", "--theta", "10", "--method", "newton"], "invalid choice: 'newton'"),
     (["--alpha", "0", "--theta", "10", "--method", "qp", "--solver", "nosuch"],
      r"unknown or uninstalled QP solver 'nosuch'; installed: .*osqp"),

@@ -68,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         "final_speed_deg_s": np.rad2deg(np.linalg.norm(res.angular_velocity[-1])),
         "status": res.status,
         "converged": res.converged,
+        "quaternion_drift": res.residual,
         "solver": res.solver,
         "build_time_s": res.build_time_s,
         "solve_time_s": res.solve_time_s,
