@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import InvalidInput
 from .params import PlantParams
-from .validation import check_params, check_vectors, float_array
+from .validation import check_params, check_vectors, finite_angles
 
 __all__ = [
     "MUSCLES",
@@ -86,21 +86,6 @@ def n_omega_R_parts(qx, qy, qw):  # noqa: ANN001, ANN201 - numbers, numpy arrays
     with ``-sin(theta/2)``: ``n_omega(alpha, theta) = n_omega^R(alpha, -theta)``.
     """
     return -qy, qx, qw
-
-
-def _angles(alpha: object, theta: object) -> tuple[np.ndarray, np.ndarray]:
-    """Finite angles [rad] that broadcast together (any value: the formulas hold for every angle)."""
-    a = float_array("alpha", alpha, " [rad]")
-    t = float_array("theta", theta, " [rad]")
-    for name, arr in (("alpha", a), ("theta", t)):
-        if not np.all(np.isfinite(arr)):
-            raise InvalidInput(f"{name} must be finite angles [rad], got {arr.tolist()!r}")
-    try:
-        np.broadcast_shapes(a.shape, t.shape)
-    except ValueError:
-        raise InvalidInput(f"alpha and theta must have shapes that broadcast together, got {a.shape} and "
-                           f"{t.shape}") from None
-    return a, t
 
 
 # --------------------------------------------------------------------------- numpy path
@@ -235,7 +220,7 @@ def listing_axis(alpha: np.ndarray) -> np.ndarray:
 
 def listing_rotvec(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Rotation vector ``theta v`` of the Listing orientation (alpha, theta) [rad], shape (..., 3)."""
-    a, t = _angles(alpha, theta)
+    a, t = finite_angles(alpha, theta)
     return listing_axis(a) * t[..., None]
 
 
@@ -255,7 +240,7 @@ def split_rotvec(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def gaze_direction(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Gaze ``R(v, theta) h3 = (sin t sin a, -sin t cos a, cos t)``, shape (..., 3)."""
-    alpha, theta = _angles(alpha, theta)
+    alpha, theta = finite_angles(alpha, theta)
     st = np.sin(theta)
     return np.stack([st * np.sin(alpha), -st * np.cos(alpha), np.cos(theta)], -1)
 
@@ -280,7 +265,7 @@ def n_omega(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
     ``n_omega = h3 cos(theta/2) - (h3 x v) sin(theta/2)`` (:func:`n_omega_R_parts` with ``-theta``), (..., 3).
     """
-    a, t = _angles(alpha, theta)
+    a, t = finite_angles(alpha, theta)
     s = -np.sin(t / 2)
     return np.stack(np.broadcast_arrays(*n_omega_R_parts(s * np.cos(a), s * np.sin(a), np.cos(t / 2))), -1)
 
@@ -290,7 +275,7 @@ def n_omega_R(alpha: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
     ``h3 cos(theta/2) + (h3 x v) sin(theta/2)``, eq. (20) with the plus sign.
     """
-    a, t = _angles(alpha, theta)
+    a, t = finite_angles(alpha, theta)
     s = np.sin(t / 2)
     return np.stack(np.broadcast_arrays(*n_omega_R_parts(s * np.cos(a), s * np.sin(a), np.cos(t / 2))), -1)
 
@@ -329,7 +314,7 @@ def torque_directions_half_angle(alpha: np.ndarray, theta: np.ndarray, params: P
     orientations with mirror pulleys, where it equals eq. (5).
     """
     params = check_params(params)
-    alpha, theta = _angles(alpha, theta)
+    alpha, theta = finite_angles(alpha, theta)
     R = rotvec_to_matrix(listing_rotvec(alpha, theta))
     r = np.einsum("...jk,ik->...ij", R, insertion_points(params))
     m = np.cross(n_omega(alpha, theta)[..., None, :], r)

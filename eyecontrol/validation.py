@@ -24,14 +24,13 @@ from .limits import MAX_FORCE_N, RANGES, THETA_MAX_DEG, THETA_MAX_LIMIT_DEG, Ran
 from .params import PlantParams
 
 __all__ = [
-    "THETA_MAX_DEG",
-    "THETA_MAX_LIMIT_DEG",
     "check_params",
     "check_choice",
     "check_finite",
     "check_angle",
     "float_array",
     "check_vectors",
+    "finite_angles",
     "check_forces",
     "validate_theta_max",
     "validate_listing_angles",
@@ -126,6 +125,21 @@ def check_vectors(what: str, value: Any, size: int = 3, unit: str = "") -> np.nd
     return arr
 
 
+def finite_angles(alpha: Any, theta: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Finite angles ``alpha``, ``theta`` [rad] broadcast to one shape (any value: no range)."""
+    a = float_array("alpha", alpha, " [rad]")
+    t = float_array("theta", theta, " [rad]")
+    try:
+        a, t = np.broadcast_arrays(a, t)
+    except ValueError:
+        raise InvalidInput(
+            f"alpha and theta must have shapes that broadcast together, got {a.shape} and {t.shape}"
+        ) from None
+    for name, arr in (("alpha", a), ("theta", t)):
+        _check_finite(name, arr, " [rad]")
+    return a, t
+
+
 def check_forces(forces: Any, what: str = "forces") -> np.ndarray:
     """Forces as a float array ``(..., 4)`` [N]: finite, non-negative, at most ``MAX_FORCE_N``.
 
@@ -181,16 +195,7 @@ def validate_listing_angles(alpha: ArrayLike, theta: ArrayLike, *,
         The message names the first offending entry of a batch.
     """
     limit = validate_theta_max(theta_max)
-    a = float_array("alpha", alpha, " [rad]")
-    t = float_array("theta", theta, " [rad]")
-    try:
-        a, t = np.broadcast_arrays(a, t)
-    except ValueError:
-        raise InvalidInput(
-            f"alpha and theta must have shapes that broadcast together, got {a.shape} and {t.shape}"
-        ) from None
-    for name, arr in (("alpha", a), ("theta", t)):
-        _check_finite(name, arr, " [rad]")
+    a, t = finite_angles(alpha, theta)
     bad = (t < 0) | (t > limit)
     if np.any(bad):
         raise InvalidInput(
