@@ -27,12 +27,12 @@ def test_saccade_json_and_plot(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["--amplitude", "0"], "amplitude must be in"),
-    (["--amplitude", "-3"], "amplitude must be in"),
-    (["--amplitude", "60"], "amplitude must be in"),
-    (["--amplitude", "10", "--intervals", "4"], "at least 5"),
-    (["--amplitude", "10", "--from-theta", "80"], "within 45"),
-    (["--amplitude", "10", "--duration", "2"], "duration must be in"),
+    (["--amplitude", "0"], "(0 deg) is outside the supported range (0, 40] deg"),
+    (["--amplitude", "-3"], "(-3 deg) is outside the supported range (0, 40] deg"),
+    (["--amplitude", "60"], "(60 deg) is outside the supported range (0, 40] deg"),
+    (["--amplitude", "10", "--intervals", "4"], "intervals = 4 is outside the supported range [5, 1000]"),
+    (["--amplitude", "10", "--from-theta", "80"], "(80 deg) is outside the supported range [0, 45] deg"),
+    (["--amplitude", "10", "--duration", "2"], "duration = 2 is outside the supported range [0.005, 0.5] s"),
 ])
 def test_saccade_bad_input_exit_2(capsys, argv, match):
     assert main(["saccade", *argv]) == 2
@@ -56,7 +56,7 @@ def test_saccade_too_short_exit_3(capsys):
 
 def test_main_sequence_bad_input_exit_2(capsys, tmp_path):
     assert main(["main-sequence", "--amplitudes", "5", "0", "--no-progress"]) == 2
-    assert "amplitude must be in" in capsys.readouterr().err
+    assert "amplitudes[1] = 0 rad (0 deg) is outside the supported range" in capsys.readouterr().err
     assert main(["main-sequence", "--amplitudes", "5", "--csv", str(tmp_path / "no" / "x.csv")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert main(["main-sequence", "--amplitudes", "5", "--intervals", "3", "--no-progress"]) == 2

@@ -76,6 +76,9 @@ DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "t
 # IPOPT's "Solved_To_Acceptable_Level" can stop a crawl far from the optimum (seen: 30 deg in 66 ms
 # instead of 80 ms), so only a full solve counts; anything else goes to the retry, then fails.
 SUCCESS = ("Solve_Succeeded",)
+# A free duration this close to its upper bound (relative) is at the bound: an interior-point solve stops a
+# hair inside an active bound (seen: 9e-6 of the duration), never on it.
+AT_BOUND_REL = 1e-4
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -329,7 +332,7 @@ def solve_saccade(
     result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
                      "fixed" if duration is not None else "free", build_time, solve_time)
     result.iterations += extra_iterations
-    if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
+    if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - AT_BOUND_REL):
         status = result.status = "Duration_At_Bound"
     if status in SUCCESS and not result.residual <= DEFECT_TOL:  # the independent check (also NaN)
         status = result.status = "Defect_Above_Tolerance"
