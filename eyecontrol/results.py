@@ -10,10 +10,10 @@ The contract every result keeps:
 - ``converged`` is True only when ``residual``, recomputed from the returned
   numbers apart from the solver's own flag, is finite and within the result
   type's stated tolerance; a solver that cannot say so raises instead.
-- ``residual`` has one meaning and unit per result type: the equilibrium
-  torque residual [N m] (inverse, direct), the drift of the quaternion's norm
-  [1] (simulate), the multiple-shooting continuity defect [scaled state]
-  (saccade).  A per-case array of the same quantity is ``residual_torque_Nm``.
+- ``residual`` has one meaning and unit per result type, the largest over a
+  batch: the equilibrium torque residual [N m] (inverse, direct; per case
+  ``residual_torque_Nm``), the drift of the quaternion's norm [1] (simulate),
+  the multiple-shooting continuity defect of the scaled state [1] (saccade).
 - ``iterations`` is an int for one case and an int array (...) for a batch,
   with :data:`NOT_REPORTED` where the solver does not count them.
 - The same quantity has the same name everywhere: ``forces`` for tensions [N],
