@@ -10,12 +10,12 @@ import numpy as np
 
 from .errors import Infeasible, InvalidInput, NotConverged
 from .geometry import quat_to_rotvec, rotvec_to_quat
-from .limits import GEOMETRY_THETA_MAX_DEG, RANGES, check, check_int, fmt
+from .limits import GEOMETRY_THETA_MAX_DEG, RANGES, check, check_int
 from .muscles import MUSCLE_MODELS
 from .params import PlantParams
 from .plant import build_plant
 from .results import NOT_REPORTED, SolveResult
-from .validation import check_choice, check_forces, check_params, check_vectors
+from .validation import check_choice, check_forces, check_params, check_vectors, deg_text
 
 __all__ = ["SimulationResult", "simulate", "MAX_DURATION_S", "DRIFT_TOL_PER_RTOL"]
 
@@ -68,7 +68,7 @@ def _start(u0: object, n: int) -> np.ndarray:
     theta = np.degrees(np.linalg.norm(u, axis=-1))
     r = RANGES["start_theta"]
     if np.any(theta > r.hi):
-        raise InvalidInput(f"initial_rotation_vector is {fmt(round(float(theta.max()), 10))} deg from primary, outside "
+        raise InvalidInput(f"initial_rotation_vector is {deg_text(float(theta.max()))} deg from primary, outside "
                            f"the supported range {r.describe()} ({r.why}); start from a smaller rotation")
     return u
 

@@ -25,6 +25,7 @@ from .params import PlantParams
 
 __all__ = [
     "check_params",
+    "deg_text",
     "check_choice",
     "check_finite",
     "check_angle",
@@ -56,6 +57,11 @@ def check_choice(what: str, value: Any, choices: Sequence[str], exc: type = Inva
     return value
 
 
+def deg_text(deg: float) -> str:
+    """An angle converted to degrees, to 12 digits: ``55`` for degrees(radians(55)), ``50.0000001``, ``1e-300``."""
+    return f"{deg:.12g}"
+
+
 def _number(value: Any, what: str) -> float:
     if isinstance(value, bool):
         raise InvalidInput(f"{what} must be a number, got {value!r}")
@@ -85,7 +91,7 @@ def check_angle(name: str, value: Any, what: str | None = None, *, rng: Range | 
     # degrees(radians(d)) may differ from d in its last bit: a bound given in radians still counts
     if not (r.contains(deg) or any(math.isclose(deg, end, rel_tol=1e-13) for end in (r.lo, r.hi)
                                    if not (r.lo_open and end == r.lo or r.hi_open and end == r.hi))):
-        raise InvalidInput(f"{label} = {fmt(x)} rad ({fmt(round(deg, 10)) if math.isfinite(deg) else deg} deg) "
+        raise InvalidInput(f"{label} = {fmt(x)} rad ({deg_text(deg)} deg) "
                            f"is outside the supported range {r.describe()} ({r.why})")
     return x
 
@@ -199,8 +205,8 @@ def validate_listing_angles(alpha: ArrayLike, theta: ArrayLike, *,
     bad = (t < 0) | (t > limit)
     if np.any(bad):
         raise InvalidInput(
-            f"theta = {fmt(round(math.degrees(float(t[bad].flat[0])), 10))} deg{_where(t, bad)} is outside the "
-            f"supported range [0, {fmt(round(math.degrees(limit), 10))}] deg; use a rotation angle in that range "
+            f"theta = {deg_text(math.degrees(float(t[bad].flat[0])))} deg{_where(t, bad)} is outside the "
+            f"supported range [0, {deg_text(math.degrees(limit))}] deg; use a rotation angle in that range "
             f"(theta_max, --theta-max on the command line, can be raised to {fmt(THETA_MAX_LIMIT_DEG)} deg)"
         )
     return np.array(a, dtype=float), np.array(t, dtype=float)
