@@ -27,15 +27,6 @@ def _floats(values: Any) -> tuple[float, ...] | None:
         return None
 
 
-def _floats_ok(values: Any) -> bool:
-    """``values`` is a sequence (of rows) that can be iterated."""
-    try:
-        iter(values)
-    except TypeError:
-        return False
-    return not isinstance(values, (str, bytes))
-
-
 def _check_positive(obj: Any, names: tuple[str, ...]) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -159,7 +150,10 @@ class PlantParams:
             )
         object.__setattr__(self, "pulley_shift", shift)
         if self.pulleys is not None:
-            pts = tuple(_floats(p) for p in self.pulleys) if _floats_ok(self.pulleys) else ()
+            try:
+                pts = tuple(_floats(p) for p in self.pulleys)
+            except TypeError:  # not a sequence
+                pts = ()
             if len(pts) != 4 or any(p is None or len(p) != 3 for p in pts):
                 raise InvalidInput(
                     "PlantParams.pulleys must be four (x, y, z) positions in metres, "
