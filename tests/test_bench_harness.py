@@ -24,7 +24,7 @@ from eyecontrol.cli import main
 from eyecontrol.errors import InvalidInput, SolverNotFound
 
 JSON_ROW_KEYS = {"suite", "case", "solver", "settings", "n", "median_s", "p95_s", "found",
-                 "max_error"}
+                 "max_error", "error_unit"}
 MACHINE_KEYS = {"cpu", "cores", "python", "numpy", "casadi", "osqp", "qpsolvers", "date"}
 
 
@@ -43,7 +43,7 @@ def _synthetic_run(quick: bool = False, solvers=None) -> Suite:
         err = np.abs(out - ref)
         suite.rows.append(BenchRow.timed("synthetic", "sqrt batch", name, "budget 0.01 s", x.size,
                                          times, found=int(np.sum(err <= 1e-12)),
-                                         max_error=float(err.max())))
+                                         max_error=float(err.max()), error_unit="1"))
     names = [r.solver for r in suite.rows]
     if {"loop", "numpy"} <= set(names):
         suite.ratios.append(Ratio.between("numpy vs loop", suite.row("sqrt batch", "loop"),
@@ -113,9 +113,9 @@ def test_summarize():
 
 
 def test_row_ok_and_ratio_refuses_failed_rows():
-    good = BenchRow("s", "c", "a", "", 10, 1e-3, 2e-3, 1.0, 0.0, 10, 0.0)
-    fast = BenchRow("s", "c", "b", "", 100, 1e-4, 2e-4, 1.0, 0.0, 100, 0.0)
-    bad = BenchRow("s", "c", "x", "", 100, 1e-4, 2e-4, 1.0, 0.0, 99, 1.0)
+    good = BenchRow("s", "c", "a", "", 10, 1e-3, 2e-3, 1.0, 0.0, 10, 0.0, "N")
+    fast = BenchRow("s", "c", "b", "", 100, 1e-4, 2e-4, 1.0, 0.0, 100, 0.0, "N")
+    bad = BenchRow("s", "c", "x", "", 100, 1e-4, 2e-4, 1.0, 0.0, 99, 1.0, "N")
     assert good.ok and not bad.ok
     ratio = Ratio.between("b vs a", good, fast, goal=50)
     np.testing.assert_allclose(ratio.value, (1e-3 / 10) / (1e-4 / 100))
@@ -308,3 +308,18 @@ def test_cli_json_error_object(registry, capsys):
     assert main(["bench", "--json", "--solver", "madeupqp"]) == 2
     error = json.loads(capsys.readouterr().out)
     assert error["exit_code"] == 2 and "madeupqp" in error["error"]
+
+
+def test_suite_ratios_refuse_rows_that_missed_their_reference(monkeypatch):
+    """The inverse suite with a backend that answers wrongly: its row fails and no speed-up is claimed."""
+    import qpsolvers
+
+    from eyecontrol.bench import inverse as inverse_suite
+
+    wrong = type("Wrong", (), {"found": True, "x": np.full(4, 0.5)})()
+    monkeypatch.setattr(qpsolvers, "solve_problem", lambda *a, **k: wrong)
+    suite = inverse_suite.run(quick=True, solvers=["exact", "daqp"])
+    loop = suite.row("qp/loop", "daqp")
+    assert not loop.ok and loop.error_unit == "N" and suite.row("qp/batch", "exact").ok
+    (ratio,) = [q for q in suite.ratios if "daqp" in q.name]
+    assert math.isnan(ratio.value) and ratio.as_dict()["ratio"] is None and ratio.met is None

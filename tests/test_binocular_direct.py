@@ -243,7 +243,7 @@ def test_each_eye_keeps_its_own_parameters():
     ({"forces_left": [1.0, 1.0, 1.0]}, InvalidInput, "forces_left: .*shape"),
     ({"forces_right": [1.0, -1.0, 1.0, 1.0]}, InvalidInput, "forces_right: .*non-negative"),
     ({"forces_right": [1.0, math.nan, 1.0, 1.0]}, InvalidInput, "forces_right: .*finite"),
-    ({"forces_left": [1.0, 1.0, 1.0, 1e3]}, InvalidInput, "forces_left: 1000 N is outside the supported range"),
+    ({"forces_left": [1.0, 1.0, 1.0, 1e3]}, InvalidInput, "forces_left: forces must be at most 100 N at index 3"),
     ({"forces_left": np.ones((2, 4)), "forces_right": np.ones((3, 4))}, InvalidInput, "broadcast"),
     ({"pulleys": "sliding"}, InvalidInput, "unknown pulleys 'sliding'"),
     ({"vergence": 0.1}, InvalidInput, "fixed pulleys do not turn"),

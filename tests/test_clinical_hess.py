@@ -1,4 +1,4 @@
-"""The Hess chart (eyecontrol.clinical.hess): the issue's acceptance numbers."""
+"""The Hess chart (eyecontrol.clinical.hess): the acceptance numbers of the clinical layer."""
 
 import math
 

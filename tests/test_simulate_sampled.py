@@ -55,5 +55,5 @@ def test_bad_samples(times, inputs, match):
 
 
 def test_bad_start_velocity():
-    with pytest.raises(InvalidInput, match="initial_angular_velocity must be 3 finite numbers"):
+    with pytest.raises(InvalidInput, match="initial_angular_velocity must be finite"):
         simulate(FORCES, duration=0.1, initial_angular_velocity=[0.0, np.inf, 0.0])

@@ -45,9 +45,9 @@ QP_KKT_SIGN_N = 1e-10
 # radius (1.1e-2 m) times unit vectors that agree to GEOMETRY_ATOL.
 INVERSE_MATRIX_M = 1e-13
 
-# --- direct (issue 4)
+# --- direct (static direct problem)
 # Newton runs to 1e-12 in the scaled residual [rad] take at most this many
-# steps for forces holding up to 45 deg (the issue's requirement, not a fudge).
+# steps for forces holding up to 45 deg (the project's requirement, not a fudge).
 NEWTON_MAX_STEPS = 8
 # Method agreement to DIRECT_AGREE_DEG needs every method run below it: at
 # tol = 1e-12 the linear recursion stops ~1e-9 deg short and Newton's last
@@ -59,10 +59,11 @@ DIRECT_BATCH_DEG = 1e-12
 # (tol 1e-15): double round-off on ~0.3 rad rotation vectors (the "~1e-17" claim).
 PULLEY_TORSION_ROUNDOFF_RAD = 1e-15
 
-# bench --quick: the largest max_error a suite's row may report, in the suite's unit.
-# inverse: N for the QP rows (backends against the exact solver, as QP_FORCE_ATOL) and
-# N m for the closed-form residual row (~1e-17, far below).
+# bench --quick: the largest max_error a row may report, in the row's error_unit.
+# inverse, N: the QP rows (KKT stationarity of the exact solver, the backends against it), as QP_FORCE_ATOL.
 BENCH_INVERSE_MAX_ERROR = QP_FORCE_ATOL
+# inverse, N m: the closed form's equilibrium residual (~1e-17), held to the torque tolerance.
+BENCH_INVERSE_MAX_ERROR_NM = TORQUE_RESIDUAL_NM
 # direct: degrees against the converged (tol 1e-14) Newton solution: the round-trip tolerance.
 BENCH_DIRECT_MAX_ERROR_DEG = ROUND_TRIP_DEG
 
@@ -79,24 +80,24 @@ ACTIVE_STATE_ATOL = 1e-6
 
 # --- saccade (multiple-shooting OCP)
 # Landing: the end orientation is fixed by bounds, so it is met to IPOPT's constraint
-# tolerance (~1e-10 deg); the issue's acceptance is 0.01 deg.
+# tolerance (~1e-10 deg); the project's acceptance is 0.01 deg.
 SACCADE_LANDING_DEG = 0.01
 # Torsion in flight: Listing's law in this ideal plant (observed ~1e-8 deg); acceptance 0.1 deg.
 SACCADE_TORSION_DEG = 0.1
 # Physiological peak velocity of a 20 deg saccade (SEED-NOTES: 400-450 deg/s; acceptance 300-700).
 SACCADE_PEAK_VELOCITY_20_DEG_S = (300.0, 700.0)
-# Doubling the intervals (50 -> 100) changes the duration and the peak velocity by < 1 %: the issue's.
+# Doubling the intervals (50 -> 100) changes the duration and the peak velocity by < 1 %: the project's acceptance.
 SACCADE_REFINEMENT_REL = 0.01
-# Free-time durations within +-30 % of the human 2.2 A + 21 ms: the issue's acceptance
+# Free-time durations within +-30 % of the human 2.2 A + 21 ms: the project's acceptance
 # (observed within 12 % over 5-30 deg).
 SACCADE_DURATION_REL = 0.30
-# The agonist's tendon force and drive peak at least 1.3x their holding levels: the issue's
+# The agonist's tendon force and drive peak at least 1.3x their holding levels: the project's
 # pulse-step acceptance (observed 1.35x at 20 deg, more at smaller amplitudes).
 SACCADE_PULSE_RATIO = 1.3
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
 # Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; each
-# stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
+# stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the project's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
 
@@ -137,18 +138,18 @@ BINOCULAR_MIRROR = 1e-12
 # --- binocular fixation (fixate, the pulley-model inverse)
 # A target at 1e8 m: the vergence is 2 atan(0.0315 / 1e8) = 3.6e-8 deg and each eye turns 1.8e-8 deg, so both
 # are "at primary" below 1e-6 deg, and their forces move by ~1e-10 N: within 1e-8 N of the single-eye primary
-# forces (the issue's numbers).
+# forces (the acceptance numbers).
 FIXATE_FAR_VERGENCE_DEG = 1e-6
 FIXATE_FAR_FORCE_N = 1e-8
 # L2 torsion against R = Q R_L(Q^T g) written independently with scipy's rotations: round-off on ~0.4 deg
-# through a few rotation compositions (the issue's 1e-9 deg).
+# through a few rotation compositions (the acceptance's 1e-9 deg).
 L2_TORSION_DEG = 1e-9
 # Mirrored targets through a qpsolvers backend: the two QPs differ in their data by round-off only, and an
 # iterative solver run to 1e-10 (OSQP, polished) or an active-set one answers them alike to far below QP_FORCE_ATOL.
 MIRROR_SWAP_BACKEND_N = 1e-12
 # L2 on fixed pulleys at 14 deg of vergence and +-20 deg elevation, gain 0.23: the share of |K u| that
-# no f >= 0 supplies (measured 3.80 % at 14.00 deg, 3.89 % for the 0.25 m target of 14.36 deg; the
-# issue's range).
+# no f >= 0 supplies (measured 3.80 % at 14.00 deg, 3.89 % for the 0.25 m target of 14.36 deg,
+# within the 2.7-4 % of the earlier check).
 L2_FIXED_RESIDUAL_SHARE = (0.027, 0.04)
 # The same orientations: the smallest singular value of the torque directions over the largest is ~1e-2
 # (torsion 0.56 deg); 1e-3 tells "spans 3-D" from the round-off rank 2 (~1e-16) of a Listing orientation.
@@ -185,15 +186,16 @@ PURSUIT_ORIENTATION_RAD = 1e-12
 # Bench pursuit: N for the QP loops (qpsolvers against the batch's active states, as QP_FORCE_ATOL) and
 # N m for the batch's torque residual row (~1e-18, far below).
 BENCH_PURSUIT_MAX_ERROR = QP_FORCE_ATOL
+BENCH_PURSUIT_MAX_ERROR_NM = 1e-16
 
 # --- clinical what-ifs (eyecontrol.clinical)
-# Healthy eyes give no deviation at any chart point, with either eye fixing: the issue's 1e-6 deg.
+# Healthy eyes give no deviation at any chart point, with either eye fixing: the acceptance's 1e-6 deg.
 # Observed ~1e-12 deg: the drive-level rootfinder's tolerance (1e-12 rad) on the deviating eye.
 HESS_HEALTHY_DEG = 1e-6
 # A left palsy with the right eye fixing mirrors a right palsy with the left eye fixing, point by
-# point: the issue's 1e-8 deg.  Both run the same numbers in the eyes' model frames (observed 0).
+# point: the acceptance's 1e-8 deg.  Both run the same numbers in the eyes' model frames (observed 0).
 HESS_MIRROR_DEG = 1e-8
-# Drive-level inverse, then direct: the issue's round trip, as the tension-level ROUND_TRIP_DEG.
+# Drive-level inverse, then direct: the acceptance's round trip, as the tension-level ROUND_TRIP_DEG.
 DRIVE_ROUND_TRIP_DEG = 1e-8
 # The exact face enumeration against a QP backend (quadprog) on the same drive QP [N]: round-off
 # of O(1) N drives through the backend's dual active set, as HOLDING_ATOL_N of the saccade tests.
@@ -206,3 +208,6 @@ FIXATION_NLP_TORSION_DEG = 1e-9
 # The motility field's largest eccentricity: the exact bisection brackets it to REFINE_DEG
 # (0.01 deg); the NLP climb lands on it to IPOPT's tolerance; they agree within the bracket.
 MOTILITY_LARGEST_DEG = 0.01
+# Bench saccade sweep [%]: the free-time durations' largest deviation from the human main sequence,
+# held to SACCADE_DURATION_REL (observed within 12 %).
+BENCH_SACCADE_SWEEP_MAX_ERROR_PCT = 100 * SACCADE_DURATION_REL

@@ -63,7 +63,7 @@ def _batch(suite: Suite, t: np.ndarray, jet: np.ndarray, budget: float):
     ok = (res.torque_residual <= TORQUE_NM) & np.all((res.drive >= 0) & (res.drive <= DRIVE_MAX_N), axis=-1)
     med, p95, total = summarize(times)
     row = BenchRow("pursuit", "pursuit/inverse", "exact", "4 s at 1 kHz: kinematics, batched QP, rates, drives",
-                   t.size, med, p95, total, 0.0, int(np.sum(ok)), float(np.max(res.torque_residual)))
+                   t.size, med, p95, total, 0.0, int(np.sum(ok)), float(np.max(res.torque_residual)), "N m")
     suite.rows.append(row)
     met = "met" if med < GOAL_S else "NOT met"
     suite.notes.append(f"whole dynamic inverse of {t.size} samples: median {med:.3f} s (goal well under "
@@ -100,7 +100,7 @@ def _loop(suite: Suite, name: str, t: np.ndarray, jet: np.ndarray, res, sample: 
     med, p95, total = summarize(times)
     settings = ", ".join(f"{k}={v}" for k, v in opts.items()) or "defaults"
     row = BenchRow("pursuit", "pursuit/qp-loop", name, settings, len(sample), med, p95, total, 0.0,
-                   int(np.sum(err <= AGREE_N)), float(np.max(err)))
+                   int(np.sum(err <= AGREE_N)), float(np.max(err)), "N")
     suite.rows.append(row)
     return row
 

@@ -58,13 +58,14 @@ import casadi as ca
 import numpy as np
 
 from ..direct import THETA_MAX_DEFAULT, DirectResult, direct_newton
-from ..direct._result import check_forces, pulley_torque
+from ..direct._result import pulley_torque
 from ..direct.newton import _mapped, _residual  # the single-eye pulley residual, and its cached map
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import casadi_geometry, listing_from_gaze, matrix_to_rotvec, rotvec_to_matrix
 from ..limits import RANGES, check, check_int, fmt
+from ..validation import check_forces
 from ..params import PlantParams
-from ..results import SolveResult
+from ..results import NOT_REPORTED, SolveResult
 from .alignment import casadi_horizontal_vergence, horizontal_vergence, vertical_misalignment
 from .head import EYES, MIRROR, Head, rotvec_to_head_frame, to_head_frame
 from .rules import L2_GAIN_DEFAULT, EyeOrientation, primary_turn
@@ -284,7 +285,7 @@ def _joint_rootfinder(left: PlantParams, right: PlantParams, gain: float, tol: f
 
 
 def _solve_joint(forces: dict[str, np.ndarray], head: Head, gain: float, tol: float,
-                 max_iter: int) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, np.ndarray], int | None, float]:
+                 max_iter: int) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, np.ndarray], int | np.ndarray, float]:
     """Run the joint rootfinder from primary: (u by eye, psi, scaled residual by eye [rad], iterations, build s)."""
     t0 = time.perf_counter()
     rf = _joint_rootfinder(head.left, head.right, gain, tol, max_iter)
@@ -292,8 +293,9 @@ def _solve_joint(forces: dict[str, np.ndarray], head: Head, gain: float, tol: fl
     shape = forces["left"].shape[:-1]
     p = np.concatenate([forces["left"], forces["right"]], -1).reshape(-1, 8)
     n = p.shape[0]
-    x, psi, gap = (np.array(a).T for a in _mapped(rf, n)(ca.DM.zeros(6, n), ca.DM(p.T)))
-    iterations = int(rf.stats()["iter_count"]) - 1 if n == 1 else None  # newton counts its last check
+    x, psi, gap = (np.array(a).T for a in _mapped(rf, n, 2)(ca.DM.zeros(6, n), ca.DM(p.T)))
+    # newton counts its last check; a mapped batch does not report its iterations
+    iterations = int(rf.stats()["iter_count"]) - 1 if n == 1 else np.full(shape, NOT_REPORTED)
     u = {eye: x[:, 3 * k:3 * k + 3].reshape(shape + (3,)) for k, eye in enumerate(EYES)}
     scaled = {eye: (np.max(np.abs(gap[:, 3 * k:3 * k + 3]), -1) / head.params(eye).K).reshape(shape)
               for k, eye in enumerate(EYES)}
@@ -334,7 +336,11 @@ def _decoupled_turn(u_turned: dict[str, np.ndarray], gain: float) -> tuple[np.nd
 
 # --------------------------------------------------------------------------- assembly
 def _orientation(eye: str, u_eye: np.ndarray, u_turned: np.ndarray, psi: np.ndarray) -> EyeOrientation:
-    alpha, theta = listing_from_gaze(rotvec_to_matrix(u_turned)[..., :, 2])
+    gaze = rotvec_to_matrix(u_turned)[..., :, 2]
+    ok = np.all(np.isfinite(gaze), axis=-1)
+    # a failed solve's NaN iterate stays NaN (it is reported, never returned as converged)
+    alpha, theta = listing_from_gaze(np.where(ok[..., None], gaze, [0.0, 0.0, 1.0]))
+    alpha, theta = np.where(ok, alpha, np.nan), np.where(ok, theta, np.nan)
     return EyeOrientation(eye=eye, rotation_vector=rotvec_to_head_frame(eye, u_eye), rotation_vector_eye=u_eye,
                           gaze=to_head_frame(eye, rotvec_to_matrix(u_eye)[..., :, 2]), alpha=alpha, theta=theta,
                           torsion=u_eye[..., 2].copy(), primary_turn=psi)
@@ -358,8 +364,10 @@ def _fixation(head: Head, gl: np.ndarray, gr: np.ndarray) -> dict[str, np.ndarra
 
 
 def _scaled_residual(u_turned: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.ndarray:
-    """``|u' - tau(u')/K|_inf`` [rad] with eq. (5) in numpy: the independent equilibrium check."""
-    return np.max(np.abs(u_turned - pulley_torque(u_turned, forces, params) / params.K), axis=-1)
+    """``|u' - tau(u')/K|_inf`` [rad] with eq. (5) in numpy: the independent equilibrium check (NaN for NaN)."""
+    ok = np.all(np.isfinite(u_turned), axis=-1)
+    u = np.where(ok[..., None], u_turned, 0.0)
+    return np.where(ok, np.max(np.abs(u - pulley_torque(u, forces, params) / params.K), axis=-1), np.nan)
 
 
 def _first(mask: np.ndarray) -> str:
@@ -428,7 +436,8 @@ def direct_binocular(forces_left: object, forces_right: object, head: Head | Non
         psi = np.full(shape, gain * vergence if vergence is not None else 0.0)
         u_eye = {eye: _turn(u_turned[eye], psi) if vergence is not None else u_turned[eye] for eye in EYES}
         its = [single[e].iterations for e in EYES]
-        iterations = max(its) if all(isinstance(i, int) for i in its) else None  # type: ignore[type-var]
+        iterations = np.maximum(*its)
+        iterations = int(iterations) if np.ndim(iterations) == 0 else iterations
     build += sum(single[e].build_time_s for e in EYES)
 
     eyes = {eye: EyeEquilibrium(eye=eye, forces=forces[eye], orientation=_orientation(eye, u_eye[eye],

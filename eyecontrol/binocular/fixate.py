@@ -317,11 +317,12 @@ def fixate(
         residual = np.linalg.norm(pulley_torque(u, inv.forces, params) - params.K * u, axis=-1)
         _check_residual(eye, residual, params)
         eyes[eye] = EyeStatics(eye=eye, orientation=o, forces=inv.forces, residual_torque_Nm=residual, inverse=inv)
-        iterations = max(iterations, inv.iterations)
+        iterations = np.maximum(iterations, inv.iterations)
         build, solve = build + inv.build_time_s, solve + inv.solve_time_s
     statuses = sorted({eyes[e].inverse.status for e in EYES})
     return BinocularFixation(
         target=orientation.target, rule=rule, l2_gain=orientation.l2_gain, pulleys=pulleys, method=method,
         orientation=orientation, left=eyes["left"], right=eyes["right"], status=", ".join(statuses),
-        converged=True, solver=backend, iterations=iterations, build_time_s=build, solve_time_s=solve,
+        converged=True, solver=backend,
+        iterations=int(iterations) if np.ndim(iterations) == 0 else iterations, build_time_s=build, solve_time_s=solve,
         residual=float(max(np.max(eyes[e].residual_torque_Nm, initial=0.0) for e in EYES)))

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import validation
 from ..errors import InvalidInput
 from ..fileio import atomic_write, check_output_path, csv_cell, same_file
 from ..limits import RANGES, Range, check, check_int
@@ -225,15 +226,10 @@ def plant_from_args(args: argparse.Namespace) -> PlantParams:
 
 
 def check_forces(values: Sequence[float], what: str = "--forces") -> np.ndarray:
-    """Four forces [N], each within ``RANGES["force"]``, or a CliError."""
-    f = np.asarray(values, dtype=float)
-    if f.shape != (4,):
+    """Four forces [N]: the count here, every other rule the API's (:func:`eyecontrol.validation.check_forces`)."""
+    if len(values) != 4:
         raise CliError(f"{what} needs 4 forces (lateral superior medial inferior) in N, got {len(values)}")
-    if np.any(f < 0):
-        raise CliError(f"{what} must be non-negative (muscles only pull), got {list(values)}")
-    for x in f:
-        check("force", float(x), what)
-    return f
+    return validation.check_forces(values, what)
 
 
 def require_finite(what: str, value: Any) -> None:

@@ -91,7 +91,7 @@ def _rows(r: DirectResult) -> list[list[Any]]:
     deg = np.degrees
     its = r.iterations if r.iterations is not None else np.full(r.batch_shape, "")
     cols = [deg(r.theta), deg(r.alpha), *r.axis.T, *deg(r.rotation_vector).T, deg(r.torsion),
-            np.broadcast_to(its, r.batch_shape), r.residuals, r.case_status]
+            np.broadcast_to(its, r.batch_shape), r.residual_torque_Nm, r.case_status]
     return [list(row) for row in zip(*cols)]
 
 
@@ -138,7 +138,7 @@ def _batch(args: argparse.Namespace) -> int:
             raise
         failure, r = exc, exc.result
     if failure is None:
-        require_finite("the equilibria's residual torques", r.residuals)
+        require_finite("the equilibria's residual torques", r.residual_torque_Nm)
     rows = [list(f) + row for f, row in zip(forces.tolist(), _rows(r))]
     header = list(FORCE_COLUMNS) + list(RESULT_COLUMNS)
     if args.output:

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
                           "--forces" if args.forces is not None else "--drives")
     check_outputs({"--plot": args.plot})
     u0 = listing_rotvec(np.deg2rad(args.from_alpha), np.deg2rad(args.from_theta))
-    kw = {"forces": values} if args.forces is not None else {"drives": values, "muscle": args.muscle}
+    kw = {"forces": values} if args.forces is not None else {"drive": values, "muscle": args.muscle}
     res = simulate(**kw, duration=args.duration, params=plant_from_args(args),
                    initial_rotation_vector=u0, n_points=args.points)
     require_finite("the simulated orientation", res.rotation_vector)
@@ -62,13 +62,14 @@ def run(args: argparse.Namespace) -> int:
         "final_speed_deg_s": np.rad2deg(np.linalg.norm(res.angular_velocity[-1])),
         "status": res.status,
         "converged": res.converged,
+        "quaternion_drift": res.residual,
         "solver": res.solver,
         "build_time_s": res.build_time_s,
         "solve_time_s": res.solve_time_s,
         "t": res.t,
         "rotation_vector_deg": np.rad2deg(res.rotation_vector),
         "angular_velocity_deg_s": np.rad2deg(res.angular_velocity),
-        "forces_N": res.tension,
+        "forces_N": res.forces,
     }
     if res.active_state is not None:
         payload["active_state_N"] = res.active_state
@@ -81,6 +82,6 @@ def run(args: argparse.Namespace) -> int:
             ["final theta [deg]", f"{np.rad2deg(theta):.6f}"],
             ["final alpha [deg]", f"{np.rad2deg(alpha):.6f}"],
             ["max torsion [deg]", f"{np.rad2deg(res.max_torsion):.3e}"],
-            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.tension[-1])]]
+            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.forces[-1])]]
     emit(args, payload, format_table(["quantity", "value"], rows))
     return 0

@@ -50,6 +50,7 @@ from ..params import PlantParams
 from ..plant import Plant, build_plant
 from ..results import SolveResult
 from ..saccade.holding import REST_TONE_N, _affine_tension, least_effort_state
+from ..validation import check_params
 
 __all__ = [
     "NMAX_DEFAULT_N",
@@ -312,7 +313,7 @@ def calibrate_nmax(params: PlantParams | None = None, *, muscle: str = "linear",
     least-effort QP's feasibility (:func:`hold_drives`).  The default eye gives
     :data:`NMAX_DEFAULT_N` before rounding up.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     alpha = np.linspace(0.0, 2 * math.pi, int(directions), endpoint=False)
     u = listing_rotvec(alpha, np.full_like(alpha, math.radians(check("theta", reach_deg, "reach_deg"))))
     lo, hi = floor, MAX_FORCE_N

@@ -46,7 +46,7 @@ from ..params import PlantParams
 from ..results import SolveResult
 from .exact import check_qp_settings, solve_box_qp
 from .qp import EXACT, SOLVER_SETTINGS, _prepare, _problem, _qpsolvers, resolve_qp_solver, solve_one
-from .validation import validate_theta_max
+from ..validation import check_params, validate_theta_max
 
 __all__ = [
     "PulleyInverseResult",
@@ -132,7 +132,7 @@ def pulley_equilibrium(u: ArrayLike, params: PlantParams | None = None) -> tuple
 
     Returns ``A`` (..., 3, 4) [m], ``r m_i`` in its columns (eq. 5), and ``b = K u`` (..., 3) [N m].
     """
-    params = params or PlantParams()
+    params = check_params(params)
     u = np.asarray(u, dtype=float)
     A = params.radius * np.swapaxes(torque_directions(u, params), -1, -2)
     return A, params.K * u
@@ -236,7 +236,7 @@ def least_residual_forces(u: ArrayLike, params: PlantParams | None = None, *, fm
     fmin, fmax : force bounds [N].
     theta_max : largest accepted rotation [rad].
     """
-    params = params or PlantParams()
+    params = check_params(params)
     _, fmin, fmax = check_qp_settings(0.0, fmin, fmax)
     u = _check_rotvecs(u, theta_max)
     t0 = time.perf_counter()
@@ -336,7 +336,7 @@ def pulley_forces(
     NotConverged
         A backend failed although a solution exists.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     name = resolve_qp_solver(solver)
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     u = _check_rotvecs(u, theta_max)

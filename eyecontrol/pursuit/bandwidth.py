@@ -25,6 +25,7 @@ from ..limits import check
 from ..params import PlantParams
 from ..results import SolveResult, to_jsonable
 from ..saccade.holding import REST_TONE_N
+from ..validation import check_params
 from .dynamic import DRIVE_MAX_N, PursuitResult, dynamic_inverse
 from .kinematics import listing_kinematics
 from .paths import sine_path
@@ -98,7 +99,7 @@ def bandwidth(amplitude: float, frequencies: ArrayLike, direction: float = math.
     Infeasible
         Tensions outside ``[fmin, fmax]`` at some frequency (drives outside theirs are reported, not raised).
     """
-    params = params or PlantParams()
+    params = check_params(params)
     f = np.atleast_1d(np.asarray(frequencies, dtype=float))
     if f.ndim != 1 or f.size == 0:
         raise InvalidInput("give at least one frequency [Hz]")

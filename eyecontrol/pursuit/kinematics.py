@@ -36,6 +36,7 @@ from ..binocular.head import EYES, Head, to_eye_frame
 from ..errors import InvalidInput
 from ..geometry import H3, quat_multiply
 from ..params import PlantParams
+from ..validation import check_params
 
 __all__ = [
     "EyeKinematics",
@@ -165,7 +166,7 @@ def listing_kinematics(t: np.ndarray, jet: np.ndarray, params: PlantParams | Non
     InvalidInput
         A jet of the wrong shape or with non-finite numbers.
     """
-    params = params or PlantParams()
+    params = check_params(params)
     jet = np.asarray(jet, dtype=float)
     t = np.asarray(t, dtype=float)
     if jet.shape != (ORDER + 1, t.size, 3):

@@ -73,7 +73,7 @@ def verify_pursuit(result: PursuitResult, *, target: Callable[[np.ndarray], np.n
         ``status`` "tracked" (converged) when the largest tracking error is within
         :data:`TRACKING_TOLERANCE_DEG`, "not tracked" otherwise; "saturated" stays.
     """
-    sim = simulate(drives=result.drive, times=result.t, params=result.params, muscle=result.muscle,
+    sim = simulate(drive=result.drive, times=result.t, params=result.params, muscle=result.muscle,
                    initial_rotation_vector=result.rotation_vector[0],
                    initial_angular_velocity=result.angular_velocity[0],
                    initial_active_state=result.active_state[0], rtol=rtol, atol=atol)

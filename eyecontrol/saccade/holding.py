@@ -41,8 +41,10 @@ from numpy.typing import ArrayLike
 from ..errors import Infeasible, InvalidInput
 from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat, torque_directions
 from ..inverse import closed_form_forces, equilibrium_matrix
-from ..inverse.exact import check_qp_settings
+from ..inverse.exact import _solve_rows, check_qp_settings
+from ..limits import THETA_MAX_LIMIT_DEG, check
 from ..plant import Plant
+from ..validation import check_choice, check_vectors
 
 __all__ = ["HOLDING_MODELS", "REST_TONE_N", "TORQUE_ROWS", "holding_state", "least_effort_state"]
 
@@ -62,17 +64,31 @@ _FACES = {upper: np.array(list(itertools.product((0, 1, 2) if upper else (0, 1),
 
 
 def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray | None = None,
-                         tone: float = 0.0) -> np.ndarray:
-    """``argmin 1/2 |N - tone|^2 s.t. A N = b, lo <= N <= hi`` for (n, k, 4), (n, k), (n, 4) arrays, by face enumeration.
+                         tone: float = 0.0, radius: float = 1.0) -> np.ndarray:
+    """``argmin 1/2 |N - tone|^2 s.t. A N = b, lo <= N <= hi`` for (n, k, 4) rows [m], (n, k) [N m], (n, 4) [N].
 
-    The objective is strictly convex, so the feasible face candidate of least
-    objective is the optimum.  Rows where no face is feasible are NaN.
+    The rows are divided by the radius, as the force QP's are, so that the
+    solvers' absolute tolerances are in newtons.  Two rows (the half-angle
+    plane) go to the inverse problem's exact box-QP solver
+    (:mod:`eyecontrol.inverse.exact`); three rows (eq. 5) are solved by
+    enumerating the faces, each drive free or at a bound: the objective is
+    strictly convex, so the feasible face candidate of least objective is the
+    optimum.  Rows where no drives within the bounds hold are NaN.
     """
-    n = A.shape[0]
+    A, b = A / radius, b / radius
+    n, k = A.shape[:2]
+    upper = np.full((n, 4), np.inf) if hi is None else np.asarray(hi, dtype=float)
+    empty = np.any(lo > upper, axis=-1)
+    if k == 2:
+        sol, _ = _solve_rows(np.ascontiguousarray(A[:, 0].T), np.ascontiguousarray(A[:, 1].T), b[:, 0], b[:, 1],
+                             float(tone), np.ascontiguousarray(lo.T), np.ascontiguousarray(np.maximum(upper, lo).T))
+        N = np.clip(sol.f, lo, upper)
+        N[~sol.feasible | empty] = np.nan
+        return N
     # N = tone + G: the least |G| with A G = b - A tone and the bounds shifted by the tone
     b = b - tone * A.sum(-1)
     lo = lo - tone
-    hi = None if hi is None else hi - tone
+    hi = None if hi is None else upper - tone
     faces = _FACES[hi is not None]
     free = (faces == 0).astype(float)  # (P, 4)
     base = lo[:, None, :] * (faces == 1)[None]  # (n, P, 4): bound drives at their bound, free ones 0
@@ -94,7 +110,7 @@ def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.nd
     N = np.maximum(N[np.arange(n), best], lo)
     if hi is not None:
         N = np.minimum(N, hi)
-    N[~np.isfinite(obj[np.arange(n), best])] = np.nan
+    N[~np.isfinite(obj[np.arange(n), best]) | empty] = np.nan
     return tone + N
 
 
@@ -198,7 +214,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
             hi = np.where(limp, hi, np.minimum(hi, (fmax - c) / np.where(limp, 1.0, a)))
     bounded = bool(np.any(np.isfinite(hi)))
     F = _least_effort_drives(A * a_eff[:, None, :], b - np.einsum("nij,nj->ni", A, c_eff), np.maximum(taut, lo),
-                             np.where(limp, lo, hi) if bounded else None, tone)
+                             np.where(limp, lo, hi) if bounded else None, tone, plant.params.radius)
     bad = np.isnan(F).any(-1)
     if strict and np.any(bad):
         raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0"
@@ -221,9 +237,25 @@ def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort",
     Returns
     -------
     f, N : (..., 4) tendon forces and the drives (= active states at rest) that hold them.
+
+    Raises
+    ------
+    InvalidInput
+        A plant without a muscle model, rotation vectors that are not finite (..., 3) Listing
+        orientations within ``RANGES["theta_max"]``, an unknown model, a tone outside ``RANGES["tone"]``.
+    Infeasible
+        No taut-tendon, non-negative drives hold an orientation.
     """
-    if holding not in HOLDING_MODELS:
-        raise InvalidInput(f"unknown holding model {holding!r}; expected one of {list(HOLDING_MODELS)}")
+    check_choice("holding model", holding, HOLDING_MODELS)
+    if not isinstance(plant, Plant) or plant.muscle is None:
+        raise InvalidInput(f"plant must be a Plant with a muscle model (build_plant(params, 'linear' or 'hill')), "
+                           f"got {plant!r}"[:200])
+    tone = check("tone", tone)
+    u = check_vectors("u", u, 3, " [rad]")
+    if np.any(np.abs(u[..., 2]) > 1e-9 * (1.0 + np.linalg.norm(u, axis=-1))):
+        raise InvalidInput("u must be Listing orientations (rotation vectors in Listing's plane, u_z = 0)")
+    if u.size and np.degrees(np.max(np.linalg.norm(u, axis=-1))) > THETA_MAX_LIMIT_DEG:
+        raise InvalidInput(f"u must lie within {THETA_MAX_LIMIT_DEG:g} deg of primary (the half-angle model's reach)")
     if holding == "least_effort":
         return least_effort_state(plant, u, floor=tone)
     u = np.asarray(u, dtype=float)
