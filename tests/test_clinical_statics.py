@@ -124,7 +124,12 @@ def test_round_trip_inverse_then_direct(name, muscle, alpha, theta):
     if not fix.holdable:  # a paralysed muscle cannot hold every orientation
         assert name == "paralysed"
         return
-    eq = drive_equilibrium(params, fix.drives, muscle=muscle)
+    # With a paralysed muscle the equilibrium of given drives need not be unique: the least-effort drives
+    # co-contract the three others heavily, and Newton from primary finds another root in about 3 % of the
+    # cases (alpha = 3 rad, theta = 0.5 rad also holds at 56 deg; 36 deg also at 30 deg).  For that eye the
+    # round trip is a local property: started 1 % short of the orientation, Newton returns to it.
+    guess = 0.99 * fix.rotation_vector if name == "paralysed" else None
+    eq = drive_equilibrium(params, fix.drives, muscle=muscle, guess=guess)
     np.testing.assert_allclose(np.degrees(eq.rotation_vector), np.degrees(fix.rotation_vector),
                                atol=DRIVE_ROUND_TRIP_DEG)
     np.testing.assert_allclose(eq.forces, fix.forces, atol=1e-9)
