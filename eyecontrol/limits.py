@@ -100,6 +100,8 @@ RANGES: dict[str, Range] = {
     "focal_px": Range(0.0, 1e7, "px", "focal length", lo_open=True),
     "image_px": Range(1.0, 1e6, "px", "image size"),
     "workers": Range(1, 256, "", "worker processes"),
+    # cases a sweep sends to a worker at once: beyond 10^4 a lost worker loses too much, and rows come too seldom
+    "chunk_size": Range(1, 10_000, "", "cases per chunk"),
 }
 
 

@@ -1,0 +1,95 @@
+"""Saccades as the cases of a sweep (:mod:`eyecontrol.sweep`): the main sequence and its relatives.
+
+A case is ``{"amplitude_deg": A}`` (direction from the settings) or
+``{"amplitude_deg": A, "direction_deg": alpha}``; each is one free-time
+:func:`~eyecontrol.saccade.solve_saccade` from primary position, solved on
+its own, so that its row does not depend on which worker ran it nor on
+what ran before.  The saccade NLP depends on the amplitude only through its
+substep count (:func:`~eyecontrol.saccade.ocp.default_substeps` of the
+longest duration allowed), so cases are grouped by it: a worker builds each
+group's problem once (:func:`prepare`), and every solve of the group finds
+it in :func:`~eyecontrol.saccade.ocp.build_problem`'s cache.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import NotConverged
+from ..params import PlantParams
+from ..sweep import SweepTask
+from .ocp import FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, SaccadeProblem, build_problem, default_substeps
+from .solve import SUCCESS, reference_duration, solve_saccade
+
+__all__ = ["SaccadeSweep", "MAIN_SEQUENCE_COLUMNS", "saccade_task", "substeps_for"]
+
+# The main-sequence table: one row per saccade.
+MAIN_SEQUENCE_COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "acceleration_fraction", "status",
+                         "iterations", "solve_time_s", "reference_duration_s")
+
+
+@dataclass(frozen=True)
+class SaccadeSweep:
+    """What every saccade of a sweep shares: the plant, the muscle model, the grid, the default direction."""
+
+    params: PlantParams
+    muscle: str = "linear"
+    intervals: int = 100
+    direction_deg: float = 0.0
+
+
+def substeps_for(settings: SaccadeSweep, amplitude_deg: float) -> int:
+    """The substep count :func:`solve_saccade` uses for this amplitude with free time (its default).
+
+    Only the grouping of cases depends on it: were it to differ from the solver's own choice, a worker
+    would build one more problem, and the rows would stay the same.
+    """
+    longest = min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(math.radians(amplitude_deg))))
+    return default_substeps(settings.intervals, longest)
+
+
+def _group(settings: SaccadeSweep, case: Mapping[str, Any]) -> int:
+    return substeps_for(settings, float(case["amplitude_deg"]))
+
+
+def prepare(settings: SaccadeSweep, substeps: int) -> tuple[SaccadeSweep, SaccadeProblem]:
+    """Build (or find in this process's cache) the free-time saccade NLP of one substep count."""
+    return settings, build_problem(settings.params, settings.muscle, settings.intervals, substeps, mode="free")
+
+
+def solve(context: tuple[SaccadeSweep, SaccadeProblem], case: Mapping[str, Any]) -> dict[str, Any]:
+    """One main-sequence row: the free-time saccade from primary position of the case's amplitude.
+
+    Raises
+    ------
+    NotConverged, Infeasible
+        As :func:`solve_saccade`; also a solution with a non-finite measure.
+    """
+    settings, _ = context
+    amplitude_deg = float(case["amplitude_deg"])
+    direction_deg = float(case.get("direction_deg", settings.direction_deg))
+    res = solve_saccade(math.radians(amplitude_deg), math.radians(direction_deg), intervals=settings.intervals,
+                        muscle=settings.muscle, params=settings.params)
+    row = {"duration_s": float(res.duration_s), "peak_velocity_deg_s": float(np.degrees(res.peak_velocity)),
+           "acceleration_fraction": float(res.acceleration_fraction), "status": res.status,
+           "iterations": int(res.iterations), "solve_time_s": float(res.solve_time_s),
+           "reference_duration_s": float(reference_duration(math.radians(amplitude_deg)))}
+    if not all(math.isfinite(row[k]) for k in ("duration_s", "peak_velocity_deg_s", "acceleration_fraction")):
+        raise NotConverged(f"the saccade of {amplitude_deg:g} deg has a non-finite measure; no trustworthy result",
+                           status="non_finite")
+    return row
+
+
+def saccade_task(settings: SaccadeSweep, *, with_direction: bool = False) -> SweepTask:
+    """The sweep of saccades: the main-sequence columns, keyed by amplitude (and direction, with ``with_direction``).
+
+    One saccade per chunk: a solve takes a large fraction of a second, far above any engine's overhead.
+    """
+    keys = ("amplitude_deg", "direction_deg") if with_direction else ("amplitude_deg",)
+    columns = keys + MAIN_SEQUENCE_COLUMNS[1:]
+    return SweepTask("saccade", columns, keys, solve, settings, prepare, _group, chunk_size=1, ok_statuses=SUCCESS)

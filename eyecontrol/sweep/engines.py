@@ -1,0 +1,283 @@
+"""Where a sweep's chunks run: this process, a pool of local processes, or a Dask cluster.
+
+Every engine has ``run(task, chunks)``, which yields ``(index, ChunkDone)``
+as chunks finish, or ``(index, Lost)`` for a chunk that never came back
+(its worker died), and ``close(abort)``.  The engines are the standard
+ones; this module only adapts them:
+
+- :class:`InProcess`: the chunks in turn, in this process (one worker, no start-up);
+- :class:`LocalPool`: :class:`multiprocessing.pool.Pool` with the ``spawn``
+  start method (no forked CasADi or thread state).  A dead process is
+  replaced by the pool; its chunk, which the worker named when it started
+  it, is reported lost while the other chunks go on;
+- :class:`DaskEngine`: :mod:`dask.distributed` futures on a
+  ``LocalCluster`` started here, or on an existing cluster through its
+  scheduler's address.  Dask retries a chunk whose worker died on other
+  workers (``distributed.scheduler.allowed-failures`` times), then reports
+  it as ``KilledWorker``; such a chunk is tried once more, alone, since
+  Dask also blames the chunks that only waited on the dying worker.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import multiprocessing
+import os
+import pickle
+import queue
+import re
+from collections.abc import Hashable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import InvalidInput, SolverNotFound
+from ..limits import check_int
+from . import task as _task
+from .task import ChunkDone, SweepTask, run_chunk
+
+__all__ = ["Engine", "InProcess", "LocalPool", "DaskEngine", "Lost", "open_engine", "CONNECT_TIMEOUT_S",
+           "usable_cores"]
+
+Chunk = tuple[Hashable, Sequence[Mapping[str, Any]]]
+
+CONNECT_TIMEOUT_S = 5.0  # to an existing Dask scheduler: a reachable one answers in milliseconds
+POLL_S = 0.2  # how often a local pool's parent looks for dead workers while it waits
+# tcp://host:port or tls://host:port, the host a name, an IPv4 address or a bracketed IPv6 address
+ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})$")
+
+
+@dataclass
+class Lost:
+    """A chunk that never came back: ``status`` for each of its cases, and why."""
+
+    status: str
+    message: str
+
+
+def usable_cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+class Engine:
+    """The interface of the engines (also a context manager that aborts on an exception)."""
+
+    name = "engine"
+    workers = 1
+
+    def run(self, task: SweepTask, chunks: Sequence[Chunk]) -> Iterator[tuple[int, ChunkDone | Lost]]:
+        raise NotImplementedError
+
+    def close(self, abort: bool = False) -> None:
+        """Release the workers; ``abort`` stops the ones still running (Ctrl-C, an error)."""
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        self.close(abort=kind is not None)
+
+
+class InProcess(Engine):
+    """The chunks in turn, in this process."""
+
+    name = "in-process"
+
+    def run(self, task: SweepTask, chunks: Sequence[Chunk]) -> Iterator[tuple[int, ChunkDone | Lost]]:
+        for index, (group, cases) in enumerate(chunks):
+            yield index, run_chunk(task, index, group, cases)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (signal 0 only asks); the pool reaps its dead workers within 0.1 s."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class LocalPool(Engine):
+    """``workers`` local processes (``multiprocessing`` with the spawn start method), started on first use."""
+
+    name = "local"
+
+    def __init__(self, workers: int) -> None:
+        self.workers = check_int("workers", workers, "workers")
+        self._context = multiprocessing.get_context("spawn")
+        self._pool: Any = None
+        self._events: Any = None
+        self._lost = False  # a lost chunk stays in the pool's cache, and Pool.join would wait for it forever
+
+    def _start(self) -> None:
+        if self._pool is None:
+            self._events = self._context.SimpleQueue()
+            self._pool = self._context.Pool(self.workers, initializer=_task.init_pool_worker,
+                                            initargs=(self._events,))
+
+    def run(self, task: SweepTask, chunks: Sequence[Chunk]) -> Iterator[tuple[int, ChunkDone | Lost]]:
+        self._start()
+        done: queue.SimpleQueue = queue.SimpleQueue()  # (index, ChunkDone | Lost), from the pool's threads
+        for index, (group, cases) in enumerate(chunks):
+            blob = pickle.dumps((task, group, cases))
+            self._pool.apply_async(
+                _task.run_pickled_chunk, (index, len(cases), blob), callback=lambda chunk: done.put((chunk.index, chunk)),
+                error_callback=lambda exc, i=index: done.put((i, Lost(
+                    _task.ERROR, f"the pool could not run it: {type(exc).__name__}: {exc}"))))
+        remaining = set(range(len(chunks)))
+        current: dict[int, int] = {}  # pid -> the chunk it started last (a worker runs its chunks in turn)
+        while remaining:
+            try:
+                index, value = done.get(timeout=POLL_S)
+            except queue.Empty:
+                index, value = -1, None
+            while not self._events.empty():
+                started, pid = self._events.get()
+                current[pid] = started
+            if index in remaining:
+                remaining.discard(index)
+                yield index, value
+                continue
+            for pid, started in list(current.items()):
+                if started in remaining and not _alive(pid):
+                    del current[pid]
+                    remaining.discard(started)
+                    self._lost = True
+                    yield started, Lost(_task.WORKER_DIED, f"worker process {pid} ended abruptly while running it")
+
+    def close(self, abort: bool = False) -> None:
+        if self._pool is None:
+            return
+        pool, self._pool = self._pool, None
+        if abort or self._lost:
+            pool.terminate()  # SIGTERM to every worker, then join them
+        else:
+            pool.close()
+        pool.join()
+        self._events.close()
+
+
+def _import_distributed() -> Any:
+    try:
+        import distributed
+    except ImportError as exc:
+        raise SolverNotFound(f"Dask is not installed ({exc.name} is missing); --dask and --scheduler need the "
+                             "dask extra: pip install 'eyecontrol[dask]'") from None
+    return distributed
+
+
+class DaskEngine(Engine):
+    """Dask futures: on a ``LocalCluster`` of ``workers`` processes, or on the cluster at ``scheduler``.
+
+    Raises
+    ------
+    SolverNotFound
+        ``dask.distributed`` is not installed.
+    InvalidInput
+        A malformed address, or a scheduler that does not answer within ``connect_timeout`` seconds
+        (the message names the address), or one without workers.
+    """
+
+    name = "dask"
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, *,
+                 connect_timeout: float = CONNECT_TIMEOUT_S) -> None:
+        if scheduler is not None and not ADDRESS.match(scheduler):
+            raise InvalidInput(f"--scheduler {scheduler!r} is not a Dask scheduler address; expected "
+                               "tcp://HOST:PORT (e.g. tcp://10.0.0.5:8786)")
+        distributed = _import_distributed()
+        self._distributed = distributed
+        self.cluster: Any = None
+        self.scheduler = scheduler
+        if scheduler is None:
+            self.workers = check_int("workers", workers if workers is not None else usable_cores(), "workers")
+            # one single-threaded process per worker, as the local pool; logs only for what stops the cluster
+            self.cluster = distributed.LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                    dashboard_address=None, silence_logs=logging.CRITICAL)
+            self.client = distributed.Client(self.cluster)
+            return
+        try:
+            self.client = distributed.Client(scheduler, timeout=connect_timeout)
+        except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, or garbage from a port that is not Dask
+            raise InvalidInput(f"cannot reach the Dask scheduler at {scheduler} within {connect_timeout:g} s "
+                               f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+                               "check the address and that the scheduler runs") from None
+        try:
+            self.client.wait_for_workers(1, timeout=connect_timeout)
+        except Exception:  # noqa: BLE001 - distributed raises TimeoutError
+            self.client.close()
+            raise InvalidInput(f"the Dask scheduler at {scheduler} has no workers; start some with "
+                               f"'dask worker {scheduler}'") from None
+        self.workers = len(self.client.scheduler_info().get("workers", {}))
+
+    def run(self, task: SweepTask, chunks: Sequence[Chunk]) -> Iterator[tuple[int, ChunkDone | Lost]]:
+        futures = [self._submit(task, index, chunk) for index, chunk in enumerate(chunks)]
+        index_of = {future.key: i for i, future in enumerate(futures)}
+        killed: list[int] = []
+        try:
+            for future in self._distributed.as_completed(futures):
+                index = index_of[future.key]
+                value = self._value(future)
+                if isinstance(value, Lost) and value.status == _task.WORKER_DIED:
+                    killed.append(index)
+                else:
+                    yield index, value
+            # Dask counts a death against every chunk that was on the dying worker, also those waiting
+            # behind the one that killed it; alone, one at a time, such a chunk completes.
+            for index in sorted(killed):
+                future = self._submit(task, index, chunks[index])
+                futures.append(future)
+                yield index, self._value(future)
+        finally:
+            pending = [f for f in futures if not f.done()]
+            if pending:
+                with contextlib.suppress(Exception):
+                    self.client.cancel(pending)
+
+    def _submit(self, task: SweepTask, index: int, chunk: Chunk) -> Any:
+        group, cases = chunk
+        return self.client.submit(run_chunk, task, index, group, cases, pure=False)
+
+    def _value(self, future: Any) -> ChunkDone | Lost:
+        try:
+            value: ChunkDone | Lost = future.result()
+        except self._distributed.KilledWorker as exc:
+            value = Lost(_task.WORKER_DIED, f"every Dask worker that ran it died ({exc.allowed_failures + 1} "
+                         f"tries; the last on {getattr(exc.last_worker, 'address', exc.last_worker)})")
+        except Exception as exc:  # noqa: BLE001 - e.g. the task cannot be unpickled on the worker
+            value = Lost(_task.ERROR, f"Dask could not run it: {type(exc).__name__}: {exc}")
+        future.release()
+        return value
+
+    def close(self, abort: bool = False) -> None:
+        with contextlib.suppress(Exception):
+            self.client.close()
+        if self.cluster is not None:  # ours: its worker processes end with it
+            with contextlib.suppress(Exception):
+                self.cluster.close()
+
+
+def open_engine(workers: int | None = None, *, dask: bool = False, scheduler: str | None = None,
+                connect_timeout: float = CONNECT_TIMEOUT_S) -> Engine:
+    """The engine for the command line's ``--workers``, ``--dask`` and ``--scheduler``.
+
+    ``--scheduler`` joins an existing Dask cluster (its own workers); ``--dask`` starts a
+    ``LocalCluster`` of ``workers`` processes (default: every usable core); otherwise ``workers``
+    local processes, or this process alone when ``workers`` is 1 or not given.
+    """
+    if scheduler is not None:
+        if dask:
+            raise InvalidInput("give --dask (a new local cluster) or --scheduler (an existing one), not both")
+        if workers is not None:
+            raise InvalidInput("--workers does not apply to --scheduler: the cluster has its own workers")
+        return DaskEngine(scheduler=scheduler, connect_timeout=connect_timeout)
+    if dask:
+        return DaskEngine(workers)
+    if workers is None or check_int("workers", workers, "--workers") == 1:
+        return InProcess()
+    return LocalPool(workers)
