@@ -25,12 +25,14 @@ FILTER = {
     "inverse": ("closed-form", "exact", "daqp", "osqp-reused"),
     "direct": ("recursive", "fast_newton"),
     "saccade": ("ocp", "opti"),
+    "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
 }
 
 MAX_ERROR = {
     "inverse": tol.BENCH_INVERSE_MAX_ERROR,
     "direct": tol.BENCH_DIRECT_MAX_ERROR_DEG,
     "saccade": getattr(tol, "BENCH_SACCADE_MAX_ERROR", None),  # set when the suite lands
+    "sweep": tol.BENCH_SWEEP_MAX_ERROR_S,
 }
 
 

@@ -88,3 +88,34 @@ def test_ctrl_c_in_main_sequence_leaves_only_the_partial(tmp_path):
     rows = (tmp_path / "ms.csv.partial").read_text().splitlines()
     assert rows[0].startswith("# eyecontrol partial ") and rows[1].startswith("amplitude_deg,")
     assert 1 <= len(rows) - 2 < 4 and rows[2].startswith("5.0,")
+
+
+def _gone(pid):
+    import psutil
+
+    try:
+        return psutil.Process(pid).status() == psutil.STATUS_ZOMBIE  # ended, not yet reaped by init
+    except psutil.NoSuchProcess:
+        return True
+
+
+def test_ctrl_c_stops_every_worker_of_a_local_sweep(tmp_path):
+    psutil = pytest.importorskip("psutil")
+    csv_path = tmp_path / "ms.csv"
+    proc = eyecontrol("main-sequence", "--amplitudes", "5", "10", "15", "20", "25", "30", "--intervals", "20",
+                      "--workers", "2", "--csv", str(csv_path), "--json",
+                      stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_for(proc.stderr, "1/6")  # one saccade done, the workers busy with the next ones
+    children = [p.pid for p in psutil.Process(proc.pid).children(recursive=True)]
+    assert len(children) >= 2 and proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    out = proc.stdout.read()
+    assert proc.wait(timeout=60) == 130
+    assert out == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ms.csv.partial"]
+    rows = (tmp_path / "ms.csv.partial").read_text().splitlines()[2:]
+    assert 1 <= len(rows) < 6
+    deadline = time.monotonic() + 10
+    while not all(_gone(pid) for pid in children) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert [pid for pid in children if not _gone(pid)] == []

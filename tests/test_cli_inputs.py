@@ -120,7 +120,7 @@ def test_saccade_commands_check_everything_before_solving(capsys, monkeypatch, t
     def no_solve(*args, **kwargs):
         raise AssertionError("a solve started before the arguments were checked")
     monkeypatch.setattr(cli_sac, "solve_saccade", no_solve)
-    monkeypatch.setattr(cli_ms, "main_sequence", no_solve)
+    monkeypatch.setattr(cli_ms, "run_cases", no_solve)
     code, _, err = run(capsys, command, *[a.format(tmp=tmp_path) for a in argv], "--no-progress"
                        if command == "main-sequence" else "--json")
     assert code == 2 and "Traceback" not in err
@@ -205,7 +205,7 @@ def test_main_sequence_resumes_from_its_partial(capsys, tmp_path):
     code, stdout, err = run(capsys, "main-sequence", "--amplitudes", "10", "5", "--intervals", "20", "--csv",
                             str(out), "--no-progress", "--json")
     assert code == 0, err
-    assert "resuming from" in err and "1 of 2 amplitudes done" in err
+    assert "resuming from" in err and "1 of 2 cases done" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ms.csv"]
     with open(out) as handle:
         rows = list(csv.DictReader(handle))

@@ -156,3 +156,8 @@ PULLEY_RANK3_MIN_RATIO = 1e-3
 # The torque residual of a qpsolvers backend's forces: QP_FORCE_ATOL on the rows divided by r, times r
 # (DAQP leaves ~1e-10 N, 1.3e-12 N m, at a target 1e8 m away).
 QP_TORQUE_RESIDUAL_NM = 0.011 * QP_FORCE_ATOL
+
+# --- sweeps
+# A sweep's saccade is solved on its own, by the same IPOPT on the same inputs, wherever it runs: the
+# durations of the bench's runs on 1 and 2 local workers agree to every digit [s].
+BENCH_SWEEP_MAX_ERROR_S = 0.0

@@ -20,4 +20,5 @@ SUITES = {
     "inverse": "eyecontrol.bench.inverse",
     "direct": "eyecontrol.bench.direct",
     "saccade": "eyecontrol.bench.saccade",
+    "sweep": "eyecontrol.bench.sweep",
 }

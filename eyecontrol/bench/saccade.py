@@ -13,8 +13,9 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
   multiple shooting unrolled, no map, no warm start), timed once;
 - ``sweep``: the default free-time main sequence over 6 amplitudes
-  (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
-  timed once as a batch; ``max_error`` is its largest duration error [%]
+  (5-30 deg), each saccade on its own, through the sweep runner in this
+  process (what ``eyecontrol main-sequence`` runs; the ``sweep`` suite times
+  it on several workers), timed once as a batch; ``max_error`` is its largest duration error [%]
   against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
   within the issue's 30 %.
 
@@ -32,7 +33,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import EyeControlError
-from ..saccade import main_sequence, reference_duration, solve_saccade
+from ..params import PlantParams
+from ..saccade import solve_saccade
+from ..saccade.sweep import SaccadeSweep, saccade_task
+from ..sweep import run_sweep
 from .baselines import opti_saccade
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
@@ -111,14 +115,16 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
 
 def _sweep(suite: Suite, quick: bool) -> None:
     K = 20 if quick else 50
-    amps = np.radians(SWEEP_DEG[::2] if quick else SWEEP_DEG)
+    amps = SWEEP_DEG[::2] if quick else SWEEP_DEG
     case = f"main_sequence_{len(amps)}_K{K}"
-    try:
-        times, res = time_call(lambda: main_sequence(amps, DIRECTION, intervals=K), budget_s=0.0, warmup=0, min_reps=1)
-    except EyeControlError as exc:
-        suite.notes.append(f"{case}: the main-sequence sweep failed: {exc}")
-        return
-    err = np.abs(res.duration_s / reference_duration(amps) - 1)
+    task = saccade_task(SaccadeSweep(PlantParams.paper(), "linear", K, math.degrees(DIRECTION)))
+    times, res = time_call(lambda: run_sweep(task, [{"amplitude_deg": a} for a in amps]), budget_s=0.0, warmup=0,
+                           min_reps=1)
+    rows = res.as_dicts()
+    for failure in res.failures:
+        suite.notes.append(f"{case}: the saccade of {failure.case['amplitude_deg']:g} deg failed: {failure.status}")
+    err = np.abs(np.array([r["duration_s"] / r["reference_duration_s"] for r in rows]) - 1)
+    iterations = sum(r["iterations"] for r, outcome in zip(rows, res.outcomes) if outcome.ok)
     med, p95, total = summarize(times)
-    suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, warm, {res.iterations} it", len(amps),
-                               med, p95, total, res.build_time_s, int(np.sum(err <= 0.3)), float(100 * err.max())))
+    suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, each on its own, {iterations} it", len(amps),
+                               med, p95, total, res.build_time_s, int(np.sum(err <= 0.3)), float(100 * np.nanmax(err))))
