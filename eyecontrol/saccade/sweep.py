@@ -49,7 +49,8 @@ def substeps_for(settings: SaccadeSweep, amplitude_deg: float) -> int:
     Only the grouping of cases depends on it: were it to differ from the solver's own choice, a worker
     would build one more problem, and the rows would stay the same.
     """
-    longest = min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(math.radians(amplitude_deg))))
+    human = float(reference_duration(math.radians(amplitude_deg)))
+    longest = min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * human)
     return default_substeps(settings.intervals, longest)
 
 

@@ -126,7 +126,8 @@ class LocalPool(Engine):
         for index, (group, cases) in enumerate(chunks):
             blob = pickle.dumps((task, group, cases))
             self._pool.apply_async(
-                _task.run_pickled_chunk, (index, len(cases), blob), callback=lambda chunk: done.put((chunk.index, chunk)),
+                _task.run_pickled_chunk, (index, len(cases), blob),
+                callback=lambda chunk: done.put((chunk.index, chunk)),
                 error_callback=lambda exc, i=index: done.put((i, Lost(
                     _task.ERROR, f"the pool could not run it: {type(exc).__name__}: {exc}"))))
         remaining = set(range(len(chunks)))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import pickle
 import time
 from collections.abc import Callable, Hashable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InvalidInput
@@ -166,7 +166,7 @@ class Sweep:
         if progress is not None:
             progress(len(self.outcomes), total, None)
         t0 = time.perf_counter()
-        for index, done in engine.run(self.task, chunks):
+        for index, done in engine.run(self.task, chunks) if chunks else ():
             if isinstance(done, ChunkDone):
                 result.builds += int(done.built)
                 result.build_time_s += done.prepare_s

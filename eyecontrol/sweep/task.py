@@ -30,7 +30,8 @@ from typing import Any
 from ..errors import EyeControlError, InvalidInput
 from ..limits import check_int
 
-__all__ = ["SweepTask", "CaseDone", "ChunkDone", "run_chunk", "run_pickled_chunk", "WORKER_DIED", "ERROR", "failure_status"]
+__all__ = ["SweepTask", "CaseDone", "ChunkDone", "run_chunk", "run_pickled_chunk", "init_pool_worker",
+           "WORKER_DIED", "ERROR", "failure_status"]
 
 WORKER_DIED = "worker_died"  # the process running the case ended abruptly (a crash, os._exit, the OOM killer)
 ERROR = "error"  # the case raised an exception that is not one of the toolkit's (a defect, a missing module)
