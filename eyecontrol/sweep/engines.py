@@ -217,7 +217,8 @@ class DaskEngine(Engine):
         self.workers = len(self.client.scheduler_info().get("workers", {}))
 
     def run(self, task: SweepTask, chunks: Sequence[Chunk]) -> Iterator[tuple[int, ChunkDone | Lost]]:
-        futures = [self._submit(task, index, chunk) for index, chunk in enumerate(chunks)]
+        futures = self.client.map(run_chunk, [task] * len(chunks), range(len(chunks)), [g for g, _ in chunks],
+                                  [cases for _, cases in chunks], pure=False)
         index_of = {future.key: i for i, future in enumerate(futures)}
         killed: list[int] = []
         try:
