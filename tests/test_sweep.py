@@ -220,3 +220,31 @@ def _lambda_task():
 def test_misuse_is_refused(make, cases, match):
     with pytest.raises(InvalidInput, match=match):
         Sweep(make(), cases)
+
+
+def test_plain_progress_lines_without_tqdm(monkeypatch, capsys):
+    import sys
+
+    from eyecontrol.cli._sweep import progress_bar
+
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # import tqdm now raises ImportError
+    update, close = progress_bar("cheap", True, lambda outcome: f"x={outcome.case['x']:g}")
+    result = run_sweep(sc.task(), CASES[:2], progress=update)
+    close()
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [f"cheap: {n}/2 x={o.case['x']:g} ok" for n, o in enumerate(result.outcomes, 1)]
+
+
+@pytest.mark.slow
+def test_a_saccade_case_solves_on_the_problem_its_worker_prepared():
+    from eyecontrol.params import PlantParams
+    from eyecontrol.saccade import ocp
+    from eyecontrol.saccade.sweep import SaccadeSweep, saccade_task
+
+    task = saccade_task(SaccadeSweep(PlantParams.paper(), "linear", 21))  # 21 intervals: built by no other test
+    case = {"amplitude_deg": 12.0}
+    context = task.prepare(task.settings, task.group_of(case))
+    builds = ocp._build.cache_info().misses
+    row = task.solve(context, case)
+    assert ocp._build.cache_info().misses == builds  # the solve found the prepared NLP: no build per case
+    assert row["status"] == "Solve_Succeeded" and 0.03 < row["duration_s"] < 0.07
