@@ -248,3 +248,17 @@ def test_a_saccade_case_solves_on_the_problem_its_worker_prepared():
     row = task.solve(context, case)
     assert ocp._build.cache_info().misses == builds  # the solve found the prepared NLP: no build per case
     assert row["status"] == "Solve_Succeeded" and 0.03 < row["duration_s"] < 0.07
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(muscle="x"), "unknown muscle model 'x'"),
+    (dict(intervals=3), "intervals = 3 is outside the supported range"),
+    (dict(direction_deg=float("nan")), "direction_deg = nan is outside the supported range"),
+    (dict(params="paper"), "params must be a PlantParams"),
+])
+def test_saccade_sweep_settings_are_checked_before_any_build(kwargs, match):
+    from eyecontrol.params import PlantParams
+    from eyecontrol.saccade.sweep import SaccadeSweep
+
+    with pytest.raises(InvalidInput, match=match):
+        SaccadeSweep(**{"params": PlantParams.paper(), **kwargs})

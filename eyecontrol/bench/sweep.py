@@ -32,7 +32,7 @@ from collections.abc import Sequence
 
 from ..params import PlantParams
 from ..saccade.sweep import SaccadeSweep, saccade_task
-from ..sweep import DaskEngine, Engine, InProcess, LocalPool, Sweep, SweepResult
+from ..sweep import DaskEngine, Engine, InProcess, LocalPool, Sweep, SweepResult, SweepTask
 from .core import BenchRow, Ratio, Suite
 
 __all__ = ["run", "SOLVERS"]
@@ -66,7 +66,7 @@ def _warm_up(cases: list[dict[str, float]]) -> list[dict[str, float]]:
     return chosen
 
 
-def _timed(engine: Engine, task, cases) -> tuple[SweepResult, float, SweepResult]:  # noqa: ANN001
+def _timed(engine: Engine, task: SweepTask, cases: list[dict[str, float]]) -> tuple[SweepResult, float, SweepResult]:
     """(warm-up, its wall time, timed run of every case) on an engine that has started."""
     t0 = time.perf_counter()
     with Sweep(task, _warm_up(cases)) as sweep:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..saccade import saccade_endpoints
 from ..saccade.sweep import SaccadeSweep, saccade_task
+from ..sweep import Outcome
 from ._common import add_common, add_number, check_outputs, format_table, plant_from_args
 from ._sweep import add_sweep_options, finish, run_cases
 from .saccade import add_saccade_options
@@ -36,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _describe(outcome) -> str:  # noqa: ANN001 - an eyecontrol.sweep.Outcome
+def _describe(outcome: Outcome) -> str:
     return f"{outcome.case['amplitude_deg']:g} deg"
 
 

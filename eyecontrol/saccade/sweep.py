@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import NotConverged
+from ..errors import InvalidInput, NotConverged
+from ..limits import check, check_int
 from ..params import PlantParams
 from ..sweep import SweepTask
 from .ocp import FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, SaccadeProblem, build_problem, default_substeps
@@ -41,6 +42,14 @@ class SaccadeSweep:
     muscle: str = "linear"
     intervals: int = 100
     direction_deg: float = 0.0
+
+    def __post_init__(self) -> None:  # checked here, before any worker builds anything
+        if not isinstance(self.params, PlantParams):
+            raise InvalidInput(f"params must be a PlantParams, got {type(self.params).__name__}")
+        if self.muscle not in ("linear", "hill"):
+            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected 'linear' or 'hill'")
+        check_int("intervals", self.intervals, "intervals")
+        check("alpha", self.direction_deg, "direction_deg")
 
 
 def substeps_for(settings: SaccadeSweep, amplitude_deg: float) -> int:
