@@ -60,6 +60,7 @@ def test_local_pool_gives_the_serial_rows_and_builds_once_per_worker_and_group(t
     ran = {(int(o.worker.rsplit(":", 1)[1]), int(o.case["x"]) % 2) for o in result.outcomes}
     assert set(builds) == ran  # ... and each one that ran a case built it once, with its first case
     assert result.engine == "local" and result.workers == 2
+    assert 0 < result.cpu_s <= 2 * result.solve_time_s  # two processes' CPU time, over the chunks
 
 
 def test_dask_gives_the_serial_rows(dask_engine):

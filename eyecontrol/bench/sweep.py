@@ -21,7 +21,10 @@ largest duration difference from it [s] (each saccade is solved on its own,
 so it is the same computation wherever it runs).
 
 Ratios: 2 local workers over 1 (goal >= 1.7x), and Dask over the local
-pool (goal >= 0.8x: within 20 %).
+pool (goal >= 0.8x: within 20 %).  On a machine that other work shares,
+the ratios measure the cores that were free: each row says how many cores
+its workers kept busy (their CPU time over the wall time), and the notes
+give the CPU time per saccade, which the engine should not change.
 """
 
 from __future__ import annotations
@@ -108,11 +111,13 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
         errors = [abs(d - r) for d, r in zip(durations, reference)]
         found = sum(1 for e in errors if e == 0.0)
         wall = warm.solve_time_s
-        suite.rows.append(BenchRow("sweep", case, name, f"{engine.workers} worker(s), {warm.builds} built while "
-                                   f"timed, {cold.builds} in the warm-up", len(cases), wall, wall, wall,
+        suite.rows.append(BenchRow("sweep", case, name, f"{engine.workers} worker(s), {warm.cpu_s / wall:.2f} cores "
+                                   f"busy, {warm.builds} built while timed, {cold.builds} in the warm-up",
+                                   len(cases), wall, wall, wall,
                                    cold.build_time_s, found,
                                    max((e for e in errors if math.isfinite(e)), default=math.inf)))
-        suite.notes.append(f"{name}: {len(cases) / wall:.2f} saccades/s; warm-up of {len(_warm_up(cases))} "
+        suite.notes.append(f"{name}: {len(cases) / wall:.2f} saccades/s, {warm.cpu_s / len(cases):.3f} CPU s per "
+                           f"saccade; warm-up of {len(_warm_up(cases))} "
                            f"saccades {start_s + cold_s:.1f} s (engine start {start_s:.1f} s, {cold.builds} "
                            "problems built)")
     rows = {r.solver: r for r in suite.rows}

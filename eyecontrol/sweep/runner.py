@@ -58,7 +58,8 @@ class SweepResult:
     """The cases of a sweep in the order given (duplicates once), with what the run cost.
 
     ``builds`` counts the contexts (built problems) prepared across the workers and
-    ``build_time_s`` their time; ``solve_time_s`` is the wall time of the run.
+    ``build_time_s`` their time; ``solve_time_s`` is the wall time of the run and ``cpu_s`` the
+    CPU time the workers spent on its chunks (``cpu_s / solve_time_s``: the cores kept busy).
     """
 
     task: SweepTask
@@ -69,6 +70,7 @@ class SweepResult:
     builds: int = 0
     build_time_s: float = 0.0
     solve_time_s: float = 0.0
+    cpu_s: float = 0.0
     resumed: int = 0
 
     @property
@@ -170,6 +172,7 @@ class Sweep:
             if isinstance(done, ChunkDone):
                 result.builds += int(done.built)
                 result.build_time_s += done.prepare_s
+                result.cpu_s += done.cpu_s
             for case, outcome in zip(chunks[index][1], self._outcomes(chunks[index][1], done)):
                 key = PartialCsv.key([case[k] for k in self.task.keys])
                 self.outcomes[key] = outcome

@@ -108,13 +108,18 @@ class CaseDone:
 
 @dataclass
 class ChunkDone:
-    """A finished chunk: its cases in order, the worker that ran it, and whether it built a context."""
+    """A finished chunk: its cases in order, the worker that ran it, whether it built a context, its CPU time.
+
+    ``cpu_s`` is the worker process's CPU time over the chunk (all its threads): beside the wall time
+    it tells how much of a core the worker had, on a machine that others share.
+    """
 
     index: int
     worker: str
     cases: list[CaseDone] = field(default_factory=list)
     built: bool = False
     prepare_s: float = 0.0
+    cpu_s: float = 0.0
 
 
 # A local pool's workers tell the parent which chunk each process starts (multiprocessing.SimpleQueue),
@@ -181,6 +186,15 @@ def _worker_name() -> str:
 def run_chunk(task: SweepTask, index: int, group: Hashable, cases: Sequence[Mapping[str, Any]]) -> ChunkDone:
     """Run one chunk's cases in order in this process, with the group's context from the process's cache."""
     chunk = ChunkDone(index, _worker_name())
+    cpu = time.process_time()
+    try:
+        _run_cases(chunk, task, group, cases)
+    finally:
+        chunk.cpu_s = time.process_time() - cpu
+    return chunk
+
+
+def _run_cases(chunk: ChunkDone, task: SweepTask, group: Hashable, cases: Sequence[Mapping[str, Any]]) -> None:
     context = None
     if task.prepare is not None:
         misses, t0 = _context.cache_info().misses, time.perf_counter()
@@ -190,8 +204,7 @@ def run_chunk(task: SweepTask, index: int, group: Hashable, cases: Sequence[Mapp
             status = failure_status(exc) if isinstance(exc, EyeControlError) else ERROR
             message = f"preparing {task.name} failed: {type(exc).__name__}: {exc}".splitlines()[0]
             chunk.cases = [CaseDone(status, False, message=message) for _ in cases]
-            return chunk
+            return
         chunk.built = _context.cache_info().misses > misses
         chunk.prepare_s = time.perf_counter() - t0 if chunk.built else 0.0
     chunk.cases = [_solve(task, context, case) for case in cases]
-    return chunk
