@@ -140,6 +140,8 @@ RANGES: dict[str, Range] = {
     "directions": Range(4, 3600, "", "directions of a polar map"),
     "motility_step": Range(0.5, THETA_MAX_DEG, "deg", "eccentricity step of the motility grid"),
     "chart_distance": Range(0.1, 1e12, "m", "Hess chart distance, from the near point (default: optical infinity)"),
+    # cases a sweep sends to a worker at once: beyond 10^4 a lost worker loses too much, and rows come too seldom
+    "chunk_size": Range(1, 10_000, "", "cases per chunk"),
 }
 
 

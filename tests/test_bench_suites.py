@@ -26,6 +26,7 @@ FILTER = {
     "direct": ("recursive", "fast_newton"),
     "saccade": ("ocp", "opti"),
     "pursuit": ("exact", "daqp"),
+    "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
 }
 
 # (suite, error_unit) -> the largest max_error a row may report, in that unit
@@ -37,6 +38,7 @@ MAX_ERROR = {
     ("saccade", "%"): tol.BENCH_SACCADE_SWEEP_MAX_ERROR_PCT,
     ("pursuit", "N m"): tol.BENCH_PURSUIT_MAX_ERROR_NM,
     ("pursuit", "N"): tol.BENCH_PURSUIT_MAX_ERROR,
+    ("sweep", "s"): tol.BENCH_SWEEP_MAX_ERROR_S,
 }
 
 

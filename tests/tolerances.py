@@ -211,3 +211,8 @@ MOTILITY_LARGEST_DEG = 0.01
 # Bench saccade sweep [%]: the free-time durations' largest deviation from the human main sequence,
 # held to SACCADE_DURATION_REL (observed within 12 %).
 BENCH_SACCADE_SWEEP_MAX_ERROR_PCT = 100 * SACCADE_DURATION_REL
+
+# --- sweeps
+# A sweep's saccade is solved on its own, by the same IPOPT on the same inputs, wherever it runs: the
+# durations of the bench's runs on 1 and 2 local workers agree to every digit [s].
+BENCH_SWEEP_MAX_ERROR_S = 0.0

@@ -21,4 +21,5 @@ SUITES = {
     "direct": "eyecontrol.bench.direct",
     "saccade": "eyecontrol.bench.saccade",
     "pursuit": "eyecontrol.bench.pursuit",
+    "sweep": "eyecontrol.bench.sweep",
 }
