@@ -1,0 +1,135 @@
+"""Build an ``opensim.Model`` from the model specification of :func:`eyecontrol.opensim.model.model_spec`.
+
+Only OpenSim calls live here; every number and expression comes from the
+specification, whose layout is documented in :mod:`eyecontrol.opensim.model`.
+"""
+
+from __future__ import annotations
+
+import opensim as osim
+
+__all__ = ["build_model", "rectus_forces"]
+
+
+def _vec3(x) -> osim.Vec3:
+    return osim.Vec3(*(float(v) for v in x))
+
+
+def _route(path, rectus: dict, frames: dict, sphere) -> None:
+    """The rectus' path points in order, wrapped on the globe's sphere over its last segment only."""
+    for label, frame, x in rectus["points"]:
+        path.appendNewPathPoint(f"{rectus['path_name']}_{label}", frames[frame], _vec3(x))
+    path.addPathWrap(sphere)
+    wrap = path.updWrapSet().get(0)
+    n = len(rectus["points"])
+    wrap.set_range(0, n - 1)  # 1-based point indices
+    wrap.set_range(1, n)
+
+
+def _actuator(spec: dict, rectus: dict):
+    act_spec = spec["actuator"]
+    if act_spec["type"] == "path-actuator":
+        act = osim.PathActuator()
+        act.set_optimal_force(act_spec["optimal_force"])
+    else:
+        act = osim.DeGrooteFregly2016Muscle()
+        for name, value in act_spec["properties"].items():
+            getattr(act, f"set_{name}")(value)
+        act.set_default_activation(rectus["default_activation"])
+    act.setMinControl(act_spec["min_control"])
+    act.setMaxControl(act_spec["max_control"])
+    return act
+
+
+def _add_eye(model: osim.Model, head: osim.Body, spec: dict, eye: dict) -> None:
+    J = eye["inertia"]
+    globe = osim.Body(eye["globe"], eye["mass"], osim.Vec3(0), osim.Inertia(J, J, J, 0.0, 0.0, 0.0))
+    model.addBody(globe)
+    joint = osim.GimbalJoint(eye["joint"], head, _vec3(eye["centre"]), osim.Vec3(0), globe, osim.Vec3(0), osim.Vec3(0))
+    for k, name in enumerate(eye["coordinates"]):
+        coord = joint.upd_coordinates(k)
+        coord.setName(name)
+        coord.setRangeMin(-eye["coordinate_range"])
+        coord.setRangeMax(eye["coordinate_range"])
+    model.addJoint(joint)
+
+    sphere = osim.WrapSphere()
+    sphere.setName(eye["sphere"])
+    sphere.set_radius(eye["radius"])
+    globe.addWrapObject(sphere)
+
+    elastic = osim.ExpressionBasedBushingForce(eye["elasticity"]["name"], head, _vec3(eye["centre"]), osim.Vec3(0),
+                                               globe, osim.Vec3(0), osim.Vec3(0))
+    mx, my, mz = eye["elasticity"]["moments"]
+    elastic.setMxExpression(mx)
+    elastic.setMyExpression(my)
+    elastic.setMzExpression(mz)
+    model.addForce(elastic)
+    for damper_spec in eye["dampers"]:
+        damper = osim.ExpressionBasedPointToPointForce()
+        damper.setName(damper_spec["name"])
+        damper.setBody1Name(eye["globe"])  # the points are read in the bodies' own frames
+        damper.setBody2Name(head.getName())
+        damper.setPoint1(_vec3(damper_spec["globe_point"]))
+        damper.setPoint2(_vec3(damper_spec["head_point"]))
+        damper.setExpression(damper_spec["expression"])
+        model.addForce(damper)
+
+    frames = {"head": head, "globe": globe}
+    for rectus in eye["recti"]:
+        act = _actuator(spec, rectus)
+        act.setName(rectus["name"])
+        _route(act.updGeometryPath(), rectus, frames, sphere)
+        model.addForce(act)
+        passive_spec = rectus.get("passive")
+        if passive_spec is not None:
+            passive = osim.ExpressionBasedPathForce()
+            passive.setName(passive_spec["name"])
+            passive.setClampStretch(False)
+            passive.setExpression(passive_spec["expression"])
+            path = osim.GeometryPath()
+            _route(path, dict(rectus, path_name=passive_spec["name"]), frames, sphere)
+            passive.set_path(path)
+            model.addForce(passive)
+
+
+def rectus_forces(model: osim.Model, spec: dict) -> list[tuple[dict, object, object]]:
+    """``(rectus spec, actuator, passive force or None)`` for every rectus of every eye, in spec order."""
+    out = []
+    forces = model.updForceSet()
+    for eye in spec["eyes"]:
+        for rectus in eye["recti"]:
+            passive = rectus.get("passive")
+            out.append((rectus, osim.PathActuator.safeDownCast(forces.get(rectus["name"])),
+                        None if passive is None else osim.ExpressionBasedPathForce.safeDownCast(
+                            forces.get(passive["name"]))))
+    return out
+
+
+def _rest_lengths(model: osim.Model, spec: dict) -> None:
+    """Tendon slack and passive rest lengths from the paths at primary position (all coordinates zero)."""
+    state = model.initSystem()
+    model.realizePosition(state)
+    for rectus, act, passive in rectus_forces(model, spec):
+        muscle = osim.DeGrooteFregly2016Muscle.safeDownCast(act)
+        length = muscle.getGeometryPath().getLength(state)
+        muscle.set_tendon_slack_length(length - spec["actuator"]["properties"]["optimal_fiber_length"])
+        passive.set_resting_length(length)
+
+
+def build_model(spec: dict) -> osim.Model:
+    """The model of ``spec``, connected and initialisable (``initSystem`` is left to the caller)."""
+    model = osim.Model()
+    model.setName(spec["name"])
+    model.setGravity(_vec3(spec["gravity"]))
+    head = osim.Body(spec["head"], 0.0, osim.Vec3(0), osim.Inertia(0.0, 0.0, 0.0))
+    model.addBody(head)
+    model.addJoint(osim.WeldJoint(spec["head_joint"], model.getGround(), osim.Vec3(0),
+                                  _vec3(spec["head_orientation"]), head, osim.Vec3(0), osim.Vec3(0)))
+    for eye in spec["eyes"]:
+        _add_eye(model, head, spec, eye)
+    model.finalizeConnections()
+    if spec["actuator"]["type"] == "degroote":
+        _rest_lengths(model, spec)
+        model.finalizeConnections()
+    return model
