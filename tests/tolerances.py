@@ -99,3 +99,23 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the issue's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+
+# --- OpenSim bridge (eyecontrol.opensim)
+# The orbit's torques written as OpenSim expressions (bushing K W^T u, nine point dampers) against
+# -K u - B omega: the same quantities through other formulas, round-off relative to the torque
+# (observed 6e-14 through OpenSim's accelerations).
+OSIM_ORBIT_TORQUE_REL = 1e-12
+# Moment-arm vectors and path-length changes of the via-point model against the plant's r m_i and
+# its great-circle shortening [m]: round-off on 1e-2 m arms and 1e-2 m lengths (observed 7e-18 and
+# 3e-17 m).  The exact-wrapping model against the tangent-line formula: the same.
+OSIM_PATH_M = 1e-14
+# Forward simulation of the exported model against eyecontrol's simulate, every sample of 3 s
+# [deg]: the requirement (observed 2e-9 deg, both integrators at relative accuracy 1e-10).
+OSIM_FORWARD_DEG = 1e-4
+# The mirrored eye's points against S applied to the left eye's [m]: the same float operations.
+OSIM_MIRROR_M = 1e-15
+# The degroote export's step response against the linear muscle of eyecontrol's plant [deg]:
+# DeGroote's activation time constants are eq. (15)'s times (1 + 3 F / f_max) on the rise and
+# divided by it on the fall; with f_max = 1000 N and active states below 1 N that is < 0.3 %,
+# which moves the orientation by < 1e-3 deg in the transient (observed 2.4e-4 deg).
+OSIM_DEGROOTE_STEP_DEG = 1e-3

@@ -67,6 +67,7 @@ __all__ = [
     "MAX_ECCENTRICITY_DEG",
     "saccade_endpoints",
     "reference_duration",
+    "free_duration_bounds",
     "solve_saccade",
 ]
 
@@ -136,6 +137,28 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
     return u0, u1
 
 
+def free_duration_bounds(amplitude: float, bounds: tuple[float, float] | None = None) -> tuple[float, float]:
+    """The bounds [s] of a free duration: ``bounds`` if given, else ``FREE_DURATION_BOUNDS_S`` capped at
+    ``FREE_DURATION_SPAN`` times the human duration of ``amplitude`` [rad].
+
+    Raises
+    ------
+    InvalidInput
+        ``bounds`` not two finite numbers with ``5 ms <= lo < hi <= MAX_DURATION_S``.
+    """
+    if bounds is None:
+        return (FREE_DURATION_BOUNDS_S[0],
+                min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
+    try:
+        lo, hi = (_finite("duration_bounds", b) for b in bounds)
+    except TypeError:
+        raise InvalidInput(f"duration_bounds must be two durations (lo, hi) in s, got {bounds!r}") from None
+    if not FREE_DURATION_BOUNDS_S[0] <= lo < hi <= MAX_DURATION_S:
+        raise InvalidInput(f"duration_bounds must satisfy {FREE_DURATION_BOUNDS_S[0]:g} <= lo < hi <= "
+                           f"{MAX_DURATION_S:g} s, got ({lo:g}, {hi:g})")
+    return lo, hi
+
+
 def _min_jerk(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
@@ -202,6 +225,7 @@ def solve_saccade(
     from_alpha: float = 0.0,
     from_theta: float = 0.0,
     duration: float | None = None,
+    duration_bounds: tuple[float, float] | None = None,
     intervals: int = 100,
     substeps: int | None = None,
     muscle: str = "linear",
@@ -221,6 +245,9 @@ def solve_saccade(
         (eq. 41) along which the eye moves.
     from_alpha, from_theta : the start's Listing orientation [rad]; primary by default.
     duration : fixed duration [s]; ``None`` (default) leaves it free.
+    duration_bounds : ``(lo, hi)`` [s] of a free duration (:func:`free_duration_bounds`); by
+        default ``FREE_DURATION_SPAN`` times the human duration, at most 150 ms.  A pure-effort
+        cost (``time_weight = 0``) has its optimum beyond that (about 170 ms at 20 deg).
     intervals : shooting intervals ``K >= 5``.
     substeps : lifted RK4 substeps per interval; by default enough for steps of at
         most ``MAX_STEP_S`` up to the longest duration allowed.
@@ -259,8 +286,7 @@ def solve_saccade(
             raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
     w_cost = _weights(weights)
     if duration is None:
-        T_bounds = (FREE_DURATION_BOUNDS_S[0],
-                    min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
+        T_bounds = free_duration_bounds(amplitude, duration_bounds)
     else:
         T_bounds = (duration, duration)
     if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:

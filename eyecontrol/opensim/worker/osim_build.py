@@ -87,9 +87,9 @@ def _add_eye(model: osim.Model, head: osim.Body, spec: dict, eye: dict) -> None:
             passive.setName(passive_spec["name"])
             passive.setClampStretch(False)
             passive.setExpression(passive_spec["expression"])
-            path = osim.GeometryPath()
-            _route(path, dict(rectus, path_name=passive_spec["name"]), frames, sphere)
-            passive.set_path(path)
+            passive.set_path(osim.GeometryPath())  # set_path copies: route the force's own copy
+            _route(osim.GeometryPath.safeDownCast(passive.updPath()), dict(rectus, path_name=passive_spec["name"]),
+                   frames, sphere)
             model.addForce(passive)
 
 

@@ -1,0 +1,78 @@
+"""``eyecontrol export-osim``: the plant as an OpenSim model file."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import tempfile
+
+from ..limits import check
+from ..opensim.export import write_model
+from ..opensim.model import ACTUATORS, DEFAULT_IPD_M, DEGROOTE_MAX_FORCE_N, WRAPS, model_spec
+from ..opensim.runtime import require_opensim
+from ._common import CliError, add_common, check_writable, emit, finite_float, format_table, plant_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("export-osim", help="write the plant as an OpenSim model (.osim)",
+                       description="Write the plant as an OpenSim 4 model: the globe on a gimbal joint with the "
+                       "orbit's exact elastic and viscous torques, and the four recti routed origin -> pulley -> "
+                       "insertion, wrapped on the globe. Needs OpenSim (pip install \"eyecontrol[opensim]\").")
+    p.add_argument("--output", required=True, metavar="PATH", help="the .osim file to write")
+    p.add_argument("--actuator", default="path-actuator", choices=ACTUATORS,
+                   help="path-actuator (control = tension [N], default) or degroote (the linear muscle with "
+                   "activation dynamics; control = drive / f_max)")
+    p.add_argument("--wrap", default="via-point", choices=WRAPS,
+                   help="via-point (moment arm r, as eq. 6; default) or exact (pulleys at the paper's distance)")
+    p.add_argument("--binocular", action="store_true", help="two eyes: the paper's left eye and its mirror image")
+    p.add_argument("--ipd", type=finite_float, default=None, metavar="M",
+                   help=f"interpupillary distance [m] with --binocular (default {DEFAULT_IPD_M:g})")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def _write_atomically(spec: dict, path: str) -> dict:
+    """The worker writes a temporary file in the target's folder, renamed over the target when complete."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        summary = write_model(spec, tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+    return summary
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.ipd is not None and not args.binocular:
+        raise CliError("--ipd applies to two eyes; add --binocular")
+    ipd = check("ipd", DEFAULT_IPD_M if args.ipd is None else args.ipd, "--ipd")
+    check_writable(args.output)
+    require_opensim()
+    spec = model_spec(plant_from_args(args), actuator=args.actuator, wrap=args.wrap, binocular=args.binocular,
+                      ipd=ipd)
+    summary = _write_atomically(spec, args.output)
+    controls = "tension [N]" if args.actuator == "path-actuator" else f"drive / {DEGROOTE_MAX_FORCE_N:g} N"
+    coordinates = [c for eye in spec["eyes"] for c in eye["coordinates"]]
+    recti = [r["name"] for eye in spec["eyes"] for r in eye["recti"]]
+    payload = {
+        "output": os.path.abspath(args.output),
+        "preset": args.preset,
+        "actuator": args.actuator,
+        "wrap": args.wrap,
+        "binocular": args.binocular,
+        "ipd_m": ipd if args.binocular else None,
+        "controls": controls,
+        "coordinates": coordinates,
+        "recti": recti,
+        "bodies": summary["bodies"],
+        "forces": summary["forces"],
+    }
+    rows = [["file", payload["output"]], ["eyes", "left and right" if args.binocular else "one (left)"],
+            ["actuator", args.actuator], ["wrapping", args.wrap], ["controls", controls],
+            ["coordinates", " ".join(coordinates)], ["forces", summary["forces"]]]
+    emit(args, payload, format_table(["quantity", "value"], rows))
+    return 0

@@ -1,0 +1,204 @@
+"""The saccade OCP's peer in OpenSim Moco: the same plant, end conditions and cost, solved by MocoCasADiSolver.
+
+The model is the ``degroote`` export (:mod:`.model`): eq. (10) with the orbit's
+exact ``K u`` and ``B omega``, recti wrapped with moment arm ``r``, and the
+linear muscle of eqs. (13) and (15), whose activation follows eq. (15) within
+``3 F / f_max`` in its time constants (0.3 % per newton).  What Moco is
+given is what :func:`eyecontrol.saccade.solve_saccade` is given:
+
+- the start and the target from :func:`eyecontrol.saccade.saccade_endpoints`,
+  at rest, each held by its least-effort active states
+  (:func:`eyecontrol.saccade.holding.holding_state`), as activations
+  ``F / f_max``;
+- drives in ``[0, N_MAX]``, as excitations in ``[0, N_MAX / f_max]``;
+- the cost ``int sum N^2 dt / T_REF + lambda T / T_REF`` (no late-effort
+  growth, ``c = 0``, and a linear cost of time, ``p = 1``): a MocoControlGoal of
+  weight ``f_max^2 / T_REF`` and, when ``lambda > 0``, a MocoFinalTimeGoal of
+  weight ``lambda / T_REF``.  Pure effort is ``lambda = 0``;
+- a fixed duration, or free time within the same bounds.
+
+Moco transcribes with Hermite-Simpson collocation on ``intervals`` mesh
+intervals and solves with IPOPT, derivatives by finite differences and a
+limited-memory Hessian (its defaults); eyecontrol uses lifted RK4 multiple
+shooting with exact derivatives and Hessian.  The two discretisations differ,
+so their optima agree to the discretisation error, not to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidInput, NotConverged
+from ..geometry import matrix_to_quat, quat_multiply, quat_to_rotvec, rotvec_to_matrix, rotvec_to_quat
+from ..limits import check, check_int
+from ..params import PlantParams
+from ..plant import build_plant
+from ..results import SolveResult
+from ..saccade.holding import holding_state
+from ..saccade.ocp import N_MAX, OMEGA_REF, T_REF_S
+from ..saccade.result import peak_of
+from ..saccade.solve import free_duration_bounds, saccade_endpoints
+from .model import COORDINATE_RANGE_RAD, DEGROOTE_MAX_FORCE_N, model_spec
+from .orbit import gimbal_angles, gimbal_matrix, gimbal_rates
+from .runtime import run_worker
+
+__all__ = ["MocoSaccadeResult", "moco_saccade", "MOCO_SOLVER"]
+
+MOCO_SOLVER = "moco-casadi"
+SPEED_BOUND_RAD_S = 5.0 * OMEGA_REF  # ~2900 deg/s: never active in a saccade below 40 deg
+
+
+@dataclass(kw_only=True)
+class MocoSaccadeResult(SolveResult):
+    """A saccade solved by Moco, in eyecontrol's units and names.
+
+    Attributes
+    ----------
+    duration_s : the saccade's duration [s].
+    t : (T,) Moco's time points (mesh points and interval midpoints) [s].
+    rotation_vector : (T, 3) [rad]; speed : (T,) angular speed [rad/s].
+    drive : (T, 4) neural drives ``N`` [N]; active_state : (T, 4) ``F`` [N].
+    peak_velocity : [rad/s], refined by a parabola as :func:`eyecontrol.saccade.result.peak_of` does.
+    peak_time_s, final_error (rad), max_torsion (rad), cost (Moco's objective, in eyecontrol's units).
+    mode : "fixed" or "free"; intervals : mesh intervals.
+    residual : the largest violation of the end conditions (orientation [rad], speed [rad/s]).
+    """
+
+    duration_s: float
+    t: np.ndarray
+    rotation_vector: np.ndarray
+    speed: np.ndarray
+    drive: np.ndarray
+    active_state: np.ndarray
+    peak_velocity: float
+    peak_time_s: float
+    final_error: float
+    max_torsion: float
+    cost: float
+    mode: str
+    intervals: int
+
+
+def _time_weight(weights: Mapping[str, float] | None) -> float:
+    w = {"late_growth": 0.0, "time_weight": 0.0, "time_exponent": 1.0, **(weights or {})}
+    unknown = set(w) - {"late_growth", "time_weight", "time_exponent"}
+    if unknown:
+        raise InvalidInput(f"unknown cost weight(s) {sorted(unknown)}; expected late_growth, time_weight, "
+                           "time_exponent")
+    if w["late_growth"] != 0.0 or w["time_exponent"] != 1.0:
+        raise InvalidInput("the Moco peer has effort and a linear cost of time only: late_growth must be 0 and "
+                           f"time_exponent 1, got {w['late_growth']!r} and {w['time_exponent']!r}")
+    return check("tone", w["time_weight"], "time_weight")
+
+
+def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | None = None,
+                 duration_bounds: tuple[float, float] | None = None, intervals: int = 50,
+                 params: PlantParams | None = None, weights: Mapping[str, float] | None = None,
+                 tolerance: float = 1e-6, max_iterations: int = 3000, parallel: int = 1,
+                 timeout_s: float | None = None) -> MocoSaccadeResult:
+    """Solve the saccade from primary position with OpenSim Moco (see the module docstring).
+
+    Parameters
+    ----------
+    amplitude, direction : as :func:`eyecontrol.saccade.solve_saccade` [rad].
+    duration : fixed duration [s]; ``None`` leaves it free within ``duration_bounds``
+        (by default the bounds :func:`eyecontrol.saccade.solve_saccade` uses).
+    intervals : Moco's mesh intervals.
+    weights : ``{"time_weight": lambda}`` (default 0: pure effort); ``late_growth`` must be 0.
+    tolerance : IPOPT's convergence and constraint tolerances.
+    parallel : Moco's worker threads (1: one core, as eyecontrol).
+
+    Raises
+    ------
+    SolverNotFound
+        OpenSim is not installed.
+    NotConverged
+        Moco did not solve the problem (``.result`` holds its last iterate).
+    """
+    params = params or PlantParams.paper()
+    lam = _time_weight(weights)
+    K = check_int("intervals", intervals, "intervals")
+    check("tol", tolerance, "tolerance")
+    check_int("max_iter", max_iterations, "max_iterations")
+    u0, u1 = saccade_endpoints(amplitude, direction)
+    if duration is not None:
+        T_bounds = (check("saccade_duration", duration, "duration"),) * 2
+    else:
+        T_bounds = free_duration_bounds(amplitude, duration_bounds)
+    plant = build_plant(params, "linear")
+    F0, F1 = holding_state(plant, u0)[1], holding_state(plant, u1)[1]
+    q0, q1 = (gimbal_angles(rotvec_to_matrix(u)) for u in (u0, u1))
+    f_max = DEGROOTE_MAX_FORCE_N
+    task = {
+        "task": "moco",
+        "spec": model_spec(params, actuator="degroote"),
+        "duration": duration,
+        "time_bounds": list(T_bounds),
+        "q0": q0.tolist(), "q1": q1.tolist(),
+        "a0": (F0 / f_max).tolist(), "a1": (F1 / f_max).tolist(),
+        "coordinate_bound": COORDINATE_RANGE_RAD,
+        "speed_bound": SPEED_BOUND_RAD_S,
+        "control_bound": N_MAX / f_max,
+        "effort_weight": f_max**2 / T_REF_S,
+        "time_weight": lam / T_REF_S,
+        "intervals": K,
+        "tolerance": tolerance,
+        "max_iterations": int(max_iterations),
+        "parallel": int(parallel),
+    }
+    t0 = time.perf_counter()
+    out = run_worker(task, timeout_s=timeout_s)
+    wall = time.perf_counter() - t0
+    result = _result(out, u1, f_max, "fixed" if duration is not None else "free", K, wall)
+    if not result.converged:
+        raise NotConverged(f"Moco did not solve the saccade: status {result.status} after {result.iterations} "
+                           "iterations", status=result.status, result=result)
+    return result
+
+
+def _result(out: dict, u1: np.ndarray, f_max: float, mode: str, K: int, wall: float) -> MocoSaccadeResult:
+    names, X = out["state_names"], np.array(out["states"])
+    t = np.array(out["time"])
+
+    def columns(suffix: str) -> np.ndarray:
+        return np.stack([X[:, i] for i, n in enumerate(names) if n.endswith(suffix)], axis=1)
+
+    q, qdot, a = columns("/value"), columns("/speed"), columns("/activation")
+    omega = np.einsum("tij,tj->ti", gimbal_rates(q), qdot)
+    speed = np.linalg.norm(omega, axis=1)
+    rv = quat_to_rotvec(matrix_to_quat(gimbal_matrix(q)))
+    t_peak, v_peak = peak_of(t, speed)
+    q_end = rotvec_to_quat(u1)
+    final = float(2 * math.asin(min(1.0, float(np.linalg.norm(_quat_error(q_end, rotvec_to_quat(rv[-1])))))))
+    return MocoSaccadeResult(
+        status=str(out["status"]),
+        converged=bool(out["success"]),
+        solver=MOCO_SOLVER,
+        iterations=int(out["iterations"]),
+        build_time_s=max(0.0, wall - float(out["solver_duration_s"])),
+        solve_time_s=float(out["solver_duration_s"]),
+        residual=float(max(final, speed[-1])),
+        duration_s=float(t[-1] - t[0]),
+        t=t - t[0],
+        rotation_vector=rv,
+        speed=speed,
+        drive=np.array(out["controls"]) * f_max,
+        active_state=a * f_max,
+        peak_velocity=v_peak,
+        peak_time_s=t_peak,
+        final_error=final,
+        max_torsion=float(np.max(np.abs(rv[:, 2]))),
+        cost=float(out["objective"]),
+        mode=mode,
+        intervals=K,
+    )
+
+
+def _quat_error(q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Vector part of ``q q_ref^*``: ``sin(angle / 2)`` times the axis of the remaining rotation."""
+    return quat_multiply(q, q_ref * np.array([1.0, -1.0, -1.0, -1.0]))[1:]
