@@ -18,10 +18,22 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
   against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
   within the issue's 30 %.
 
+- ``moco`` (full runs only, when OpenSim is installed): the same 20 deg saccade
+  as a MocoStudy (:func:`eyecontrol.opensim.moco.moco_saccade`: the ``degroote``
+  export, MocoCasADiSolver at its defaults, 50 mesh intervals) against
+  ``ocp-effort``, the OCP with the same cost, pure effort (``late_growth = 0``,
+  ``time_weight = 0``), each at the human duration and with free time.  Free
+  time runs within ``MOCO_FREE_BOUNDS_S`` for both: the pure-effort optimum
+  (about 170 ms) lies beyond the OCP's default bound of 1.5 times the human
+  duration.  Each solve takes Moco minutes, so it is timed once.  ``max_error``
+  of a ``moco`` row is the larger relative difference [%] in duration (free
+  time) and peak velocity; ``found`` is 1 when both solves converged and it is
+  within ``MOCO_AGREE_REL``.
+
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
 runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
-(goal >= 20); cold over warm.
+(goal >= 20); cold over warm; Moco over the pure-effort OCP.
 """
 
 from __future__ import annotations
@@ -38,10 +50,14 @@ from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
-SOLVERS = ("ocp", "opti", "sweep")
+SOLVERS = ("ocp", "opti", "sweep", "moco")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 AGREE_DEG = 0.01  # the issue's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
+PURE_EFFORT = {"late_growth": 0.0, "time_weight": 0.0}
+MOCO_INTERVALS = 50
+MOCO_FREE_BOUNDS_S = (0.005, 0.3)
+MOCO_AGREE_REL = 0.01  # duration and peak velocity within 1 %: two transcriptions of one problem
 
 
 def _boundaries(res) -> np.ndarray:
@@ -106,6 +122,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                 suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
     if "sweep" in chosen:
         _sweep(suite, quick)
+    if "moco" in chosen and not quick:
+        _moco(suite)
     return suite
 
 
@@ -122,3 +140,42 @@ def _sweep(suite: Suite, quick: bool) -> None:
     med, p95, total = summarize(times)
     suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, warm, {res.iterations} it", len(amps),
                                med, p95, total, res.build_time_s, int(np.sum(err <= 0.3)), float(100 * err.max())))
+
+
+def _moco(suite: Suite) -> None:
+    """The Moco peer: one row per side and mode, a ratio, and the comparison in the notes."""
+    from ..opensim.moco import moco_saccade
+    from ..opensim.runtime import INSTALL_HINT, opensim_available
+
+    if not opensim_available():
+        suite.notes.append(f"moco: skipped, OpenSim is not installed ({INSTALL_HINT})")
+        return
+    for mode, duration, bounds in (("fixed", DURATION, None), ("free", None, MOCO_FREE_BOUNDS_S)):
+        case = f"20deg_effort_{mode}_K{MOCO_INTERVALS}"
+        kw = dict(duration=duration, duration_bounds=bounds, intervals=MOCO_INTERVALS)
+        try:
+            times, ours = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, weights=PURE_EFFORT, **kw),
+                                    budget_s=2.0, warmup=1)
+            moco = moco_saccade(AMPLITUDE, DIRECTION, **kw)
+        except EyeControlError as exc:
+            suite.notes.append(f"{case}: {exc}")
+            continue
+        rel = {"peak velocity": moco.peak_velocity / ours.peak_velocity - 1}
+        if mode == "free":
+            rel["duration"] = moco.duration_s / ours.duration_s - 1
+        worst = max(abs(v) for v in rel.values())
+        ok = ours.converged and moco.converged and worst <= MOCO_AGREE_REL
+        med, p95, total = summarize(times)
+        ocp_row = BenchRow("saccade", case, "ocp-effort", f"pure effort, {ours.iterations} it", 1, med, p95, total,
+                           ours.build_time_s, int(ours.converged), 0.0)
+        moco_row = BenchRow("saccade", case, "moco", f"MocoCasADiSolver defaults, {moco.iterations} it; "
+                            "max_error in % (duration, peak velocity)", 1, moco.solve_time_s, moco.solve_time_s,
+                            moco.solve_time_s, moco.build_time_s, int(ok), 100 * worst)
+        suite.rows += [ocp_row, moco_row]
+        suite.ratios.append(Ratio.between(f"moco / ocp (pure effort, {mode} time)", moco_row, ocp_row))
+        suite.notes.append(
+            f"{case}: duration {1e3 * moco.duration_s:.2f} vs {1e3 * ours.duration_s:.2f} ms, peak velocity "
+            f"{math.degrees(moco.peak_velocity):.1f} vs {math.degrees(ours.peak_velocity):.1f} deg/s, cost "
+            f"{moco.cost:.5f} vs {ours.cost:.5f}, IPOPT iterations {moco.iterations} vs {ours.iterations}, "
+            f"solve {moco.solve_time_s:.1f} s vs {med:.2f} s (Moco vs eyecontrol); "
+            + ", ".join(f"{k} {100 * v:+.2f} %" for k, v in rel.items()))

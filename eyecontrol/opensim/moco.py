@@ -99,7 +99,7 @@ def _time_weight(weights: Mapping[str, float] | None) -> float:
 def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | None = None,
                  duration_bounds: tuple[float, float] | None = None, intervals: int = 50,
                  params: PlantParams | None = None, weights: Mapping[str, float] | None = None,
-                 tolerance: float = 1e-6, max_iterations: int = 3000, parallel: int = 1,
+                 tolerance: float = 1e-6, max_iterations: int = 3000, parallel: int = 0,
                  timeout_s: float | None = None) -> MocoSaccadeResult:
     """Solve the saccade from primary position with OpenSim Moco (see the module docstring).
 
@@ -111,7 +111,7 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
     intervals : Moco's mesh intervals.
     weights : ``{"time_weight": lambda}`` (default 0: pure effort); ``late_growth`` must be 0.
     tolerance : IPOPT's convergence and constraint tolerances.
-    parallel : Moco's worker threads (1: one core, as eyecontrol).
+    parallel : Moco's ``parallel`` setting: 0 one thread (default, as eyecontrol), 1 every core, n > 1 n jobs.
 
     Raises
     ------
@@ -150,6 +150,7 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
         "tolerance": tolerance,
         "max_iterations": int(max_iterations),
         "parallel": int(parallel),
+        "scale_variables": True,
     }
     t0 = time.perf_counter()
     out = run_worker(task, timeout_s=timeout_s)

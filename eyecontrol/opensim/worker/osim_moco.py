@@ -61,6 +61,7 @@ def solve(task: dict) -> dict:
     solver.set_optim_constraint_tolerance(task["tolerance"])
     solver.set_optim_max_iterations(task["max_iterations"])
     solver.set_parallel(task["parallel"])
+    solver.set_scale_variables_using_bounds(task["scale_variables"])
     solver.set_optim_ipopt_print_level(task.get("print_level", 0))
     solver.set_verbosity(1 if task.get("print_level", 0) else 0)
     solution = study.solve()
