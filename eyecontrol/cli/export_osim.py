@@ -37,6 +37,9 @@ def _write_atomically(spec: dict, path: str) -> dict:
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".tmp", dir=folder)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would otherwise survive the rename
     try:
         summary = write_model(spec, tmp)
         os.replace(tmp, path)

@@ -91,22 +91,23 @@ def paths(task: dict) -> dict:
     return {"length": lengths, "lengthening_speed": speeds}
 
 
-def _constant_controller(model: osim.Model, spec: dict, controls) -> None:
+def _controlled(task: dict) -> tuple[osim.Model, object, list]:
+    """The task's model under its constant ``controls`` (a PrescribedController), initialised; its coordinates."""
+    spec = task["spec"]
+    model = build_model(spec)
     controller = osim.PrescribedController()
     controller.setName("constant_controls")
-    for (rectus, act, _), value in zip(rectus_forces(model, spec), controls):
+    for (rectus, act, _), value in zip(rectus_forces(model, spec), task["controls"]):
         controller.addActuator(act)
         controller.prescribeControlForActuator(rectus["name"], osim.Constant(float(value)))
     model.addController(controller)
+    state = model.initSystem()
+    return model, state, _coordinates(model, spec)
 
 
 def accelerations(task: dict) -> dict:
     """Generalised accelerations at each ``(q, qdot)`` under the constant ``task["controls"]``."""
-    spec = task["spec"]
-    model = build_model(spec)
-    _constant_controller(model, spec, task["controls"])
-    state = model.initSystem()
-    coords = _coordinates(model, spec)
+    model, state, coords = _controlled(task)
     out = []
     for q, qdot in zip(task["q"], task["qdot"]):
         _set_state(model, state, coords, q, qdot)
@@ -118,10 +119,7 @@ def accelerations(task: dict) -> dict:
 def simulate(task: dict) -> dict:
     """Integrate from rest at ``task["q0"]`` under constant controls; coordinates sampled at ``task["t"]``."""
     spec = task["spec"]
-    model = build_model(spec)
-    _constant_controller(model, spec, task["controls"])
-    state = model.initSystem()
-    coords = _coordinates(model, spec)
+    model, state, coords = _controlled(task)
     _set_state(model, state, coords, task["q0"], np.zeros(len(coords)))
     muscles = [osim.DeGrooteFregly2016Muscle.safeDownCast(act) for _, act, _ in rectus_forces(model, spec)]
     if task.get("activation0") is not None:
