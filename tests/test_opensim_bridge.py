@@ -163,8 +163,9 @@ def test_binocular_export_mirrors_the_left_eye():
     for name, x in left.items():
         # the centres are +-ipd/2 on h1, so S applied to the left eye's head-frame points gives the right eye's
         np.testing.assert_allclose(right[name], MIRROR @ x, atol=OSIM_MIRROR_M)
-    np.testing.assert_allclose(left["lateral_rectus_insertion"][0], 0.032 + (1 + INSERTION_LIFT) * PARAMS.radius * math.sin(
-        PARAMS.beta), atol=OSIM_MIRROR_M)  # the lateral rectus of the left eye sits at +h1, temporally
+    # the left eye's lateral rectus sits at +h1, temporally
+    lateral = 0.032 + (1 + INSERTION_LIFT) * PARAMS.radius * math.sin(PARAMS.beta)
+    np.testing.assert_allclose(left["lateral_rectus_insertion"][0], lateral, atol=OSIM_MIRROR_M)
 
 
 def test_binocular_moment_arms_are_mirror_images():

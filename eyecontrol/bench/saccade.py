@@ -20,15 +20,17 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
 
 - ``moco`` (full runs only, when OpenSim is installed): the same 20 deg saccade
   as a MocoStudy (:func:`eyecontrol.opensim.moco.moco_saccade`: the ``degroote``
-  export, MocoCasADiSolver at its defaults, 50 mesh intervals) against
-  ``ocp-effort``, the OCP with the same cost, pure effort (``late_growth = 0``,
-  ``time_weight = 0``), each at the human duration and with free time.  Free
-  time runs within ``MOCO_FREE_BOUNDS_S`` for both: the pure-effort optimum
-  (about 170 ms) lies beyond the OCP's default bound of 1.5 times the human
-  duration.  Each solve takes Moco minutes, so it is timed once.  ``max_error``
-  of a ``moco`` row is the larger relative difference [%] in duration (free
-  time) and peak velocity; ``found`` is 1 when both solves converged and it is
-  within ``MOCO_AGREE_REL``.
+  export, MocoCasADiSolver, 50 mesh intervals) against ``ocp-same-cost``, the OCP
+  with the same cost (``MOCO_CASES``): pure effort (``late_growth = 0``,
+  ``time_weight = 0``) at the human duration, and with free time effort plus the
+  default linear cost of time (``time_weight = 0.24``).  Pure effort has no
+  saccade-like free-time optimum: with the least-effort holding it runs to the
+  OCP's default bound (1.5 times the human duration, 97.5 ms), and within
+  5-300 ms it lies at 166 ms on a cost so flat (0.3584 against 0.3588 at 150 ms)
+  that the OCP needs about 190 iterations.  Each Moco solve takes minutes, so it
+  is timed once.  ``max_error`` of a ``moco`` row is the larger relative
+  difference [%] in duration (free time) and peak velocity; ``found`` is 1 when
+  both solves converged and it is within ``MOCO_AGREE_REL``.
 
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
@@ -54,9 +56,13 @@ SOLVERS = ("ocp", "opti", "sweep", "moco")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 AGREE_DEG = 0.01  # the landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
-PURE_EFFORT = {"late_growth": 0.0, "time_weight": 0.0}
 MOCO_INTERVALS = 50
-MOCO_FREE_BOUNDS_S = (0.005, 0.3)
+# (label, fixed duration or None for free time, cost weights): costs both tools can state
+MOCO_CASES = (
+    ("effort_fixed", DURATION, {"late_growth": 0.0, "time_weight": 0.0}),
+    ("effort+time_free", None, {"late_growth": 0.0, "time_weight": 0.24}),
+)
+MOCO_TIMEOUT_S = 3600.0
 MOCO_AGREE_REL = 0.01  # duration and peak velocity within 1 %: two transcriptions of one problem
 
 
@@ -150,13 +156,13 @@ def _moco(suite: Suite) -> None:
     if not opensim_available():
         suite.notes.append(f"moco: skipped, OpenSim is not installed ({INSTALL_HINT})")
         return
-    for mode, duration, bounds in (("fixed", DURATION, None), ("free", None, MOCO_FREE_BOUNDS_S)):
-        case = f"20deg_effort_{mode}_K{MOCO_INTERVALS}"
-        kw = dict(duration=duration, duration_bounds=bounds, intervals=MOCO_INTERVALS)
+    for label, duration, weights in MOCO_CASES:
+        mode = "fixed" if duration is not None else "free"
+        case = f"20deg_{label}_K{MOCO_INTERVALS}"
+        kw = dict(duration=duration, intervals=MOCO_INTERVALS, weights=weights)
         try:
-            times, ours = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, weights=PURE_EFFORT, **kw),
-                                    budget_s=2.0, warmup=1)
-            moco = moco_saccade(AMPLITUDE, DIRECTION, **kw)
+            times, ours = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=2.0, warmup=1)
+            moco = moco_saccade(AMPLITUDE, DIRECTION, timeout_s=MOCO_TIMEOUT_S, **kw)
         except EyeControlError as exc:
             suite.notes.append(f"{case}: {exc}")
             continue
@@ -166,13 +172,14 @@ def _moco(suite: Suite) -> None:
         worst = max(abs(v) for v in rel.values())
         ok = ours.converged and moco.converged and worst <= MOCO_AGREE_REL
         med, p95, total = summarize(times)
-        ocp_row = BenchRow("saccade", case, "ocp-effort", f"pure effort, {ours.iterations} it", 1, med, p95, total,
+        ocp_row = BenchRow("saccade", case, "ocp-same-cost", f"{label}, {ours.iterations} it", 1, med, p95, total,
                            ours.build_time_s, int(ours.converged), 0.0)
-        moco_row = BenchRow("saccade", case, "moco", f"MocoCasADiSolver defaults, {moco.iterations} it; "
-                            "max_error in % (duration, peak velocity)", 1, moco.solve_time_s, moco.solve_time_s,
-                            moco.solve_time_s, moco.build_time_s, int(ok), 100 * worst)
+        moco_row = BenchRow("saccade", case, "moco", f"MocoCasADiSolver, Hermite-Simpson, finite differences, "
+                            f"L-BFGS, {moco.iterations} it; max_error in % (duration, peak velocity)", 1,
+                            moco.solve_time_s, moco.solve_time_s, moco.solve_time_s, moco.build_time_s, int(ok),
+                            100 * worst)
         suite.rows += [ocp_row, moco_row]
-        suite.ratios.append(Ratio.between(f"moco / ocp (pure effort, {mode} time)", moco_row, ocp_row))
+        suite.ratios.append(Ratio.between(f"moco / ocp ({label})", moco_row, ocp_row))
         suite.notes.append(
             f"{case}: duration {1e3 * moco.duration_s:.2f} vs {1e3 * ours.duration_s:.2f} ms, peak velocity "
             f"{math.degrees(moco.peak_velocity):.1f} vs {math.degrees(ours.peak_velocity):.1f} deg/s, cost "

@@ -99,7 +99,8 @@ def _time_weight(weights: Mapping[str, float] | None) -> float:
 def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | None = None,
                  duration_bounds: tuple[float, float] | None = None, intervals: int = 50,
                  params: PlantParams | None = None, weights: Mapping[str, float] | None = None,
-                 tolerance: float = 1e-6, max_iterations: int = 3000, parallel: int = 0,
+                 tolerance: float = 1e-4, constraint_tolerance: float = 1e-8, max_iterations: int = 3000,
+                 parallel: int = 0,
                  timeout_s: float | None = None) -> MocoSaccadeResult:
     """Solve the saccade from primary position with OpenSim Moco (see the module docstring).
 
@@ -110,7 +111,10 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
         (by default the bounds :func:`eyecontrol.saccade.solve_saccade` uses).
     intervals : Moco's mesh intervals.
     weights : ``{"time_weight": lambda}`` (default 0: pure effort); ``late_growth`` must be 0.
-    tolerance : IPOPT's convergence and constraint tolerances.
+    tolerance, constraint_tolerance : IPOPT's ``tol`` and ``constr_viol_tol``.  With finite-difference
+        derivatives IPOPT cannot certify much below 1e-4 (it ends in Error_In_Step_Computation at
+        1e-6 after reaching the optimum); the defects are met far more tightly (activations are
+        ~1e-3, so they need it).
     parallel : Moco's ``parallel`` setting: 0 one thread (default, as eyecontrol), 1 every core, n > 1 n jobs.
 
     Raises
@@ -124,6 +128,7 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
     lam = _time_weight(weights)
     K = check_int("intervals", intervals, "intervals")
     check("tol", tolerance, "tolerance")
+    check("tol", constraint_tolerance, "constraint_tolerance")
     check_int("max_iter", max_iterations, "max_iterations")
     u0, u1 = saccade_endpoints(amplitude, direction)
     if duration is not None:
@@ -148,6 +153,7 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
         "time_weight": lam / T_REF_S,
         "intervals": K,
         "tolerance": tolerance,
+        "constraint_tolerance": constraint_tolerance,
         "max_iterations": int(max_iterations),
         "parallel": int(parallel),
         "scale_variables": True,

@@ -5,7 +5,10 @@ end states (coordinates, zero speeds, activations), the duration (fixed) or
 its bounds (free), the goal weights and the solver settings.  Moco's own
 defaults are kept where the task says nothing: Hermite-Simpson collocation,
 finite-difference derivatives and IPOPT with a limited-memory Hessian, and
-its default initial guess.
+its default initial guess.  The task adds the mesh, IPOPT's tolerances, one
+thread (``parallel``) and variables scaled by their bounds: the activations
+are ~1e-3 (``f_max`` is far above the plant's tensions), and unscaled IPOPT
+does not converge in 400 iterations even on 10 intervals.
 """
 
 from __future__ import annotations
@@ -58,7 +61,7 @@ def solve(task: dict) -> dict:
     solver = study.initCasADiSolver()
     solver.set_num_mesh_intervals(task["intervals"])
     solver.set_optim_convergence_tolerance(task["tolerance"])
-    solver.set_optim_constraint_tolerance(task["tolerance"])
+    solver.set_optim_constraint_tolerance(task["constraint_tolerance"])
     solver.set_optim_max_iterations(task["max_iterations"])
     solver.set_parallel(task["parallel"])
     solver.set_scale_variables_using_bounds(task["scale_variables"])
