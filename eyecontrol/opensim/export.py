@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 
@@ -20,7 +21,7 @@ def write_model(spec: dict, path: str) -> dict:
     file write to a temporary name in the same folder and rename it.
     Returns the worker's summary (numbers of forces and bodies).
     """
-    return run_worker({"task": "export", "spec": spec, "path": str(path)})
+    return run_worker({"task": "export", "spec": spec, "path": os.path.abspath(path)})  # the worker runs elsewhere
 
 
 @dataclass
@@ -41,7 +42,7 @@ class ModelCheck:
 
 def check_model_file(path: str) -> ModelCheck:
     """Load ``path`` with ``opensim.Model``, initialise it and realise its dynamics, collecting the log."""
-    out = run_worker({"task": "load", "path": str(path)})
+    out = run_worker({"task": "load", "path": os.path.abspath(path)})
     lines = out["log"].splitlines()
     return ModelCheck(log=out["log"], warnings=[line for line in lines if _TROUBLE.search(line)],
                       forces=out["forces"], coordinates=out["coordinates"], bodies=out["bodies"])

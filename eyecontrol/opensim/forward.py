@@ -1,4 +1,4 @@
-"""Forward simulation of an exported model in OpenSim under constant controls: the peer of :func:`eyecontrol.simulate`."""
+"""Forward simulation of an exported model in OpenSim under constant controls (see eyecontrol.simulate)."""
 
 from __future__ import annotations
 

@@ -55,8 +55,9 @@ def run_worker(task: dict[str, Any], *, timeout_s: float | None = None) -> dict[
         with open(task_path, "w") as handle:
             json.dump(task, handle)
         try:
+            # in the temporary folder, where OpenSim's opensim.log and Moco's stop file go
             proc = subprocess.run([sys.executable, str(WORKER), task_path, result_path], capture_output=True,
-                                  text=True, timeout=timeout_s)
+                                  text=True, timeout=timeout_s, cwd=folder)
         except subprocess.TimeoutExpired as exc:
             raise EyeControlError(f"the OpenSim worker ({task['task']}) did not finish in {timeout_s:g} s",
                                   status="timeout") from exc
