@@ -83,6 +83,8 @@ RANGES: dict[str, Range] = {
     "amplitude": Range(0.0, THETA_MAX_DEG, "deg", "saccade amplitude", lo_open=True),
     "saccade_duration": Range(0.005, 1.0, "s", "saccade duration"),
     "sim_duration": Range(0.0, 60.0, "s", "simulated time", lo_open=True),
+    # the saccade's cost of time: an effort per second of flight (default 0.24 N^2, a 0.49 N drive held)
+    "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
     "points": Range(2, 100_000, "", "output samples"),
     # compare: the theta grid's step [deg]; its point count is checked separately
     "step": Range(0.01, THETA_MAX_LIMIT_DEG, "deg", "grid step"),

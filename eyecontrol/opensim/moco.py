@@ -93,7 +93,7 @@ def _time_weight(weights: Mapping[str, float] | None) -> float:
     if w["late_growth"] != 0.0 or w["time_exponent"] != 1.0:
         raise InvalidInput("the Moco peer has effort and a linear cost of time only: late_growth must be 0 and "
                            f"time_exponent 1, got {w['late_growth']!r} and {w['time_exponent']!r}")
-    return check("tone", w["time_weight"], "time_weight")
+    return check("time_weight", w["time_weight"])
 
 
 def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | None = None,
