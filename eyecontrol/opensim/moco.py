@@ -99,7 +99,7 @@ def _time_weight(weights: Mapping[str, float] | None) -> float:
 def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | None = None,
                  duration_bounds: tuple[float, float] | None = None, intervals: int = 50,
                  params: PlantParams | None = None, weights: Mapping[str, float] | None = None,
-                 tolerance: float = 1e-4, constraint_tolerance: float = 1e-8, max_iterations: int = 3000,
+                 tolerance: float = 1e-4, constraint_tolerance: float = 1e-6, max_iterations: int = 3000,
                  parallel: int = 0,
                  timeout_s: float | None = None) -> MocoSaccadeResult:
     """Solve the saccade from primary position with OpenSim Moco (see the module docstring).
@@ -112,9 +112,9 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
     intervals : Moco's mesh intervals.
     weights : ``{"time_weight": lambda}`` (default 0: pure effort); ``late_growth`` must be 0.
     tolerance, constraint_tolerance : IPOPT's ``tol`` and ``constr_viol_tol``.  With finite-difference
-        derivatives IPOPT cannot certify much below 1e-4 (it ends in Error_In_Step_Computation at
-        1e-6 after reaching the optimum); the defects are met far more tightly (activations are
-        ~1e-3, so they need it).
+        derivatives IPOPT cannot certify much below ``tol = 1e-4`` (at 1e-6 it reaches the optimum,
+        then ends in Error_In_Step_Computation), and a ``constr_viol_tol`` of 1e-8 slows it further;
+        the defects come out near 1e-11 all the same.
     parallel : Moco's ``parallel`` setting: 0 one thread (default, as eyecontrol), 1 every core, n > 1 n jobs.
 
     Raises

@@ -49,10 +49,6 @@ def _problem(study: osim.MocoStudy, task: dict) -> None:
         problem.addGoal(osim.MocoFinalTimeGoal("time", task["time_weight"]))
 
 
-def _matrix(mat) -> list[list[float]]:
-    return np.array([[mat.get(i, j) for j in range(mat.ncol())] for i in range(mat.nrow())]).tolist()
-
-
 def solve(task: dict) -> dict:
     """Solve the study; the trajectory, Moco's status, IPOPT's iterations and the solver's own time."""
     study = osim.MocoStudy()
@@ -71,16 +67,15 @@ def solve(task: dict) -> dict:
     success = bool(solution.success())
     if not success:
         solution.unseal()
-    times = solution.getTimeMat()
     return {
         "success": success,
         "status": solution.getStatus(),
         "iterations": solution.getNumIterations(),
         "solver_duration_s": solution.getSolverDuration(),
         "objective": solution.getObjective(),
-        "time": [times.get(i) for i in range(times.size())],
+        "time": np.asarray(solution.getTimeMat()).tolist(),
         "state_names": list(solution.getStateNames()),
-        "states": _matrix(solution.getStatesTrajectoryMat()),
+        "states": np.asarray(solution.getStatesTrajectoryMat()).tolist(),
         "control_names": list(solution.getControlNames()),
-        "controls": _matrix(solution.getControlsTrajectoryMat()),
+        "controls": np.asarray(solution.getControlsTrajectoryMat()).tolist(),
     }
