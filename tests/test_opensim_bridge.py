@@ -80,10 +80,11 @@ def test_orbit_torques_are_minus_K_u_minus_B_omega_in_opensim():
         np.testing.assert_allclose(PARAMS.J * omega_dot, torque, atol=OSIM_ORBIT_TORQUE_REL * np.abs(torque).max())
 
 
-def test_moment_arms_are_the_plants_r_m_i_at_random_listing_orientations():
+@pytest.mark.parametrize("params", [PARAMS, PlantParams.text()], ids=["paper", "text"])
+def test_moment_arms_are_the_plants_r_m_i_at_random_listing_orientations(params):
     u = _random_listing(40, seed=3)
-    kin = path_kinematics(model_spec(PARAMS), u)
-    np.testing.assert_allclose(kin.moment_arm[:, 0], PARAMS.radius * torque_directions(u, PARAMS), atol=OSIM_PATH_M)
+    kin = path_kinematics(model_spec(params), u)
+    np.testing.assert_allclose(kin.moment_arm[:, 0], params.radius * torque_directions(u, params), atol=OSIM_PATH_M)
 
 
 def test_path_length_changes_are_the_plants_muscle_shortening():
