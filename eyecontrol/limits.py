@@ -106,6 +106,8 @@ RANGES: dict[str, Range] = {
     "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
     "time_exponent": Range(0.0, 4.0, "", "exponent of the cost of time", lo_open=True),
     "sim_duration": Range(0.0, 60.0, "s", "simulated time", lo_open=True),
+    # the saccade's cost of time: an effort per second of flight (default 0.24 N^2, a 0.49 N drive held)
+    "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
     "points": Range(2, 100_000, "", "output samples"),
     # compare: the grid's steps [deg]; its point count is checked separately
     "step": Range(0.01, THETA_MAX_LIMIT_DEG, "deg", "grid step"),

@@ -19,11 +19,25 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
   against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
   within the project's 30 % (``SWEEP_DURATION_REL``).
 
+- ``moco`` (full runs only, when OpenSim is installed): the same 20 deg saccade
+  as a MocoStudy (:func:`eyecontrol.opensim.moco.moco_saccade`: the ``degroote``
+  export, MocoCasADiSolver, 50 mesh intervals) against ``ocp-same-cost``, the OCP
+  with the same cost (``MOCO_CASES``): pure effort (``late_growth = 0``,
+  ``time_weight = 0``) at the human duration, and with free time effort plus the
+  default linear cost of time (``time_weight = 0.24``).  Pure effort has no
+  saccade-like free-time optimum: with the least-effort holding it runs to the
+  OCP's default bound (1.5 times the human duration, 97.5 ms), and within
+  5-300 ms it lies at 166 ms on a cost so flat (0.3584 against 0.3588 at 150 ms)
+  that the OCP needs about 190 iterations.  Each Moco solve takes minutes, so it
+  is timed once.  ``max_error`` of a ``moco`` row is the larger relative
+  difference [%] in duration (free time) and peak velocity; ``found`` is 1 when
+  both solves converged and it is within ``MOCO_AGREE_REL``.
+
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
 runs that converged and agree within ``AGREE_DEG``; ``error_unit`` names the
-unit ("deg", or "%" for the sweep).  Ratios (by :meth:`Ratio.between`): Opti
-over cold OCP (goal >= 20); cold over warm.
+unit ("deg", or "%" for the sweep and the Moco peer).  Ratios (by :meth:`Ratio.between`): Opti
+over cold OCP (goal >= 20); cold over warm; Moco over the pure-effort OCP.
 """
 
 from __future__ import annotations
@@ -43,11 +57,19 @@ from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
-SOLVERS = ("ocp", "opti", "sweep")
+SOLVERS = ("ocp", "opti", "sweep", "moco")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 AGREE_DEG = 0.01  # the project's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 SWEEP_DURATION_REL = 0.3  # free-time durations within 30 % of the human main sequence
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
+MOCO_INTERVALS = 50
+# (label, fixed duration or None for free time, cost weights): costs both tools can state
+MOCO_CASES = (
+    ("effort_fixed", DURATION, {"late_growth": 0.0, "time_weight": 0.0}),
+    ("effort+time_free", None, {"late_growth": 0.0, "time_weight": 0.24}),
+)
+MOCO_TIMEOUT_S = 3600.0
+MOCO_AGREE_REL = 0.01  # duration and peak velocity within 1 %: two transcriptions of one problem
 
 
 def _boundaries(res) -> np.ndarray:
@@ -114,6 +136,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                                   slow_label="opti", fast_label="ocp"))
     if "sweep" in chosen:
         _sweep(suite, quick)
+    if "moco" in chosen and not quick:
+        _moco(suite)
     return suite
 
 
@@ -133,3 +157,43 @@ def _sweep(suite: Suite, quick: bool) -> None:
     suite.rows.append(BenchRow("saccade", case, "sweep", f"free time, each on its own, {iterations} it", len(amps),
                                med, p95, total, res.build_time_s, int(np.sum(err <= SWEEP_DURATION_REL)),
                                float(100 * np.nanmax(err)), "%"))
+
+
+def _moco(suite: Suite) -> None:
+    """The Moco peer: one row per side and mode, a ratio, and the comparison in the notes."""
+    from ..opensim.moco import moco_saccade
+    from ..opensim.runtime import INSTALL_HINT, opensim_available
+
+    if not opensim_available():
+        suite.notes.append(f"moco: skipped, OpenSim is not installed ({INSTALL_HINT})")
+        return
+    for label, duration, weights in MOCO_CASES:
+        mode = "fixed" if duration is not None else "free"
+        case = f"20deg_{label}_K{MOCO_INTERVALS}"
+        kw = dict(duration=duration, intervals=MOCO_INTERVALS, weights=weights)
+        try:
+            times, ours = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=2.0, warmup=1)
+            moco = moco_saccade(AMPLITUDE, DIRECTION, timeout_s=MOCO_TIMEOUT_S, **kw)
+        except EyeControlError as exc:
+            suite.notes.append(f"{case}: {exc}")
+            continue
+        rel = {"peak velocity": moco.peak_velocity / ours.peak_velocity - 1}
+        if mode == "free":
+            rel["duration"] = moco.duration_s / ours.duration_s - 1
+        worst = max(abs(v) for v in rel.values())
+        ok = ours.converged and moco.converged and worst <= MOCO_AGREE_REL
+        med, p95, total = summarize(times)
+        ocp_row = BenchRow("saccade", case, "ocp-same-cost", f"{label}, {ours.iterations} it", 1, med, p95, total,
+                           ours.build_time_s, int(ours.converged), 0.0, "%")
+        moco_row = BenchRow("saccade", case, "moco", f"MocoCasADiSolver, Hermite-Simpson, finite differences, "
+                            f"L-BFGS, {moco.iterations} it; max_error in % (duration, peak velocity)", 1,
+                            moco.solve_time_s, moco.solve_time_s, moco.solve_time_s, moco.build_time_s, int(ok),
+                            100 * worst, "%")
+        suite.rows += [ocp_row, moco_row]
+        suite.ratios.append(Ratio.between(f"moco / ocp ({label})", moco_row, ocp_row))
+        suite.notes.append(
+            f"{case}: duration {1e3 * moco.duration_s:.2f} vs {1e3 * ours.duration_s:.2f} ms, peak velocity "
+            f"{math.degrees(moco.peak_velocity):.1f} vs {math.degrees(ours.peak_velocity):.1f} deg/s, cost "
+            f"{moco.cost:.5f} vs {ours.cost:.5f}, IPOPT iterations {moco.iterations} vs {ours.iterations}, "
+            f"solve {moco.solve_time_s:.1f} s vs {med:.2f} s (Moco vs eyecontrol); "
+            + ", ".join(f"{k} {100 * v:+.2f} %" for k, v in rel.items()))
