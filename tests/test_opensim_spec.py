@@ -53,7 +53,7 @@ def test_elastic_moments_are_the_gradient_of_half_K_u_squared(a, b, c):
     u = matrix_to_rotvec(gimbal_matrix(q))
     expected = params.K * gimbal_rates(q).T @ u
     np.testing.assert_allclose(moments, expected, atol=OSIM_ORBIT_TORQUE_REL * params.K * max(1.0, np.linalg.norm(u)))
-    h = 1e-3 * max(float(np.linalg.norm(q)), 1e-3)  # a step below |q|: near primary a fixed 1e-6 spans the kink of |u|
+    h = 1e-3 * max(float(np.linalg.norm(q)), 1e-3)  # a step relative to the angles (a fixed 1e-6 failed near primary)
     V = [[0.5 * params.K * np.sum(matrix_to_rotvec(gimbal_matrix(q + s * h * np.eye(3)[k])) ** 2) for s in (1, -1)]
          for k in range(3)]
     np.testing.assert_allclose(moments, [(p - m) / (2 * h) for p, m in V], rtol=1e-6, atol=1e-12)
