@@ -59,8 +59,8 @@ from ..limits import MAX_ECCENTRICITY_DEG, RANGES, check, check_int, fmt
 from ..params import PlantParams
 from ..validation import check_angle, check_choice, check_finite, check_params, float_array
 from .holding import HOLDING_MODELS, holding_state, least_effort_state
-from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, N_MAX, NU, T_REF_S, SaccadeProblem,
-                  build_problem, default_substeps)
+from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, NU, T_REF_S,
+                  SaccadeProblem, build_problem, default_substeps)
 from .result import SaccadeResult, peak_of
 
 __all__ = [
@@ -148,7 +148,7 @@ def free_duration_bounds(amplitude: float, bounds: tuple[float, float] | None = 
         return (FREE_DURATION_BOUNDS_S[0],
                 min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
     try:
-        lo, hi = (_finite("duration_bounds", b) for b in bounds)
+        lo, hi = (check_finite("duration_bounds", b) for b in bounds)
     except TypeError:
         raise InvalidInput(f"duration_bounds must be two durations (lo, hi) in s, got {bounds!r}") from None
     if not FREE_DURATION_BOUNDS_S[0] <= lo < hi <= MAX_DURATION_S:
