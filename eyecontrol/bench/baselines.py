@@ -22,7 +22,7 @@ from ..params import PlantParams
 from ..plant import build_plant
 from ..saccade.holding import holding_state
 from ..saccade.ocp import N_MAX, NU, T_REF_S, _ipopt_options, _split_dynamics, build_problem
-from ..saccade.solve import DEFAULT_WEIGHTS, initial_guess, saccade_endpoints
+from ..saccade.solve import DEFAULT_WEIGHTS, guess_trajectory, saccade_endpoints
 
 __all__ = ["opti_saccade"]
 
@@ -76,7 +76,7 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
     opti.subject_to(X[4:7, K] == 0)
     opti.subject_to(X[7:, K] == F1)
     opti.subject_to(opti.bounded(0, U, N_MAX))
-    Xg, Ug, _ = ref.unpack(initial_guess(ref, u0, u1, duration))
+    Xg, Ug = guess_trajectory(ref.plant, ref.intervals, ref.substeps, u0, u1, duration)
     opti.set_initial(Xs, (Xg[::M] / ref.state_scale).T)
     opti.set_initial(U, Ug.T)
     # the OCP's tolerances with IPOPT's defaults otherwise: the monotone barrier update (with the

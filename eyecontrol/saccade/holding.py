@@ -91,7 +91,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
 
     At rest (``omega = 0``, ``torque = K u``, eq. 24) ``F`` is the least-effort
     holding drive.  In motion it is the quasi-static inverse dynamics that
-    :func:`eyecontrol.saccade.solve.initial_guess` starts from.  The torque is
+    :func:`eyecontrol.saccade.solve.guess_trajectory` starts from.  The torque is
     matched in the half-angle plane (``e1 = v``, ``e2 = n_omega x v``), where
     the muscles act (eq. 7); ``u`` must be a Listing orientation.  ``floor``
     [N] is a lower bound on every ``F``.

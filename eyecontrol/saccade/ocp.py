@@ -56,6 +56,17 @@ Decision vector: ``[X (nx x (K M + 1)), P (8 x K), T_k / T_REF (K)]`` with
 tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
 in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
 interval keeps the KKT system banded (see :mod:`.assembly`).
+
+Several eyes, one duration.  Given one :class:`PlantParams` per eye, the
+problem stacks the eyes' plants: the state at a node is ``[x_1; x_2; ...]``
+(11 each), the controls of an interval ``[P_1; P_2; ...]`` (8 each), and the
+rate is each eye's own split rate side by side, so the eyes share only the
+duration copies.  The per-step Functions are each eye's own (compiled once per
+:class:`PlantParams`, so two identical eyes share one library), placed side by
+side by :func:`.assembly.stack_steps`; the path constraints are each eye's,
+the lower family of every eye first, then the upper.  The cost is the sum of
+the eyes' single-eye costs with the same weights, the cost of time included
+once per eye.  With one eye this is exactly the single-eye problem.
 """
 
 from __future__ import annotations
@@ -63,7 +74,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -72,7 +84,7 @@ import numpy as np
 from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
 from ..plant import Plant, build_plant
-from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
+from .assembly import StepFunctions, hessian_function, jacobian_function, stack_steps, step_functions
 
 __all__ = [
     "SaccadeProblem",
@@ -105,6 +117,7 @@ FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
+QUICK_MAX_ITER = 40  # iterations of a quick first attempt (successful solves take 10-20)
 N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
@@ -120,7 +133,7 @@ class SaccadeProblem:
 
     Attributes
     ----------
-    plant : the plant whose ODE the problem integrates.
+    plant : the plant whose ODE the problem integrates (the first eye's, with several).
     intervals, substeps : ``K`` control intervals, ``M`` lifted RK4 substeps each.
     mode : "free" (free final time) or "fixed" (duration fixed by the bounds).
     solver : the IPOPT ``nlpsol`` Function.
@@ -128,6 +141,7 @@ class SaccadeProblem:
     compiled : whether the step Functions run as native code.
     nw, ng : numbers of decision variables and constraints.
     build_time_s : wall-clock seconds spent building (compiling included).
+    plants : one plant per eye block (``(plant,)`` for a single eye).
     """
 
     plant: Plant
@@ -140,10 +154,19 @@ class SaccadeProblem:
     nw: int
     ng: int
     build_time_s: float
+    plants: tuple[Plant, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.plants:
+            object.__setattr__(self, "plants", (self.plant,))
 
     @property
     def nx(self) -> int:
-        return self.plant.nx
+        return sum(p.nx for p in self.plants)
+
+    @property
+    def nu(self) -> int:
+        return NU * len(self.plants)
 
     @property
     def n_steps(self) -> int:
@@ -152,21 +175,66 @@ class SaccadeProblem:
     @property
     def state_scale(self) -> np.ndarray:
         """Scale of each state component: the NLP holds ``x / scale``."""
-        return _scale(self.nx)
+        return np.concatenate([_scale(p.nx) for p in self.plants])
+
+    def state_offsets(self) -> np.ndarray:
+        """Index of each eye block's first state component in a node's state."""
+        return np.cumsum([0] + [p.nx for p in self.plants[:-1]])
 
     def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from node states (K M + 1, nx), controls (K, 8) and duration [s]."""
+        """Decision vector from node states (K M + 1, nx), controls (K, nu) and duration [s]."""
         Xs = np.asarray(X, dtype=float) / self.state_scale
         return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
                                np.full(self.intervals, T / T_REF_S)])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Node states (K M + 1, nx), controls (K, 8) and duration [s] from a decision vector."""
+        """Node states (K M + 1, nx), controls (K, nu) and duration [s] from a decision vector."""
         w = np.asarray(w, dtype=float).ravel()
         nX = (self.n_steps + 1) * self.nx
         X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
-        U = w[nX:nX + NU * self.intervals].reshape(self.intervals, NU)
+        U = w[nX:nX + self.nu * self.intervals].reshape(self.intervals, self.nu)
         return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
+
+    def eye_variables(self, w: np.ndarray, eye: int) -> np.ndarray:
+        """Eye block ``eye``'s part of a decision vector (or of its bound multipliers), in the single-eye layout."""
+        w = np.asarray(w, dtype=float).ravel()
+        n, K = self.n_steps + 1, self.intervals
+        o, nx_e = int(self.state_offsets()[eye]), self.plants[eye].nx
+        nX = n * self.nx
+        X = w[:nX].reshape(n, self.nx)[:, o:o + nx_e]
+        U = w[nX:nX + self.nu * K].reshape(K, self.nu)[:, NU * eye:NU * (eye + 1)]
+        return np.concatenate([X.ravel(), U.ravel(), w[nX + self.nu * K:]])
+
+    def eye(self, eye: int, sol: dict) -> tuple["SaccadeProblem", dict]:
+        """Eye block ``eye`` as a single-eye problem (for unpacking; its solver is the whole
+        problem's) and its part of IPOPT's solution ``sol``.  With one eye: ``(self, sol)``."""
+        if len(self.plants) == 1:
+            return self, sol
+        plant, K, S = self.plants[eye], self.intervals, self.n_steps
+        n_eq = plant.nx * S + (K - 1 if self.mode == "free" else 0)
+        view = replace(self, plant=plant, plants=(plant,), nw=plant.nx * (S + 1) + NU * K + K, ng=n_eq + 8 * K)
+        part = {k: self.eye_variables(np.array(sol[k]), eye) for k in ("x", "lam_x")}
+        part.update({k: self.eye_constraints(np.array(sol[k]), eye) for k in ("g", "lam_g")})
+        return view, {**sol, **part}
+
+    def join(self, ws: Sequence[np.ndarray]) -> np.ndarray:
+        """The decision vector whose eye blocks are the single-eye vectors ``ws`` (inverse of :meth:`eye_variables`)."""
+        parts = [replace(self, plant=pl, plants=(pl,)).unpack(w) for pl, w in zip(self.plants, ws)]
+        return self.pack(np.hstack([X for X, _, _ in parts]), np.hstack([U for _, U, _ in parts]), parts[0][2])
+
+    def eye_constraints(self, g: np.ndarray, eye: int) -> np.ndarray:
+        """Eye block ``eye``'s constraint rows of ``g`` (or of their multipliers), in the single-eye order.
+
+        The duration ties are shared by every eye and appear in each.
+        """
+        g = np.asarray(g, dtype=float).ravel()
+        S, n_eyes, n = self.n_steps, len(self.plants), 4 * self.intervals
+        o, nx_e = int(self.state_offsets()[eye]), self.plants[eye].nx
+        defects = g[:S * self.nx].reshape(S, self.nx)[:, o:o + nx_e].ravel()
+        n_eq = self.ng - 2 * n * n_eyes
+        lower = g[n_eq:n_eq + n * n_eyes].reshape(n_eyes, n)[eye]
+        upper = g[n_eq + n * n_eyes:].reshape(n_eyes, n)[eye]
+        return np.concatenate([defects, g[S * self.nx:n_eq], lower, upper])
 
     def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
                n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
@@ -181,17 +249,18 @@ class SaccadeProblem:
         # No state bounds on the path: |q| = 1 follows from the dynamics and 0 <= F <= N_max
         # from the control constraints (see constraint_bounds).
         lo[0], hi[0] = x_start, x_start
-        lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
+        lo[-1], hi[-1] = x_end, x_end
+        lo[-1, self.state_offsets()], hi[-1, self.state_offsets()] = -np.inf, np.inf  # each eye's q_w
         s = self.state_scale
-        K = self.intervals
-        lbx = np.concatenate([(lo / s).ravel(), np.zeros(NU * K), np.full(K, duration[0] / T_REF_S)])
-        ubx = np.concatenate([(hi / s).ravel(), np.full(NU * K, n_max), np.full(K, duration[1] / T_REF_S)])
+        K, nu = self.intervals, self.nu
+        lbx = np.concatenate([(lo / s).ravel(), np.zeros(nu * K), np.full(K, duration[0] / T_REF_S)])
+        ubx = np.concatenate([(hi / s).ravel(), np.full(nu * K, n_max), np.full(K, duration[1] / T_REF_S)])
         return lbx, ubx
 
     def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
         """``(lbg, ubg)``: defects and duration ties are equalities; at each interval's end node
-        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows)."""
-        n = 4 * self.intervals
+        ``F - P- >= 0`` (4 K rows per eye), then ``F + P+ <= n_max`` (4 K rows per eye)."""
+        n = 4 * self.intervals * len(self.plants)
         n_eq = self.ng - 2 * n
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
         ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
@@ -204,9 +273,10 @@ def _scale(nx: int) -> np.ndarray:
     return s
 
 
-def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
-    """IPOPT's settings; ``robust`` keeps MUMPS's default pivot tolerance (slower, steadier)."""
-    return {
+def _ipopt_options(verbose: bool, robust: bool = False, quick: bool = False) -> dict:
+    """IPOPT's settings; ``robust`` keeps MUMPS's default pivot tolerance (slower, steadier);
+    ``quick`` gives up early on a solve that crawls (a first attempt that a better start follows)."""
+    opts = {
         "ipopt.print_level": 5 if verbose else 0,
         "print_time": bool(verbose),
         "ipopt.sb": "yes",
@@ -229,6 +299,16 @@ def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
     }
+    if quick:
+        # A solve that goes wrong here crawls: the inertia correction raises the Hessian's
+        # regularisation to 1e10-1e17 through ~20 factorisations per iteration (seen: 60
+        # iterations in 340 s).  Capped, such an iteration fails in a few factorisations, and
+        # successful solves take 10-20 iterations.  The default pivot tolerance: with 1e-10 the
+        # mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 1e-13 deg, in
+        # about the same time on the two-eye problem.
+        opts.update({"ipopt.max_iter": QUICK_MAX_ITER, "ipopt.max_hessian_perturbation": 1e6,
+                     "ipopt.mumps_pivtol": 1e-6})
+    return opts
 
 
 def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
@@ -265,9 +345,10 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
     return native, all(g.class_name() == "External" for g in (native.step, native.jac, native.hess))
 
 
-def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
-                  substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False, robust: bool = False) -> SaccadeProblem:
+def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, muscle: str = "linear",
+                  intervals: int = 100, substeps: int | None = None, *, mode: str = "free",
+                  compile_steps: bool = True, verbose: bool = False, robust: bool = False,
+                  quick: bool = False) -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -277,10 +358,12 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     with the late-effort weight ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)``
     at the interval midpoints ``t_k``.  ``(c, lambda, p)`` are NLP
     parameters (defaults and their reasons in :mod:`eyecontrol.saccade.solve`).
+    With several eyes ``J`` is the sum of their single-eye costs (module docstring).
 
     Parameters
     ----------
-    params : plant parameters; the paper's preset by default.
+    params : plant parameters, the paper's preset by default; a sequence gives one
+        eye block per entry, all sharing the duration.
     muscle : "linear" (default) or "hill".
     intervals : ``K >= 5`` control intervals.
     substeps : lifted RK4 substeps per interval; :func:`default_substeps` by default.
@@ -289,14 +372,20 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         run in CasADi's virtual machine when False or when no C compiler is found.
     verbose : let IPOPT print its log.
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
+    quick : IPOPT that gives up after ``QUICK_MAX_ITER`` iterations or a Hessian
+        regularisation above 1e6, with MUMPS's default pivot tolerance (the two-eye
+        solve's first attempt, see :func:`eyecontrol.saccade.solve.solve_eyes`).
 
     Raises
     ------
     InvalidInput
         Fewer than 5 intervals, a bad substep count, an unknown muscle model,
-        ``tau_act <= tau_deact``.
+        ``tau_act <= tau_deact``, an empty or mistyped eye list.
     """
-    params = params or PlantParams.paper()
+    eyes = (params,) if params is None or isinstance(params, PlantParams) else tuple(params)
+    if not eyes or not all(e is None or isinstance(e, PlantParams) for e in eyes):
+        raise InvalidInput(f"params must be a PlantParams or a non-empty sequence of them, got {params!r}")
+    eyes = tuple(e or PlantParams.paper() for e in eyes)
     if isinstance(intervals, bool) or not isinstance(intervals, (int, np.integer)):
         raise InvalidInput(f"intervals must be an integer, got {intervals!r}")
     if int(intervals) < MIN_INTERVALS:
@@ -309,42 +398,55 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     M = default_substeps(K) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
-    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
+    return _build(eyes, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(quick))
+
+
+def _eye_steps(eyes: tuple[PlantParams, ...], muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
+    """The step Functions of the eye blocks: the eye's own with one, side by side with several."""
+    parts = [_step_functions(e, muscle, compile_steps) for e in eyes]
+    fns = parts[0][0] if len(parts) == 1 else stack_steps([f for f, _ in parts])
+    return fns, all(c for _, c in parts)
 
 
 @lru_cache(maxsize=16)
-def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool, robust: bool = False) -> SaccadeProblem:
+def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str, compile_steps: bool,
+           verbose: bool, robust: bool = False, quick: bool = False) -> SaccadeProblem:
     t0 = time.perf_counter()
-    plant = build_plant(params, muscle)
-    fns, compiled = _step_functions(params, muscle, compile_steps)
-    plain, _ = _step_functions(params, muscle, False)
-    nx, S = plant.nx, K * M
+    plants = tuple(build_plant(e, muscle) for e in eyes)
+    fns, compiled = _eye_steps(eyes, muscle, compile_steps)
+    plain, _ = _eye_steps(eyes, muscle, False)
+    n_eyes, nu, S = len(plants), NU * len(plants), K * M
+    nx = sum(pl.nx for pl in plants)
     nX = nx * (S + 1)
-    nw = nX + NU * K + K
+    nw = nX + nu * K + K
     c = T_REF_S / S
 
     w = ca.MX.sym("w", nw)
     p = ca.MX.sym("p", N_PARAMS)
     Xs = ca.reshape(w[:nX], nx, S + 1)
-    U = ca.reshape(w[nX:nX + NU * K], NU, K)
+    U = ca.reshape(w[nX:nX + nu * K], nu, K)
     Ts = w[nw - K:].T  # 1 x K
     expand = np.repeat(np.arange(K), M).tolist()
     Uexp, Texp = U[:, expand], Ts[:, expand]
     tie = mode == "free"
 
-    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles)
+    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles),
+    # each eye's rows in turn: first every eye's lower family, then every eye's upper family
     blocks = np.arange(K)
     ends = (blocks + 1) * M
-    F_cols = (nx * ends[:, None] + 7 + np.arange(4)).ravel()
-    up_cols = (nX + NU * blocks[:, None] + np.arange(4)).ravel()
+    offsets = np.cumsum([0] + [pl.nx for pl in plants[:-1]])
+    F_cols = np.concatenate([(nx * ends[:, None] + o + 7 + np.arange(4)).ravel() for o in offsets])
+    up_cols = np.concatenate([(nX + nu * blocks[:, None] + NU * e + np.arange(4)).ravel() for e in range(n_eyes)])
     down_cols = up_cols + 4
-    n_half = 4 * K
+    n_half = 4 * K * n_eyes
     lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
     lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
     lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]
-    F_nodes = Xs[7:, ends.tolist()]
-    path = ca.vertcat(ca.vec(F_nodes - U[4:, blocks.tolist()]), ca.vec(F_nodes + U[:4, blocks.tolist()]))
+    F_nodes = [Xs[int(o) + 7:int(o) + 11, ends.tolist()] for o in offsets]
+    P_up = [U[NU * e:NU * e + 4, blocks.tolist()] for e in range(n_eyes)]
+    P_down = [U[NU * e + 4:NU * e + 8, blocks.tolist()] for e in range(n_eyes)]
+    path = ca.vertcat(*[ca.vec(F - d) for F, d in zip(F_nodes, P_down)],
+                      *[ca.vec(F + u) for F, u in zip(F_nodes, P_up)])
 
     def constraints(step: ca.Function) -> ca.MX:
         d = ca.vec(step.map(S, "serial")(Xs[:, :S], Uexp, Texp, c) - Xs[:, 1:])
@@ -360,19 +462,21 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     wk = wk / ca.sum2(wk) * K
     wexp = wk[:, expand]
     T_last = Ts[:, -1]
-    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
+    # the cost of time once per eye: the sum of the eyes' single-eye costs
+    time_weight = p[1] if n_eyes == 1 else n_eyes * p[1]
+    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + time_weight * T_last ** p[2]
 
     jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
     sigma = lam_f * wexp
-    tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
+    tt = lam_f * time_weight * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
-    opts = _ipopt_options(verbose, robust)
+    opts = _ipopt_options(verbose, robust, quick)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
     g = constraints(plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
     build = time.perf_counter() - t0
-    return SaccadeProblem(plant=plant, intervals=K, substeps=M, mode=mode, solver=solver, steps=fns, compiled=compiled,
-                          nw=nw, ng=int(g.numel()), build_time_s=build)
+    return SaccadeProblem(plant=plants[0], intervals=K, substeps=M, mode=mode, solver=solver, steps=fns,
+                          compiled=compiled, nw=nw, ng=int(g.numel()), build_time_s=build, plants=plants)

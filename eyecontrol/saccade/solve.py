@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -56,6 +56,7 @@ import numpy as np
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
+from ..plant import Plant
 from .holding import holding_state, least_effort_state
 from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem,
                   default_substeps)
@@ -68,6 +69,7 @@ __all__ = [
     "saccade_endpoints",
     "reference_duration",
     "solve_saccade",
+    "solve_eyes",
 ]
 
 # The defaults (see the module docstring for what they give and what they do not):
@@ -147,7 +149,8 @@ def _omega_from_quats(q: np.ndarray, dt: float) -> np.ndarray:
     return 2.0 * quat_multiply(dq, conj)[:, 1:]
 
 
-def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: float) -> np.ndarray:
+def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray, u1: np.ndarray,
+                     T: float) -> tuple[np.ndarray, np.ndarray]:
     """A minimum-jerk path in Listing's plane with the drives that move the plant along it.
 
     Inverse dynamics: the torque ``J domega/dt + B omega + K u`` (eq. 10) is
@@ -155,27 +158,30 @@ def initial_guess(problem: SaccadeProblem, u0: np.ndarray, u1: np.ndarray, T: fl
     and the split controls follow from eq. (15) (:func:`_controls`).  The guess
     is nearly dynamically consistent and already has the pulse-step shape,
     so IPOPT starts close to feasibility.
+
+    Returns
+    -------
+    X, U : node states (K M + 1, 11) and split controls (K, 8).
     """
-    S, prm = problem.n_steps, problem.plant.params
+    S, prm = intervals * substeps, plant.params
     dt = T / S
     tau = np.linspace(0.0, 1.0, S + 1)
     u = u0 + np.outer(_min_jerk(tau), u1 - u0)
     q = rotvec_to_quat(u)
     omega = _omega_from_quats(q, dt)
     torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
-    _, F = least_effort_state(problem.plant, u, omega, torque)
+    _, F = least_effort_state(plant, u, omega, torque)
     X = np.concatenate([q, omega, F], axis=1)
-    return problem.pack(X, _controls(problem, F, dt), T)
+    return X, _controls(plant, F, dt, substeps, intervals)
 
 
-def _controls(problem: SaccadeProblem, F: np.ndarray, dt: float) -> np.ndarray:
+def _controls(plant: Plant, F: np.ndarray, dt: float, M: int, K: int) -> np.ndarray:
     """Split controls (K, 8) whose ``dF/dt`` follows the active states ``F`` (S + 1, 4) on average.
 
     ``P+ = tau_act max(dF/dt, 0)``, ``P- = tau_deact max(-dF/dt, 0)`` (eq. 15),
     kept inside the path constraints ``P- <= F``, ``F + P+ <= N_max``.
     """
-    prm, M, K = problem.plant.params, problem.substeps, problem.intervals
-    mp = prm.linear if problem.plant.muscle == "linear" else prm.hill
+    mp = plant.params.linear if plant.muscle == "linear" else plant.params.hill
     F_dot = (F[M::M] - F[:-1:M]) / (M * dt)  # (K, 4): mean rate over each interval
     lo = np.minimum(F[:-1:M], F[M::M])
     hi = np.maximum(F[:-1:M], F[M::M])
@@ -252,6 +258,48 @@ def solve_saccade(
     """
     params = params or PlantParams.paper()
     u0, u1 = saccade_endpoints(amplitude, direction, from_alpha, from_theta)
+    return solve_eyes([(params, u0, u1)], amplitude, [direction], duration=duration, intervals=intervals,
+                      substeps=substeps, muscle=muscle, weights=weights, holding=holding, warm_start=warm_start,
+                      compile_steps=compile_steps, verbose=verbose)[0]
+
+
+def solve_eyes(
+    eyes: Sequence[tuple[PlantParams, np.ndarray, np.ndarray]],
+    amplitude: float,
+    directions: Sequence[float],
+    *,
+    duration: float | None = None,
+    intervals: int = 100,
+    substeps: int | None = None,
+    muscle: str = "linear",
+    weights: Mapping[str, float] | None = None,
+    holding: str = "least_effort",
+    warm_start: SaccadeResult | None = None,
+    compile_steps: bool = True,
+    verbose: bool = False,
+    guarded: bool = False,
+) -> list[SaccadeResult]:
+    """One optimal movement of one or more eyes sharing its duration, from rest to rest.
+
+    ``eyes`` holds ``(params, u0, u1)`` per eye: its plant and its start and
+    target Listing orientations [rad] in its own model frame.  ``amplitude``
+    [rad] (the largest eye's rotation) sets the free duration's bounds and the
+    guessed duration; ``directions`` label each eye's result.  The other
+    arguments and the errors are those of :func:`solve_saccade`; with several
+    eyes an error's ``.result`` is the list of the eyes' results.
+
+    ``guarded`` (free time) solves on the quick build (see
+    :func:`eyecontrol.saccade.ocp.build_problem`): one attempt from the guess
+    at the warm start's or the guessed duration, then straight to the free
+    solve from the optimum at the guessed duration.  A start from which IPOPT
+    crawls then costs seconds, not minutes.
+
+    Returns
+    -------
+    list[SaccadeResult]
+        One per eye, each from its own block of the joint NLP (see
+        :func:`eyecontrol.saccade.ocp.build_problem`).
+    """
     if duration is not None:
         duration = _finite("duration", duration)
         lo, hi = FREE_DURATION_BOUNDS_S[0], MAX_DURATION_S
@@ -265,19 +313,24 @@ def solve_saccade(
         T_bounds = (duration, duration)
     if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:
         substeps = default_substeps(int(intervals), T_bounds[1])
+    params = tuple(e[0] for e in eyes)
+    guarded = guarded and duration is None
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
-                            verbose=bool(verbose))
+                            verbose=bool(verbose), quick=guarded)
     build_time = problem.build_time_s
 
-    f0, F0 = holding_state(problem.plant, u0, holding)
-    f1, F1 = holding_state(problem.plant, u1, holding)
-    q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
-    x_start = np.concatenate([q0, np.zeros(3), F0])
-    x_end = np.concatenate([q1, np.zeros(3), F1])
-    if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
-        raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall outside "
-                           f"[0, {N_MAX:g}] N; choose a less eccentric start or target")
+    ends = []  # per eye: u0, u1, f0, f1, x_start, x_end
+    for plant, (_, u0, u1) in zip(problem.plants, eyes):
+        f0, F0 = holding_state(plant, u0, holding)
+        f1, F1 = holding_state(plant, u1, holding)
+        q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
+        if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
+            raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall "
+                               f"outside [0, {N_MAX:g}] N; choose a less eccentric start or target")
+        ends.append((u0, u1, f0, f1, np.concatenate([q0, np.zeros(3), F0]), np.concatenate([q1, np.zeros(3), F1])))
+    x_start = np.concatenate([e[4] for e in ends])
+    x_end = np.concatenate([e[5] for e in ends])
     T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
     lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
 
@@ -295,7 +348,9 @@ def solve_saccade(
 
     @lru_cache(maxsize=None)
     def guess(T: float) -> np.ndarray:
-        return initial_guess(problem, u0, u1, T)
+        parts = [guess_trajectory(plant, problem.intervals, problem.substeps, e[0], e[1], T)
+                 for plant, e in zip(problem.plants, ends)]
+        return problem.pack(np.hstack([X for X, _ in parts]), np.hstack([U for _, U in parts]), T)
 
     # Attempts, until one solves, each from the inverse-dynamics guess at a duration: a warm
     # start's duration scaled along the human main sequence (free time; transporting the earlier
@@ -309,6 +364,8 @@ def solve_saccade(
             durations.insert(0, float(np.clip(warm_start.duration_s * reference_duration(amplitude)
                                               / reference_duration(warm_start.amplitude), *T_bounds)))
         durations.append(float(np.clip(0.8 * T_guess, *T_bounds)))
+    if guarded:
+        durations = durations[:1]
     iterations = 0
     for T in dict.fromkeys(durations):
         sol, status, stats = run(guess(T))
@@ -317,17 +374,17 @@ def solve_saccade(
         iterations += int(stats.get("iter_count", 0))
     if status not in SUCCESS and duration is None:
         try:
-            seed = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
-                                 duration=T_guess, intervals=intervals, substeps=problem.substeps, muscle=muscle,
-                                 params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
-                                 verbose=verbose)
-            iterations += seed.iterations
-            sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
+            seed = solve_eyes(eyes, amplitude, directions, duration=T_guess, intervals=intervals,
+                              substeps=problem.substeps, muscle=muscle, weights=w_cost, holding=holding,
+                              compile_steps=compile_steps, verbose=verbose)
+            iterations += seed[0].iterations
+            # the same variables: only the duration's bounds differ
+            sol, status, stats = run(problem.join([r.w for r in seed]))
             if status not in SUCCESS:
                 iterations += int(stats.get("iter_count", 0))
         except EyeControlError as exc:
             if exc.result is not None:
-                iterations += exc.result.iterations
+                iterations += (exc.result if isinstance(exc.result, SaccadeResult) else exc.result[0]).iterations
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True)
@@ -335,13 +392,22 @@ def solve_saccade(
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
     solve_time = time.perf_counter() - t0
 
-    result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
-                     "fixed" if duration is not None else "free", build_time, solve_time)
-    result.iterations += extra_iterations
+    results = []
+    for e, (u0, u1, f0, f1, _, _) in enumerate(ends):
+        view, sol_e = problem.eye(e, sol)
+        A = amplitude if len(eyes) == 1 else float(_angle_between(rotvec_to_quat(u0), rotvec_to_quat(u1)))
+        result = _result(view, sol_e, status, stats, u0, u1, f0, f1, A, directions[e], w_cost,
+                         "fixed" if duration is not None else "free", build_time, solve_time)
+        result.iterations += extra_iterations
+        results.append(result)
+    result = results[0]
     if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
-        status = result.status = "Duration_At_Bound"
-    if status not in SUCCESS or not np.all(np.isfinite(result.w)):
-        result.converged = False
+        status = "Duration_At_Bound"
+        for r in results:
+            r.status = status
+    if status not in SUCCESS or not all(np.all(np.isfinite(r.w)) for r in results):
+        for r in results:
+            r.converged = False
         cls = Infeasible if "Infeasible" in status else NotConverged
         hint = (" the duration may be too short for the drive bounds 0 <= N <= "
                 f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
@@ -350,8 +416,8 @@ def solve_saccade(
                 " try more intervals, another start or the default weights")
         source = "status" if status == "Duration_At_Bound" else "IPOPT status"
         raise cls(f"the saccade's NLP was not solved: {source} {status} after {result.iterations} "
-                  f"iterations;{hint}", status=status, result=result)
-    return result
+                  f"iterations;{hint}", status=status, result=result if len(eyes) == 1 else results)
+    return results
 
 
 def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np.ndarray, u1: np.ndarray,
