@@ -6,7 +6,9 @@ import argparse
 
 import numpy as np
 
-from ..saccade import solve_saccade
+from ..binocular import IPD_DEFAULT_M, L2_GAIN_DEFAULT, RULES, Head
+from ..saccade import solve_binocular_saccade, solve_saccade
+from ..saccade.binocular import PULLEYS, TIMINGS
 from ._common import CliError, add_common, check_writable, emit, finite_float, format_table, plant_from_args
 
 MUSCLE_CHOICES = ("linear", "hill")
@@ -32,14 +34,39 @@ def add_saccade_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--verbose", action="store_true", help="IPOPT's log on stdout")
 
 
+def add_binocular_options(p: argparse.ArgumentParser) -> None:
+    """Options of the two-eye saccade shared by ``saccade --binocular`` and ``depth-sequence``."""
+    p.add_argument("--rule", default="listing", choices=RULES, help="torsion rule: listing (L1, default) or l2")
+    p.add_argument("--pulleys", default=None, choices=PULLEYS,
+                   help="pulley model (default: active under l2, fixed under listing)")
+    p.add_argument("--l2-gain", type=finite_float, default=L2_GAIN_DEFAULT,
+                   help=f"L2 primary-position turn per degree of vergence (default {L2_GAIN_DEFAULT})")
+    p.add_argument("--ipd", type=finite_float, default=IPD_DEFAULT_M,
+                   help=f"distance between the globe centres [m] (default {IPD_DEFAULT_M})")
+
+
+def head_from_args(args: argparse.Namespace) -> Head:
+    return Head.symmetric(plant_from_args(args), ipd=args.ipd)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("saccade", help="optimal saccade trajectory (multiple-shooting OCP, IPOPT)",
                        description="Plan the saccade that minimises effort plus a cost of time, from rest "
                        "at the start to rest at the target Listing orientation, with free final time "
                        "(or --duration). From a start other than primary, the target lies at angular "
-                       "distance --amplitude along v(--direction) in Listing's plane.")
-    p.add_argument("--amplitude", type=finite_float, required=True, help="saccade amplitude [deg], in (0, 40]")
+                       "distance --amplitude along v(--direction) in Listing's plane. With --binocular, both "
+                       "eyes move in one problem from fixating --from to fixating --to (head frame: x to the "
+                       "subject's left, y up, z forward, in metres).")
+    p.add_argument("--amplitude", type=finite_float, default=None, help="saccade amplitude [deg], in (0, 40]")
     add_saccade_options(p)
+    p.add_argument("--binocular", action="store_true", help="both eyes between two fixation points")
+    p.add_argument("--from", dest="from_point", nargs=3, type=finite_float, metavar=("X", "Y", "Z"),
+                   help="binocular: the start fixation point [m]")
+    p.add_argument("--to", dest="to_point", nargs=3, type=finite_float, metavar=("X", "Y", "Z"),
+                   help="binocular: the target fixation point [m]")
+    p.add_argument("--timing", default="shared", choices=TIMINGS,
+                   help="binocular: one duration for both eyes (shared, default) or each its own (independent)")
+    add_binocular_options(p)
     p.add_argument("--duration", type=finite_float, default=None,
                    help="fixed duration [s] (default: free final time)")
     p.add_argument("--plot", metavar="PATH", help="write orientation, speed, forces and drives against time")
@@ -51,6 +78,11 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.plot)
     if args.duration is not None and args.duration <= 0:
         raise CliError(f"--duration must be positive, got {args.duration:g} s")
+    if args.binocular:
+        return _run_binocular(args)
+    if args.amplitude is None or args.from_point or args.to_point:
+        raise CliError("the single-eye saccade needs --amplitude (and no --from/--to); "
+                       "use --binocular --from X Y Z --to X Y Z for both eyes")
     res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction),
                         from_alpha=np.radians(args.from_alpha), from_theta=np.radians(args.from_theta),
                         duration=args.duration, intervals=args.intervals, muscle=args.muscle,
@@ -67,4 +99,35 @@ def run(args: argparse.Namespace) -> int:
           payload["final_error_deg"], payload["max_torsion_deg"], res.status, res.iterations,
           res.solve_time_s]])
     emit(args, payload, table)
+    return 0
+
+
+def _run_binocular(args: argparse.Namespace) -> int:
+    single = [name for name, given in (("--amplitude", args.amplitude is not None), ("--direction", args.direction),
+                                      ("--from-alpha", args.from_alpha), ("--from-theta", args.from_theta)) if given]
+    if single:
+        raise CliError(f"{', '.join(single)}: single-eye options; the binocular saccade moves between --from and --to")
+    if args.from_point is None or args.to_point is None:
+        raise CliError("--binocular needs --from X Y Z and --to X Y Z (fixation points in metres)")
+    res = solve_binocular_saccade(args.from_point, args.to_point, head_from_args(args), rule=args.rule,
+                                  pulleys=args.pulleys, l2_gain=args.l2_gain, duration=args.duration,
+                                  intervals=args.intervals, timing=args.timing, muscle=args.muscle,
+                                  verbose=args.verbose)
+    payload = res.summary()
+    if args.plot:
+        from ..plots.depth_saccade import plot_binocular_saccade
+
+        plot_binocular_saccade(res, path=args.plot)
+    rows = [[e, res.eye(e).duration_s, payload[e]["amplitude_deg"], payload[e]["peak_velocity_deg_s"],
+             payload[e]["final_error_deg"], payload[e]["max_torsion_deg"], payload[e]["max_torsion_from_rule_deg"]]
+            for e in ("left", "right")]
+    table = format_table(["eye", "duration_s", "amplitude_deg", "peak_velocity_deg_s", "final_error_deg",
+                          "max_torsion_deg", "torsion_from_rule_deg"], rows)
+    both = format_table(
+        ["duration_s", "version_deg", "vergence_deg", "peak_version_velocity_deg_s", "peak_vergence_velocity_deg_s",
+         "status", "iterations", "solve_time_s"],
+        [[res.duration_s, " ".join(f"{v:.4g}" for v in payload["version_deg"][-1]), payload["vergence_deg"][-1],
+          payload["peak_version_velocity_deg_s"], payload["peak_vergence_velocity_deg_s"], res.status,
+          res.iterations, res.solve_time_s]])
+    emit(args, payload, f"{both}\n\n{table}")
     return 0

@@ -4,8 +4,13 @@
 - :func:`main_sequence`: saccades over amplitudes, warm-started in turn.
 - :func:`build_problem`: the NLP, built once per (params, muscle, intervals, substeps, mode).
 - :func:`holding_state`: the static forces and drives that start and end a saccade.
+- :func:`solve_binocular_saccade`: both eyes between two fixation points (version and vergence).
+- :func:`depth_sequence`: binocular saccades over a grid of version and vergence (:func:`depth_grid`).
 """
 
+from .binocular import solve_binocular_saccade
+from .binocular_result import BinocularSaccadeResult, EyeSaccade
+from .depth_sequence import DepthSequenceResult, depth_grid, depth_sequence
 from .holding import HOLDING_MODELS, REST_TONE_N, holding_state
 from .main_sequence import main_sequence
 from .ocp import N_MAX, SaccadeProblem, build_problem
@@ -26,4 +31,10 @@ __all__ = [
     "HOLDING_MODELS",
     "REST_TONE_N",
     "holding_state",
+    "solve_binocular_saccade",
+    "BinocularSaccadeResult",
+    "EyeSaccade",
+    "depth_grid",
+    "depth_sequence",
+    "DepthSequenceResult",
 ]

@@ -118,6 +118,16 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
     fix = {}
     for name, point in (("start", start), ("target", target)):
         try:
+            p = np.asarray(point, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidInput(f"{name} must be 3 numbers (x, y, z) in metres, got {point!r}") from None
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InvalidInput(f"{name} must be 3 finite coordinates (x, y, z) in metres, got {p.tolist()}")
+        for e in EYES:  # name the globe (fixation_orientations refuses the point too, without naming it)
+            if np.linalg.norm(p - head.centre(e)) <= head.params(e).radius:
+                raise InvalidInput(f"{name} {p.tolist()} m lies inside the {e} globe (centre "
+                                   f"{head.centre(e).tolist()} m, radius {head.params(e).radius:g} m)")
+        try:
             fix[name] = fixation_orientations(head, point, rule, l2_gain=l2_gain,
                                               theta_max=math.radians(MAX_ECCENTRICITY_DEG))
         except InvalidInput as exc:
@@ -147,7 +157,7 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
     for e, m in moves.items():
         if m > math.radians(MAX_AMPLITUDE_DEG) + 1e-12:
             raise InvalidInput(f"the {e} eye would turn {math.degrees(m):.4g} deg, beyond the largest saccade of "
-                               f"{MAX_AMPLITUDE_DEG:g} deg; choose nearer points")
+                               f"{MAX_AMPLITUDE_DEG:g} deg; plan it as two saccades")
     return A, B, ends
 
 

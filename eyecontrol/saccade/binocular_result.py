@@ -14,6 +14,7 @@ linear in ``dpsi/dt``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -78,9 +79,8 @@ class EyeSaccade(SolveResult):
     max_torsion_error: float
 
     def to_dict(self) -> dict[str, Any]:
-        out = super().to_dict()
-        out["plan"] = self.plan.to_dict()
-        return out
+        """JSON-ready fields, the plan by its own ``to_dict``."""
+        return _fields(self, plan=self.plan.to_dict())
 
     def summary(self) -> dict[str, Any]:
         """The command line's JSON of this eye: degrees, newtons."""
@@ -164,6 +164,10 @@ class BinocularSaccadeResult(SolveResult):
         """The result of ``"left"`` or ``"right"``."""
         return self.left if name == "left" else self.right
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields, each eye by its own ``to_dict``."""
+        return _fields(self, left=self.left.to_dict(), right=self.right.to_dict())
+
     def summary(self) -> dict[str, Any]:
         """The command line's JSON: degrees, newtons, the time series, and each eye under its name."""
         deg = np.degrees
@@ -184,6 +188,12 @@ class BinocularSaccadeResult(SolveResult):
         })
         out.update({name: self.eye(name).summary() for name in EYES})
         return out
+
+
+def _fields(result: SolveResult, **done: Any) -> dict[str, Any]:
+    """``to_jsonable`` of a result's fields, with the ones in ``done`` already converted."""
+    return {f.name: done[f.name] if f.name in done else to_jsonable(getattr(result, f.name))
+            for f in dataclasses.fields(result)}
 
 
 def _on_grid(plan: SaccadeResult, t: np.ndarray) -> dict[str, np.ndarray]:
