@@ -24,7 +24,7 @@ import tolerances as tol
 FILTER = {
     "inverse": ("closed-form", "exact", "daqp", "osqp-reused"),
     "direct": ("recursive", "fast_newton"),
-    "saccade": ("ocp", "opti"),
+    "saccade": ("ocp", "opti", "binocular"),
 }
 
 MAX_ERROR = {

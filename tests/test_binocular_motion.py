@@ -22,13 +22,13 @@ rates = st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3).map(np.array)
 def test_rates_are_the_derivatives_of_the_angles(ul, ur, wl, wr):
     """Rotate each gaze at its angular velocity for +-h: the central differences match the rates."""
     g0 = {"l": rotvec_to_matrix(ul)[:, 2], "r": rotvec_to_matrix(ur)[:, 2]}
-    h = 1e-6
+    h = 1e-7
 
     def at(s):
         return binocular_motion(rotvec_to_matrix(wl * s) @ g0["l"], rotvec_to_matrix(wr * s) @ g0["r"])
 
     m = binocular_motion(g0["l"], g0["r"], wl, wr)
-    assume(m.vergence > 1e-3)  # |gL x gR| has a kink where the lines of sight are parallel
+    assume(m.vergence > 0.02)  # |gL x gR| has a kink where the lines of sight are parallel
     plus, minus = at(h), at(-h)
     np.testing.assert_allclose(m.vergence_velocity, (plus.vergence - minus.vergence) / (2 * h), atol=MOTION_RATE_ATOL)
     np.testing.assert_allclose(m.version_velocity, (plus.version - minus.version) / (2 * h), atol=MOTION_RATE_ATOL)

@@ -66,7 +66,7 @@ def test_without_vergence_change_shared_and_independent_timing_agree(far, eye):
     shared, alone = far["shared"].eye(eye).plan, far["independent"].eye(eye).plan
     assert abs(shared.duration_s / alone.duration_s - 1) < BINOCULAR_MONO_REL
     assert np.degrees(np.max(np.abs(shared.rotation_vector - alone.rotation_vector))) < BINOCULAR_MONO_PATH_DEG
-    assert far["independent"].cost >= far["shared"].cost - 1e-6  # a shared duration never costs less
+    assert far["independent"].cost <= far["shared"].cost + 1e-9  # a shared duration never costs less
 
 
 def test_pure_version_moves_the_version_by_20_deg(far):

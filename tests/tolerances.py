@@ -125,6 +125,7 @@ BINOCULAR_REFINEMENT_REL = 0.01
 # The binocular main sequence without vergence change against the single-eye one: within 10 %
 # (the acceptance; observed < 2 %: the eyes' rotations differ slightly from the version change).
 BINOCULAR_MAIN_SEQUENCE_REL = 0.10
-# Version and vergence rates against central differences of the angles with step 1e-6 s on
-# motions of <= 10 rad/s: truncation ~1e-11 rad/s, round-off ~1e-10 / 1e-6 = 1e-10 rad/s.
+# Version and vergence rates against central differences of the angles with step 1e-7 s on
+# motions of <= 10 rad/s and vergences >= 0.02 rad: truncation h^2/6 |d3V/dt3| <= 1e-14/6 w^3/V^2
+# ~ 4e-9 rad/s (the vergence curves sharply near parallel lines of sight), round-off ~1e-16/h = 1e-9.
 MOTION_RATE_ATOL = 1e-7

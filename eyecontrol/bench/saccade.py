@@ -12,6 +12,11 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
   the path is rebuilt by inverse dynamics), so this ratio stays near 1;
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
   multiple shooting unrolled, no map, no warm start), timed once;
+- ``binocular``: both eyes in one OCP (:func:`eyecontrol.saccade.solve_binocular_saccade`),
+  a free-time pure version of 20 deg between far targets (1 km), against the free-time
+  single-eye saccade of the same amplitude (``ocp-free``), timed side by side after a warm-up
+  (builds outside the timing); ``max_error`` is the largest deviation [deg] of either eye's
+  path (model frame, at the nodes) from the single-eye one;
 - ``sweep``: the default free-time main sequence over 6 amplitudes
   (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
   timed once as a batch; ``max_error`` is its largest duration error [%]
@@ -21,7 +26,7 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
 ``max_error`` is the largest deviation [deg] of the orientation at the
 interval boundaries from the converged OCP at the same grid; ``found`` counts
 runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
-(goal >= 20); cold over warm.
+(goal >= 20); cold over warm; binocular over single-eye (goal: at most 2.5, in the notes).
 """
 
 from __future__ import annotations
@@ -32,13 +37,15 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import EyeControlError
-from ..saccade import main_sequence, reference_duration, solve_saccade
+from ..binocular import target_from_version
+from ..saccade import main_sequence, reference_duration, solve_binocular_saccade, solve_saccade
 from .baselines import opti_saccade
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG"]
 
-SOLVERS = ("ocp", "opti", "sweep")
+SOLVERS = ("ocp", "opti", "binocular", "sweep")
+BINOCULAR_GOAL = 2.5  # a binocular solve costs at most this many single-eye solves
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 AGREE_DEG = 0.01  # the issue's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
@@ -104,9 +111,46 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                        t, t, t, base["build_time_s"], int(ok), err))
             if ocp_median:
                 suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
+    if "binocular" in chosen:
+        _binocular(suite, quick)
     if "sweep" in chosen:
         _sweep(suite, quick)
     return suite
+
+
+def _binocular(suite: Suite, quick: bool) -> None:
+    K = 30 if quick else 50  # not 20: there the single-eye ladder crawls (244 iterations)
+    budget = 1.0 if quick else 5.0
+    case = f"20deg_version_K{K}"
+    far = (np.array([0.0, 0.0, 1e3]), target_from_version(math.radians(20.0), 0.0, 1e3))
+    try:
+        t_mono, mono = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, intervals=K), budget_s=budget)
+        t_bino, bino = time_call(lambda: solve_binocular_saccade(*far, intervals=K), budget_s=budget)
+    except EyeControlError as exc:
+        suite.notes.append(f"{case}: {exc}")
+        return
+    rows = []
+    for label, times, res, err in (
+            ("ocp-free", t_mono, mono, 0.0),
+            ("binocular", t_bino, bino, max(_path_error(bino, bino.eye(e).rotation_vector, mono)
+                                            for e in ("left", "right")))):
+        med, p95, total = summarize(times)
+        rows.append(BenchRow("saccade", case, label, f"free time, {res.iterations} it", 1, med, p95, total,
+                             res.build_time_s, int(res.converged and err <= AGREE_DEG), err))
+    suite.rows.extend(rows)
+    ratio = Ratio.between(f"binocular / single eye, K={K}", rows[1], rows[0])
+    suite.ratios.append(ratio)
+    if math.isfinite(ratio.value):
+        verdict = "met" if ratio.value <= BINOCULAR_GOAL else "not met"
+        suite.notes.append(f"{case}: a binocular solve costs {ratio.value:.2f} single-eye solves (goal <= "
+                           f"{BINOCULAR_GOAL:g}: {verdict})")
+
+
+def _path_error(res, u: np.ndarray, ref) -> float:
+    """Largest deviation [deg] of head-frame orientations ``u`` at ``res.t`` from ``ref``'s, at the same
+    normalised time (both eyes of a pure version to the left turn about +h2, as the single eye does)."""
+    tau, ref_tau = res.t / res.duration_s, ref.t / ref.duration_s
+    return _error(u, np.stack([np.interp(tau, ref_tau, ref.rotation_vector[:, k]) for k in range(3)], -1))
 
 
 def _sweep(suite: Suite, quick: bool) -> None:

@@ -17,12 +17,10 @@ constant matrix product.  The step Functions may be compiled
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import casadi as ca
 import numpy as np
 
-__all__ = ["StepFunctions", "step_functions", "stack_steps", "jacobian_function", "hessian_function"]
+__all__ = ["StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
 
 class StepFunctions:
     """One RK4 step in scaled variables, its effort, Jacobian and Lagrangian Hessian.
@@ -72,46 +70,6 @@ def step_functions(rate: ca.Function, drive: ca.Function, nx: int, nu: int, scal
                    t_ref: float) -> StepFunctions:
     """Build the per-step Functions for the rate ``rate(x, u)`` (see :class:`StepFunctions`)."""
     return StepFunctions(rate, drive, nx, nu, scale, t_ref)
-
-
-def _place(block: ca.MX, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> ca.MX:
-    """The sparse ``block`` with its row ``i`` moved to ``rows[i]`` and column ``j`` to ``cols[j]``."""
-    r, c = (np.array(a) for a in block.sparsity().get_triplet())
-    sp, order = _ccs(shape[0], shape[1], rows[r], cols[c])
-    return ca.MX(sp, block.nz[:][order.tolist()] if len(order) else ca.MX(0, 1))
-
-
-def stack_steps(parts: Sequence[StepFunctions]) -> StepFunctions:
-    """The step Functions of independent plants side by side, sharing the duration.
-
-    The state is ``[xs_1; xs_2; ...]``, the controls ``[u_1; u_2; ...]``; the step
-    and its Jacobian are block diagonal (plus each block's duration column), the
-    effort and the Lagrangian Hessian are sums, the Hessian's duration entries
-    added over the blocks.  The parts are called as they are (compiled or SX),
-    so nothing new is compiled.
-    """
-    nx, nu = sum(f.nx for f in parts), sum(f.nu for f in parts)
-    xs, u = ca.MX.sym("xs", nx), ca.MX.sym("u", nu)
-    Ts, c = ca.MX.sym("Ts"), ca.MX.sym("c")
-    lam, sigma = ca.MX.sym("lam", nx), ca.MX.sym("sigma")
-    nz = nx + nu + 1
-    steps, efforts, jacs, hessians = [], [], [], []
-    ox = ou = 0
-    for f in parts:
-        x_e, u_e, lam_e = xs[ox:ox + f.nx], u[ou:ou + f.nu], lam[ox:ox + f.nx]
-        local = np.r_[ox + np.arange(f.nx), nx + ou + np.arange(f.nu), nz - 1]  # (x_e, u_e, T) -> z
-        steps.append(f.step(x_e, u_e, Ts, c))
-        efforts.append(f.effort(x_e, u_e, Ts, c))
-        jacs.append(_place(f.jac(x_e, u_e, Ts, c), ox + np.arange(f.nx), local, (nx, nz)))
-        hessians.append(_place(f.hess(x_e, u_e, Ts, c, lam_e, sigma), local, local, (nz, nz)))
-        ox, ou = ox + f.nx, ou + f.nu
-    out = object.__new__(StepFunctions)
-    out.nx, out.nu = nx, nu
-    out.step = ca.Function("saccade_step_stacked", [xs, u, Ts, c], [ca.vertcat(*steps)])
-    out.effort = ca.Function("saccade_step_effort_stacked", [xs, u, Ts, c], [sum(efforts[1:], efforts[0])])
-    out.jac = ca.Function("saccade_step_jac_stacked", [xs, u, Ts, c], [sum(jacs[1:], jacs[0])])
-    out.hess = ca.Function("saccade_step_hess_stacked", [xs, u, Ts, c, lam, sigma], [sum(hessians[1:], hessians[0])])
-    return out
 
 
 def _local_columns(nx: int, nu: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:

@@ -196,11 +196,11 @@ def _fields(result: SolveResult, **done: Any) -> dict[str, Any]:
             for f in dataclasses.fields(result)}
 
 
-def _on_grid(plan: SaccadeResult, t: np.ndarray) -> dict[str, np.ndarray]:
-    """The plan's node series at times ``t``; after its end the eye rests at its last node."""
+def _on_grid(plan: SaccadeResult, t: np.ndarray | None) -> dict[str, np.ndarray]:
+    """The plan's node series at times ``t`` (its own nodes: ``None``); after its end the eye rests."""
     series = {"quaternion": plan.quaternion, "angular_velocity": plan.angular_velocity, "forces": plan.forces,
               "drive": plan.drive, "active_state": plan.active_state}
-    if len(t) == len(plan.t) and np.array_equal(t, plan.t):
+    if t is None:
         return dict(series)
     tt = np.minimum(t, plan.t[-1])
     out = {k: np.stack([np.interp(tt, plan.t, v[:, j]) for j in range(v.shape[1])], -1) for k, v in series.items()}
@@ -239,8 +239,9 @@ def assemble(head: Head, start_orientation: BinocularOrientation, target_orienta
     rule, gain = target_orientation.rule, target_orientation.l2_gain
     turning = rule == "l2" and pulleys == "active"
     shared = timing == "shared"
+    # shared: one grid (the eyes' duration copies agree to IPOPT's tolerance); else the union of both
     t = plans["left"].t if shared else np.union1d(plans["left"].t, plans["right"].t)
-    grid = {e: _on_grid(plans[e], t) for e in EYES}
+    grid = {e: _on_grid(plans[e], None if shared else t) for e in EYES}
     q_turned = {e: grid[e]["quaternion"] for e in EYES}
     psi = _primary_turn(q_turned, gain) if turning else np.zeros(len(t))
     Q, gaze = _turn(psi), _gazes(q_turned, psi)
@@ -278,7 +279,7 @@ def assemble(head: Head, start_orientation: BinocularOrientation, target_orienta
         rule_torsion = orient_eye(head, e, gaze[e], rule, psi_rule,
                                   theta_max=math.radians(THETA_MAX_LIMIT_DEG)).torsion
         speed = np.linalg.norm(omega[e], axis=-1)
-        own = np.searchsorted(t, plan.t)  # the eye's own (uniform) nodes within t
+        own = np.arange(len(t)) if shared else np.searchsorted(t, plan.t)  # the eye's own (uniform) nodes
         t_peak, v_peak = peak_of(plan.t, speed[own])
         eyes[e] = EyeSaccade(
             status=plan.status, converged=plan.converged, solver=plan.solver, iterations=plan.iterations,

@@ -57,16 +57,18 @@ tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
 in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
 interval keeps the KKT system banded (see :mod:`.assembly`).
 
-Several eyes, one duration.  Given one :class:`PlantParams` per eye, the
-problem stacks the eyes' plants: the state at a node is ``[x_1; x_2; ...]``
-(11 each), the controls of an interval ``[P_1; P_2; ...]`` (8 each), and the
-rate is each eye's own split rate side by side, so the eyes share only the
-duration copies.  The per-step Functions are each eye's own (compiled once per
-:class:`PlantParams`, so two identical eyes share one library), placed side by
-side by :func:`.assembly.stack_steps`; the path constraints are each eye's,
-the lower family of every eye first, then the upper.  The cost is the sum of
-the eyes' single-eye costs with the same weights, the cost of time included
-once per eye.  With one eye this is exactly the single-eye problem.
+Several eyes, one duration.  Given one :class:`PlantParams` per eye, the NLP
+is the eyes' single-eye NLPs side by side, ``w = [w_1; w_2; ...]`` (each in
+the layout above, with its own plant, steps and duration copies), with the
+last duration copies linked, ``T_1 = T_e`` (free time; with a fixed duration
+the bounds tie them).  The Jacobian and the Hessian are block diagonal apart
+from the link rows, so the KKT system is one band per eye (interleaving the
+eyes at every node would double the band's width and make each factorisation
+about four times dearer).  The cost is the sum of the eyes' single-eye costs
+with the same weights, the cost of time included for each eye.  The step
+Functions are each eye's own, compiled once per :class:`PlantParams` (two
+identical eyes share one library).  With one eye this is exactly the
+single-eye problem.
 """
 
 from __future__ import annotations
@@ -84,7 +86,7 @@ import numpy as np
 from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
 from ..plant import Plant, build_plant
-from .assembly import StepFunctions, hessian_function, jacobian_function, stack_steps, step_functions
+from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 
 __all__ = [
     "SaccadeProblem",
@@ -117,7 +119,7 @@ FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
-QUICK_MAX_ITER = 40  # iterations of a quick first attempt (successful solves take 10-20)
+QUICK_MAX_ITER = 30  # iterations of a quick first attempt (30 two-eye solves took 13-18)
 N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
@@ -137,11 +139,15 @@ class SaccadeProblem:
     intervals, substeps : ``K`` control intervals, ``M`` lifted RK4 substeps each.
     mode : "free" (free final time) or "fixed" (duration fixed by the bounds).
     solver : the IPOPT ``nlpsol`` Function.
-    steps : the per-step Functions (compiled or SX).
+    steps : the per-step Functions (compiled or SX); the first eye's, with several.
     compiled : whether the step Functions run as native code.
     nw, ng : numbers of decision variables and constraints.
     build_time_s : wall-clock seconds spent building (compiling included).
-    plants : one plant per eye block (``(plant,)`` for a single eye).
+    plants, eye_steps : each eye's plant and step Functions (``(plant,)``, ``(steps,)`` for one eye).
+
+    With several eyes, :meth:`pack` and :meth:`unpack` take and give the eyes'
+    node states and controls side by side (``(K M + 1, sum nx)``, ``(K, 8 n)``),
+    and :meth:`eye` is one eye's single-eye problem.
     """
 
     plant: Plant
@@ -155,18 +161,17 @@ class SaccadeProblem:
     ng: int
     build_time_s: float
     plants: tuple[Plant, ...] = ()
+    eye_steps: tuple[StepFunctions, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.plants:
             object.__setattr__(self, "plants", (self.plant,))
+        if not self.eye_steps:
+            object.__setattr__(self, "eye_steps", (self.steps,))
 
     @property
     def nx(self) -> int:
         return sum(p.nx for p in self.plants)
-
-    @property
-    def nu(self) -> int:
-        return NU * len(self.plants)
 
     @property
     def n_steps(self) -> int:
@@ -177,64 +182,53 @@ class SaccadeProblem:
         """Scale of each state component: the NLP holds ``x / scale``."""
         return np.concatenate([_scale(p.nx) for p in self.plants])
 
-    def state_offsets(self) -> np.ndarray:
-        """Index of each eye block's first state component in a node's state."""
-        return np.cumsum([0] + [p.nx for p in self.plants[:-1]])
+    def _views(self) -> list["SaccadeProblem"]:
+        """Each eye's single-eye problem (the layout of its block; the solver is the whole problem's)."""
+        if len(self.plants) == 1:
+            return [self]
+        S, K = self.n_steps, self.intervals
+        ties = K - 1 if self.mode == "free" else 0
+        return [replace(self, plant=pl, steps=st, plants=(pl,), eye_steps=(st,), nw=pl.nx * (S + 1) + NU * K + K,
+                        ng=pl.nx * S + ties + 8 * K) for pl, st in zip(self.plants, self.eye_steps)]
+
+    def _split(self, v: np.ndarray, sizes: Sequence[int]) -> list[np.ndarray]:
+        return np.split(np.asarray(v, dtype=float).ravel(), np.cumsum(sizes)[:-1])
+
+    def eye(self, eye: int, sol: dict) -> tuple["SaccadeProblem", dict]:
+        """Eye ``eye``'s single-eye problem and its part of IPOPT's solution ``sol`` (``x``, ``lam_x``,
+        ``g``, ``lam_g``).  With one eye: ``(self, sol)``."""
+        if len(self.plants) == 1:
+            return self, sol
+        views = self._views()
+        part = {k: self._split(sol[k], [v.nw for v in views])[eye] for k in ("x", "lam_x")}
+        part.update({k: self._split(sol[k], [v.ng for v in views] + [len(views) - 1])[eye] for k in ("g", "lam_g")})
+        return views[eye], {**sol, **part}
+
+    def join(self, ws: Sequence[np.ndarray]) -> np.ndarray:
+        """The decision vector made of the eyes' single-eye vectors ``ws``."""
+        return np.concatenate([np.asarray(w, dtype=float).ravel() for w in ws])
 
     def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from node states (K M + 1, nx), controls (K, nu) and duration [s]."""
+        """Decision vector from node states (K M + 1, nx), controls (K, 8 per eye) and duration [s]."""
+        if len(self.plants) > 1:
+            cols = np.cumsum([p.nx for p in self.plants])[:-1]
+            return self.join([v.pack(x, u, T) for v, x, u in zip(self._views(), np.split(np.asarray(X), cols, axis=1),
+                                                                 np.split(np.asarray(U), len(self.plants), axis=1))])
         Xs = np.asarray(X, dtype=float) / self.state_scale
         return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
                                np.full(self.intervals, T / T_REF_S)])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Node states (K M + 1, nx), controls (K, nu) and duration [s] from a decision vector."""
+        """Node states (K M + 1, nx), controls (K, 8 per eye) and duration [s] from a decision vector."""
+        if len(self.plants) > 1:
+            views = self._views()
+            parts = [v.unpack(x) for v, x in zip(views, self._split(w, [v.nw for v in views]))]
+            return np.hstack([X for X, _, _ in parts]), np.hstack([U for _, U, _ in parts]), parts[0][2]
         w = np.asarray(w, dtype=float).ravel()
         nX = (self.n_steps + 1) * self.nx
         X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
-        U = w[nX:nX + self.nu * self.intervals].reshape(self.intervals, self.nu)
+        U = w[nX:nX + NU * self.intervals].reshape(self.intervals, NU)
         return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
-
-    def eye_variables(self, w: np.ndarray, eye: int) -> np.ndarray:
-        """Eye block ``eye``'s part of a decision vector (or of its bound multipliers), in the single-eye layout."""
-        w = np.asarray(w, dtype=float).ravel()
-        n, K = self.n_steps + 1, self.intervals
-        o, nx_e = int(self.state_offsets()[eye]), self.plants[eye].nx
-        nX = n * self.nx
-        X = w[:nX].reshape(n, self.nx)[:, o:o + nx_e]
-        U = w[nX:nX + self.nu * K].reshape(K, self.nu)[:, NU * eye:NU * (eye + 1)]
-        return np.concatenate([X.ravel(), U.ravel(), w[nX + self.nu * K:]])
-
-    def eye(self, eye: int, sol: dict) -> tuple["SaccadeProblem", dict]:
-        """Eye block ``eye`` as a single-eye problem (for unpacking; its solver is the whole
-        problem's) and its part of IPOPT's solution ``sol``.  With one eye: ``(self, sol)``."""
-        if len(self.plants) == 1:
-            return self, sol
-        plant, K, S = self.plants[eye], self.intervals, self.n_steps
-        n_eq = plant.nx * S + (K - 1 if self.mode == "free" else 0)
-        view = replace(self, plant=plant, plants=(plant,), nw=plant.nx * (S + 1) + NU * K + K, ng=n_eq + 8 * K)
-        part = {k: self.eye_variables(np.array(sol[k]), eye) for k in ("x", "lam_x")}
-        part.update({k: self.eye_constraints(np.array(sol[k]), eye) for k in ("g", "lam_g")})
-        return view, {**sol, **part}
-
-    def join(self, ws: Sequence[np.ndarray]) -> np.ndarray:
-        """The decision vector whose eye blocks are the single-eye vectors ``ws`` (inverse of :meth:`eye_variables`)."""
-        parts = [replace(self, plant=pl, plants=(pl,)).unpack(w) for pl, w in zip(self.plants, ws)]
-        return self.pack(np.hstack([X for X, _, _ in parts]), np.hstack([U for _, U, _ in parts]), parts[0][2])
-
-    def eye_constraints(self, g: np.ndarray, eye: int) -> np.ndarray:
-        """Eye block ``eye``'s constraint rows of ``g`` (or of their multipliers), in the single-eye order.
-
-        The duration ties are shared by every eye and appear in each.
-        """
-        g = np.asarray(g, dtype=float).ravel()
-        S, n_eyes, n = self.n_steps, len(self.plants), 4 * self.intervals
-        o, nx_e = int(self.state_offsets()[eye]), self.plants[eye].nx
-        defects = g[:S * self.nx].reshape(S, self.nx)[:, o:o + nx_e].ravel()
-        n_eq = self.ng - 2 * n * n_eyes
-        lower = g[n_eq:n_eq + n * n_eyes].reshape(n_eyes, n)[eye]
-        upper = g[n_eq + n * n_eyes:].reshape(n_eyes, n)[eye]
-        return np.concatenate([defects, g[S * self.nx:n_eq], lower, upper])
 
     def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
                n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
@@ -242,25 +236,36 @@ class SaccadeProblem:
 
         The final quaternion's scalar part stays free: the three vector
         components fix the orientation, and fixing all four would
-        over-determine it by the round-off drift of ``|q|``.
+        over-determine it by the round-off drift of ``|q|``.  With several
+        eyes ``x_start`` and ``x_end`` are the eyes' states side by side.
         """
+        if len(self.plants) > 1:
+            sizes = [p.nx for p in self.plants]
+            parts = [v.bounds(a, b, duration, n_max) for v, a, b in
+                     zip(self._views(), self._split(x_start, sizes), self._split(x_end, sizes))]
+            return np.concatenate([lo for lo, _ in parts]), np.concatenate([hi for _, hi in parts])
         n, nx = self.n_steps + 1, self.nx
         lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)
         # No state bounds on the path: |q| = 1 follows from the dynamics and 0 <= F <= N_max
         # from the control constraints (see constraint_bounds).
         lo[0], hi[0] = x_start, x_start
-        lo[-1], hi[-1] = x_end, x_end
-        lo[-1, self.state_offsets()], hi[-1, self.state_offsets()] = -np.inf, np.inf  # each eye's q_w
+        lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
         s = self.state_scale
-        K, nu = self.intervals, self.nu
-        lbx = np.concatenate([(lo / s).ravel(), np.zeros(nu * K), np.full(K, duration[0] / T_REF_S)])
-        ubx = np.concatenate([(hi / s).ravel(), np.full(nu * K, n_max), np.full(K, duration[1] / T_REF_S)])
+        K = self.intervals
+        lbx = np.concatenate([(lo / s).ravel(), np.zeros(NU * K), np.full(K, duration[0] / T_REF_S)])
+        ubx = np.concatenate([(hi / s).ravel(), np.full(NU * K, n_max), np.full(K, duration[1] / T_REF_S)])
         return lbx, ubx
 
     def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
         """``(lbg, ubg)``: defects and duration ties are equalities; at each interval's end node
-        ``F - P- >= 0`` (4 K rows per eye), then ``F + P+ <= n_max`` (4 K rows per eye)."""
-        n = 4 * self.intervals * len(self.plants)
+        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows); each eye's rows in
+        turn, then the duration links (equalities)."""
+        if len(self.plants) > 1:
+            parts = [v.constraint_bounds(n_max) for v in self._views()]
+            links = np.zeros(self.ng - sum(len(lo) for lo, _ in parts))
+            return (np.concatenate([lo for lo, _ in parts] + [links]),
+                    np.concatenate([hi for _, hi in parts] + [links]))
+        n = 4 * self.intervals
         n_eq = self.ng - 2 * n
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
         ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
@@ -302,12 +307,13 @@ def _ipopt_options(verbose: bool, robust: bool = False, quick: bool = False) -> 
     if quick:
         # A solve that goes wrong here crawls: the inertia correction raises the Hessian's
         # regularisation to 1e10-1e17 through ~20 factorisations per iteration (seen: 60
-        # iterations in 340 s).  Capped, such an iteration fails in a few factorisations, and
-        # successful solves take 10-20 iterations.  The default pivot tolerance: with 1e-10 the
-        # mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 1e-13 deg, in
-        # about the same time on the two-eye problem.
+        # iterations in 340 s).  Capped, such an iteration fails in a few factorisations.  The
+        # constraint multipliers' step chosen to reduce the dual infeasibility: with the default
+        # (the primal step) 8 of 30 two-eye solves went astray after a long early step and took
+        # 50-350 iterations; with it all 30 took 13-18.  The default pivot tolerance: with 1e-10
+        # the mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 1e-10 deg.
         opts.update({"ipopt.max_iter": QUICK_MAX_ITER, "ipopt.max_hessian_perturbation": 1e6,
-                     "ipopt.mumps_pivtol": 1e-6})
+                     "ipopt.alpha_for_y": "min-dual-infeas", "ipopt.mumps_pivtol": 1e-6})
     return opts
 
 
@@ -401,52 +407,73 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     return _build(eyes, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(quick))
 
 
-def _eye_steps(eyes: tuple[PlantParams, ...], muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
-    """The step Functions of the eye blocks: the eye's own with one, side by side with several."""
-    parts = [_step_functions(e, muscle, compile_steps) for e in eyes]
-    fns = parts[0][0] if len(parts) == 1 else stack_steps([f for f, _ in parts])
-    return fns, all(c for _, c in parts)
-
-
 @lru_cache(maxsize=16)
 def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str, compile_steps: bool,
            verbose: bool, robust: bool = False, quick: bool = False) -> SaccadeProblem:
     t0 = time.perf_counter()
     plants = tuple(build_plant(e, muscle) for e in eyes)
-    fns, compiled = _eye_steps(eyes, muscle, compile_steps)
-    plain, _ = _eye_steps(eyes, muscle, False)
-    n_eyes, nu, S = len(plants), NU * len(plants), K * M
-    nx = sum(pl.nx for pl in plants)
-    nX = nx * (S + 1)
-    nw = nX + nu * K + K
-    c = T_REF_S / S
-
+    steps = [_step_functions(e, muscle, compile_steps) for e in eyes]
+    S, tie = K * M, mode == "free"
+    sizes = [pl.nx * (S + 1) + NU * K + K for pl in plants]
+    n_rows = [pl.nx * S + (K - 1 if tie else 0) + 8 * K for pl in plants]
+    links = len(eyes) - 1 if tie else 0
+    nw, ng = sum(sizes), sum(n_rows) + links
     w = ca.MX.sym("w", nw)
     p = ca.MX.sym("p", N_PARAMS)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
+    if len(eyes) == 1:  # the single-eye NLP itself
+        nlps = [_eye_nlp(w, p, lam_f, lam_g, steps[0][0], _step_functions(eyes[0], muscle, False)[0], plants[0].nx,
+                         K, M, tie)]
+    else:
+        ow, og = np.cumsum([0] + sizes), np.cumsum([0] + n_rows)
+        nlps = [_eye_nlp(w[int(ow[e]):int(ow[e + 1])], p, lam_f, lam_g[int(og[e]):int(og[e + 1])], steps[e][0],
+                         _step_functions(eyes[e], muscle, False)[0], plants[e].nx, K, M, tie)
+                for e in range(len(eyes))]
+    g, g_plain, cost, jac, hess = (ca.vertcat(*[n[i] for n in nlps]) if i < 2 else
+                                   sum((n[i] for n in nlps[1:]), nlps[0][i]) if i == 2 else
+                                   ca.diagcat(*[n[i] for n in nlps]) for i in range(5))
+    if links:  # T_1 = T_e at the last copies
+        last = [int(o) - 1 for o in np.cumsum(sizes)]
+        link = ca.DM(ca.Sparsity.triplet(links, nw, list(range(links)) * 2, [last[0]] * links + last[1:]),
+                     [1.0] * links + [-1.0] * links)
+        g, g_plain = ca.vertcat(g, ca.mtimes(link, w)), ca.vertcat(g_plain, ca.mtimes(link, w))
+        jac = ca.vertcat(jac, ca.MX(link))
+    opts = _ipopt_options(verbose, robust, quick)
+    opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
+                                   ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g_plain, "p": p}, opts)
+    build = time.perf_counter() - t0
+    return SaccadeProblem(plant=plants[0], intervals=K, substeps=M, mode=mode, solver=solver, steps=steps[0][0],
+                          compiled=all(c for _, c in steps), nw=nw, ng=ng, build_time_s=build, plants=plants,
+                          eye_steps=tuple(f for f, _ in steps))
+
+
+def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions, plain: StepFunctions, nx: int,
+             K: int, M: int, tie: bool) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
+    """One eye's ``(g, g_plain, cost, jac_g, triu hess_lag)`` on its decision vector ``w`` (module docstring)."""
+    S = K * M
+    nX = nx * (S + 1)
+    nw = nX + NU * K + K
+    c = T_REF_S / S
     Xs = ca.reshape(w[:nX], nx, S + 1)
-    U = ca.reshape(w[nX:nX + nu * K], nu, K)
+    U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K
     expand = np.repeat(np.arange(K), M).tolist()
     Uexp, Texp = U[:, expand], Ts[:, expand]
-    tie = mode == "free"
 
-    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles),
-    # each eye's rows in turn: first every eye's lower family, then every eye's upper family
+    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles)
     blocks = np.arange(K)
     ends = (blocks + 1) * M
-    offsets = np.cumsum([0] + [pl.nx for pl in plants[:-1]])
-    F_cols = np.concatenate([(nx * ends[:, None] + o + 7 + np.arange(4)).ravel() for o in offsets])
-    up_cols = np.concatenate([(nX + nu * blocks[:, None] + NU * e + np.arange(4)).ravel() for e in range(n_eyes)])
+    F_cols = (nx * ends[:, None] + 7 + np.arange(4)).ravel()
+    up_cols = (nX + NU * blocks[:, None] + np.arange(4)).ravel()
     down_cols = up_cols + 4
-    n_half = 4 * K * n_eyes
+    n_half = 4 * K
     lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
     lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
     lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]
-    F_nodes = [Xs[int(o) + 7:int(o) + 11, ends.tolist()] for o in offsets]
-    P_up = [U[NU * e:NU * e + 4, blocks.tolist()] for e in range(n_eyes)]
-    P_down = [U[NU * e + 4:NU * e + 8, blocks.tolist()] for e in range(n_eyes)]
-    path = ca.vertcat(*[ca.vec(F - d) for F, d in zip(F_nodes, P_down)],
-                      *[ca.vec(F + u) for F, u in zip(F_nodes, P_up)])
+    F_nodes = Xs[7:, ends.tolist()]
+    path = ca.vertcat(ca.vec(F_nodes - U[4:, blocks.tolist()]), ca.vec(F_nodes + U[:4, blocks.tolist()]))
 
     def constraints(step: ca.Function) -> ca.MX:
         d = ca.vec(step.map(S, "serial")(Xs[:, :S], Uexp, Texp, c) - Xs[:, 1:])
@@ -462,21 +489,10 @@ def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str
     wk = wk / ca.sum2(wk) * K
     wexp = wk[:, expand]
     T_last = Ts[:, -1]
-    # the cost of time once per eye: the sum of the eyes' single-eye costs
-    time_weight = p[1] if n_eyes == 1 else n_eyes * p[1]
-    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + time_weight * T_last ** p[2]
+    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
 
     jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
     sigma = lam_f * wexp
-    tt = lam_f * time_weight * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
+    tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
-    opts = _ipopt_options(verbose, robust, quick)
-    opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-    g = constraints(plain.step)
-    opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
-                                   ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
-    build = time.perf_counter() - t0
-    return SaccadeProblem(plant=plants[0], intervals=K, substeps=M, mode=mode, solver=solver, steps=fns,
-                          compiled=compiled, nw=nw, ng=int(g.numel()), build_time_s=build, plants=plants)
+    return g, constraints(plain.step), cost, jac, hess
