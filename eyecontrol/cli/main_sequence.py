@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
 from ..saccade import main_sequence, reference_duration
 from ._common import add_common, check_writable, emit, finite_float, format_table, plant_from_args, write_csv
-from ._progress import progress_bar
 from .saccade import MUSCLE_CHOICES, _intervals
 
 COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "acceleration_fraction", "status",
@@ -35,8 +35,21 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _progress_bar(total: int, enabled: bool):
     """A tqdm bar on stderr when tqdm is installed, else one plain line per saccade."""
-    return progress_bar(total, enabled, "main-sequence", "saccade",
-                        lambda res: f"{np.degrees(res.amplitude):g} deg {res.duration_s * 1e3:.1f} ms")
+    if not enabled:
+        return None, lambda: None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        def plain(i: int, res) -> None:
+            print(f"main-sequence: {i + 1}/{total} {np.degrees(res.amplitude):g} deg "
+                  f"{res.duration_s * 1e3:.1f} ms", file=sys.stderr)
+        return plain, lambda: None
+    bar = tqdm(total=total, desc="main-sequence", unit="saccade", file=sys.stderr, leave=False)
+
+    def update(i: int, res) -> None:
+        bar.set_postfix_str(f"{np.degrees(res.amplitude):g} deg")
+        bar.update(1)
+    return update, bar.close
 
 
 def run(args: argparse.Namespace) -> int:

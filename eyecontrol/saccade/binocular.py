@@ -36,8 +36,10 @@ Torsion rules and pulleys
   vergence of the eyes' actual lines of sight.  In the turned frame the plant
   is still the single-eye plant, except for the torque of carrying the globe's
   inertia round with the turning frame, ``J (d2psi/dt2 h2 + dpsi/dt h2 x
-  omega')``, which is left out: it is reported as ``frame_torque_Nm`` (a few
-  1e-6 N m at 10 deg of vergence change, against 1e-3 N m of elastic torque).
+  omega')``, which is left out: it is reported as ``frame_torque_Nm`` (3e-5 N m
+  from (0, 0, 1) to (0.10, 0.05, 0.30) m, where the pulleys turn by 1.6 deg: about
+  1 % of the elastic torque at the target and a tenth of the globe's own peak
+  inertial torque).
   Without that term the eyes' dynamics do not depend on ``psi``: each eye
   moves optimally in its turned frame from ``R'_A`` to ``R'_B``, the two are
   coupled only by the shared duration, and ``psi(t)`` is recovered after the
@@ -50,7 +52,8 @@ Torsion rules and pulleys
   end at rest at the other end's orientation).
 - ``rule="l2"`` on fixed pulleys: the four recti on head-fixed pulleys hold
   only orientations of zero torsion here (an L2 orientation with torsion needs
-  negative forces; 1-4 % of its torque is left over), so a saccade whose ends
+  negative forces; with forces >= 0, 0.7-4 % of its torque is left over at 5-20 deg
+  of elevation), so a saccade whose ends
   have L2 torsion is refused as :class:`~eyecontrol.errors.Infeasible` with
   status ``"not holdable"`` (exit 3).  In the horizontal plane L2 and L1
   coincide and the saccade is planned as under L1.
