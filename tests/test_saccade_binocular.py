@@ -177,3 +177,15 @@ def test_l2_on_fixed_pulleys_is_refused_off_the_horizontal_plane():
     A1, B1, ends1 = binocular_endpoints(H, NEAR_A, [0.05, 0.0, 0.3], "listing")
     for e in ("left", "right"):
         np.testing.assert_allclose(ends[e], ends1[e], atol=1e-15)
+
+
+@pytest.mark.parametrize("gain", [0.23, 0.9])
+def test_the_pulleys_turn_with_the_vergence_of_the_lines_of_sight(gain):
+    """At rest the turned Listing orientations give back the rule's turn psi = gain V (Newton; the plain
+    iteration psi <- gain V(psi) diverges above gain 1/2)."""
+    from eyecontrol.geometry import rotvec_to_quat
+    from eyecontrol.saccade.binocular_result import _primary_turn
+
+    A, B, ends = binocular_endpoints(H, COMBINED_A, COMBINED_B, "l2", "active", gain)
+    q = {e: rotvec_to_quat(np.array(ends[e])) for e in ("left", "right")}
+    np.testing.assert_allclose(_primary_turn(q, gain), gain * np.array([A.vergence, B.vergence]), atol=1e-14)

@@ -97,6 +97,11 @@ def _pulleys(rule: str, pulleys: str | None) -> str:
     return pulleys
 
 
+def _moves(ends: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
+    """Each eye's rotation [rad] from its start to its target orientation."""
+    return {e: float(_angle_between(rotvec_to_quat(u0), rotvec_to_quat(u1))) for e, (u0, u1) in ends.items()}
+
+
 def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: str = "listing",
                         pulleys: str | None = None, l2_gain: float = L2_GAIN_DEFAULT
                         ) -> tuple[BinocularOrientation, BinocularOrientation, dict[str, tuple[np.ndarray, np.ndarray]]]:
@@ -152,7 +157,7 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
         u = [np.asarray(listing_axis(o.alpha) * o.theta if turned else o.rotation_vector_eye, dtype=float)
              for o in (a, b)]
         ends[e] = (u[0], u[1])
-    moves = {e: float(_angle_between(rotvec_to_quat(u0), rotvec_to_quat(u1))) for e, (u0, u1) in ends.items()}
+    moves = _moves(ends)
     if max(moves.values()) < NOTHING_TO_PLAN_RAD:
         raise InvalidInput(f"the start {np.round(A.target, 12).tolist()} m and the target "
                            f"{np.round(B.target, 12).tolist()} m are the same fixation (both eyes would turn less "
@@ -218,7 +223,7 @@ def solve_binocular_saccade(
     check_int("intervals", intervals)
     pulleys = _pulleys(check_rule(rule), pulleys)
     A, B, ends = binocular_endpoints(head, start, target, rule, pulleys, l2_gain)
-    moves = {e: float(_angle_between(rotvec_to_quat(u0), rotvec_to_quat(u1))) for e, (u0, u1) in ends.items()}
+    moves = _moves(ends)
     eyes = {e: (head.params(e), *ends[e]) for e in EYES}
     directions = {e: float(listing_from_rotvec(ends[e][1] - ends[e][0])[0]) for e in EYES}
     options = dict(duration=duration, intervals=intervals, muscle=muscle, weights=weights,
@@ -241,7 +246,10 @@ def solve_binocular_saccade(
             plans[failed] = partial
             exc = type(exc)(f"the {failed} eye: {exc}", status=exc.status, result=partial)
         if set(plans) == set(EYES):
-            exc.result = _assemble(head, A, B, plans, pulleys, timing, moves)
+            try:
+                exc.result = _assemble(head, A, B, plans, pulleys, timing, moves)
+            except (EyeControlError, ValueError, FloatingPointError):  # a last iterate too broken to map
+                pass
         raise exc from None
     return _assemble(head, A, B, plans, pulleys, timing, moves)
 
@@ -250,7 +258,7 @@ def _assemble(head: Head, A: BinocularOrientation, B: BinocularOrientation, plan
               pulleys: str, timing: str, moves: dict[str, float]) -> BinocularSaccadeResult:
     shared = timing == "shared"
     statuses = [plans[e].status for e in EYES]
-    return assemble(head, A, B, plans, start=A.target, target=B.target, pulleys=pulleys, timing=timing,
+    return assemble(head, A, B, plans, pulleys=pulleys, timing=timing,
                     amplitude=max(moves.values()),
                     cost=plans["left"].cost if shared else sum(plans[e].cost for e in EYES),
                     status=statuses[0] if len(set(statuses)) == 1 else " / ".join(statuses),

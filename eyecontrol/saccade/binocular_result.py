@@ -7,9 +7,8 @@ module maps the plans back: ``R = Q(psi) R'``, ``omega = Q omega' + dpsi/dt h2``
 ``psi(t) = l2_gain * V(t)`` following the vergence ``V`` of the lines of sight
 that the turned plans give.  ``V`` depends on ``psi`` itself (turning both eyes
 temporally by ``psi`` diverges them by ``2 psi``), so ``psi`` is the fixed point
-``psi = gain V(psi)`` at every node (a contraction with factor ~``2 gain``), and
-``dpsi/dt = gain dV/dt`` is solved in the same way from the rates, which are
-linear in ``dpsi/dt``.
+``psi = gain V(psi)`` at every node (solved by Newton's method), and
+``dpsi/dt = gain dV/dt`` follows from the rates, which are linear in ``dpsi/dt``.
 """
 
 from __future__ import annotations
@@ -219,21 +218,26 @@ def _gazes(q_turned: dict[str, np.ndarray], psi: np.ndarray) -> dict[str, np.nda
 
 
 def _primary_turn(q_turned: dict[str, np.ndarray], gain: float) -> np.ndarray:
-    """``psi = gain V(psi)`` at every node (module docstring), by fixed-point iteration."""
-    psi = np.zeros(len(q_turned["left"]))
-    for _ in range(200):
+    """``psi = gain V(psi)`` at every node (module docstring), by Newton's method.
+
+    ``dV/dpsi`` is about -2, so the plain iteration ``psi <- gain V(psi)`` would diverge for
+    gains above 1/2; Newton's step takes the derivative from a central difference.
+    """
+    def residual(psi: np.ndarray) -> np.ndarray:
         g = _gazes(q_turned, psi)
-        new = gain * binocular_motion(g["left"], g["right"]).vergence
-        done = np.max(np.abs(new - psi)) <= 1e-15
-        psi = new
-        if done:
+        return psi - gain * binocular_motion(g["left"], g["right"]).vergence
+
+    psi, h = np.zeros(len(q_turned["left"])), 1e-7
+    for _ in range(30):
+        f = residual(psi)
+        if np.max(np.abs(f)) <= 1e-15:
             break
+        psi = psi - f * 2 * h / (residual(psi + h) - residual(psi - h))
     return psi
 
 
 def assemble(head: Head, start_orientation: BinocularOrientation, target_orientation: BinocularOrientation,
-             plans: dict[str, SaccadeResult], *, start: np.ndarray, target: np.ndarray, pulleys: str,
-             timing: str, amplitude: float, cost: float, status: str, converged: bool, iterations: int,
+             plans: dict[str, SaccadeResult], *, pulleys: str, timing: str, amplitude: float, cost: float, status: str, converged: bool, iterations: int,
              build_time_s: float, solve_time_s: float) -> BinocularSaccadeResult:
     """The binocular result from the eyes' model-frame plans (module docstring)."""
     rule, gain = target_orientation.rule, target_orientation.l2_gain
@@ -285,13 +289,13 @@ def assemble(head: Head, start_orientation: BinocularOrientation, target_orienta
             status=plan.status, converged=plan.converged, solver=plan.solver, iterations=plan.iterations,
             build_time_s=plan.build_time_s, solve_time_s=plan.solve_time_s, residual=plan.residual,
             eye=e, plan=plan, duration_s=plan.duration_s,
-            amplitude=float(_angle(rotvec_to_quat(start_u), rotvec_to_quat(target_u))),
+            amplitude=float(_angle_between(rotvec_to_quat(start_u), rotvec_to_quat(target_u))),
             start_rotation_vector=rotvec_to_head_frame(e, start_u),
             target_rotation_vector=rotvec_to_head_frame(e, target_u),
             rotation_vector=rotvec_to_head_frame(e, u_eye), angular_velocity=omega[e], speed=speed, gaze=gaze[e],
             forces=grid[e]["forces"], drive=grid[e]["drive"], active_state=grid[e]["active_state"],
             torsion=u_eye[:, 2].copy(), rule_torsion=rule_torsion, peak_velocity=v_peak, peak_time_s=t_peak,
-            final_error=float(_angle(rotvec_to_quat(target_u), q[-1])),
+            final_error=float(_angle_between(rotvec_to_quat(target_u), q[-1])),
             max_torsion=float(np.max(np.abs(u_eye[:, 2]))),
             max_torsion_error=float(np.max(np.abs(u_eye[:, 2] - rule_torsion))))
     t_version, v_version = peak(motion.version_speed)
@@ -300,7 +304,7 @@ def assemble(head: Head, start_orientation: BinocularOrientation, target_orienta
     return BinocularSaccadeResult(
         status=status, converged=converged, solver="ipopt", iterations=iterations, build_time_s=build_time_s,
         solve_time_s=solve_time_s, residual=max(eyes[e].residual for e in EYES),
-        start=np.asarray(start, dtype=float), target=np.asarray(target, dtype=float), rule=rule, pulleys=pulleys,
+        start=start_orientation.target, target=target_orientation.target, rule=rule, pulleys=pulleys,
         l2_gain=gain, timing=timing, duration_s=float(t[-1]), amplitude=float(amplitude), t=t,
         version=motion.version, vergence=motion.vergence, version_velocity=motion.version_velocity,
         version_speed=motion.version_speed, vergence_velocity=motion.vergence_velocity,
@@ -308,7 +312,3 @@ def assemble(head: Head, start_orientation: BinocularOrientation, target_orienta
         peak_vergence_time_s=t_vergence, primary_turn=psi, frame_torque_Nm=frame_torque,
         left=eyes["left"], right=eyes["right"], cost=float(cost), weights=first.weights,
         intervals=first.intervals, muscle=first.muscle, mode=first.mode)
-
-
-def _angle(q0: np.ndarray, q1: np.ndarray) -> float:
-    return float(_angle_between(q0, q1))

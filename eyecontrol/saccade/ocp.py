@@ -62,9 +62,10 @@ is the eyes' single-eye NLPs side by side, ``w = [w_1; w_2; ...]`` (each in
 the layout above, with its own plant, steps and duration copies), with the
 last duration copies linked, ``T_1 = T_e`` (free time; with a fixed duration
 the bounds tie them).  The Jacobian and the Hessian are block diagonal apart
-from the link rows, so the KKT system is one band per eye (interleaving the
-eyes at every node would double the band's width and make each factorisation
-about four times dearer).  The cost is the sum of the eyes' single-eye costs
+from the link rows, so the KKT system is one band per eye (the eyes'
+states interleaved at every node with shared duration copies couple the two
+bands: that two-eye solve cost 2.6 single-eye solves, this one about 2).  The
+cost is the sum of the eyes' single-eye costs
 with the same weights, the cost of time included for each eye.  The step
 Functions are each eye's own, compiled once per :class:`PlantParams` (two
 identical eyes share one library).  With one eye this is exactly the
@@ -379,8 +380,9 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     verbose : let IPOPT print its log.
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
     quick : IPOPT that gives up after ``QUICK_MAX_ITER`` iterations or a Hessian
-        regularisation above 1e6, with MUMPS's default pivot tolerance (the two-eye
-        solve's first attempt, see :func:`eyecontrol.saccade.solve.solve_eyes`).
+        regularisation above 1e6, steps the multipliers to reduce the dual
+        infeasibility and keeps MUMPS's default pivot tolerance (the two-eye solve's
+        first attempt, see :func:`eyecontrol.saccade.solve.solve_eyes`).
 
     Raises
     ------
