@@ -107,12 +107,13 @@ COMPILED_ATOL = 1e-15
 
 # --- binocular saccades (two eyes in one OCP)
 # Pure version between far targets against the single-eye OCP of each eye: the same NLP block
-# solved jointly, so the two agree to IPOPT's tolerance (observed 2e-5 relative, 1e-4 deg); the
+# solved jointly, so the two agree to IPOPT's tolerance (observed 1e-4 relative, 1e-3 deg); the
 # acceptance is 1 % in duration and peak velocity and 0.05 deg on the path at every node.
 BINOCULAR_MONO_REL = 0.01
 BINOCULAR_MONO_PATH_DEG = 0.05
 # Pure vergence on the midline: the eyes' problems are mirror images and solve to the same
-# numbers (observed 1e-13 deg with MUMPS's default pivot tolerance); acceptance 1e-6 deg.
+# numbers (observed 4e-10 deg with MUMPS's default pivot tolerance, 4e-6 deg with 1e-10); acceptance
+# 1e-6 deg.
 BINOCULAR_MIRROR_DEG = 1e-6
 # Landing of the vergence and of each eye on its target orientation: fixed by the bounds, met to
 # IPOPT's constraint tolerance (~1e-9 deg); acceptance 0.01 deg.
@@ -120,10 +121,10 @@ BINOCULAR_LANDING_DEG = 0.01
 # Torsion in flight against the rule's torsion for the same line of sight and vergence; L2 on
 # active pulleys keeps each eye in its turned Listing plane (observed ~1e-8 deg); acceptance 0.1 deg.
 BINOCULAR_TORSION_RULE_DEG = 0.1
-# 50 -> 100 intervals changes the duration by < 1 % (observed 0.01 %): the acceptance.
+# 50 -> 100 intervals changes the duration by < 1 % (observed 0.003 %): the acceptance.
 BINOCULAR_REFINEMENT_REL = 0.01
 # The binocular main sequence without vergence change against the single-eye one: within 10 %
-# (the acceptance; observed < 2 %: the eyes' rotations differ slightly from the version change).
+# (the acceptance; observed 0.5 %: at 1 m the eyes' rotations differ slightly from the version change).
 BINOCULAR_MAIN_SEQUENCE_REL = 0.10
 # Version and vergence rates against central differences of the angles with step 1e-7 s on
 # motions of <= 10 rad/s and vergences >= 0.02 rad: truncation h^2/6 |d3V/dt3| <= 1e-14/6 w^3/V^2

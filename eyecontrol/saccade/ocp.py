@@ -312,7 +312,7 @@ def _ipopt_options(verbose: bool, robust: bool = False, quick: bool = False) -> 
         # constraint multipliers' step chosen to reduce the dual infeasibility: with the default
         # (the primal step) 8 of 30 two-eye solves went astray after a long early step and took
         # 50-350 iterations; with it all 30 took 13-18.  The default pivot tolerance: with 1e-10
-        # the mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 1e-10 deg.
+        # the mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 4e-10 deg.
         opts.update({"ipopt.max_iter": QUICK_MAX_ITER, "ipopt.max_hessian_perturbation": 1e6,
                      "ipopt.alpha_for_y": "min-dual-infeas", "ipopt.mumps_pivtol": 1e-6})
     return opts
