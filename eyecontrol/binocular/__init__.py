@@ -3,6 +3,7 @@
 - :mod:`.head`: :class:`Head` (two :class:`PlantParams` and the IPD), the frame, the mirror maps.
 - :mod:`.targets`: target points, version and distance, lines of sight, vergence.
 - :mod:`.rules`: Listing's law (L1) and its binocular extension (L2), per eye.
+- :mod:`.motion`: version and vergence of moving lines of sight, and their rates.
 """
 
 from .head import (
@@ -17,6 +18,7 @@ from .head import (
     to_eye_frame,
     to_head_frame,
 )
+from .motion import BinocularMotion, binocular_motion
 from .rules import (
     L2_GAIN_DEFAULT,
     RULES,
@@ -53,4 +55,6 @@ __all__ = [
     "primary_turn",
     "orient_eye",
     "fixation_orientations",
+    "BinocularMotion",
+    "binocular_motion",
 ]
