@@ -16,7 +16,7 @@ The case is the 20 deg saccade (direction 90 deg) at the human duration
   a free-time pure version of 20 deg between far targets (1 km), against the free-time
   single-eye saccade of the same amplitude (``ocp-free``), timed side by side after a warm-up
   (builds outside the timing); ``max_error`` is the largest deviation [deg] of either eye's
-  path (model frame, at the nodes) from the single-eye one;
+  head-frame path from the single-eye one at the same fraction of the duration;
 - ``sweep``: the default free-time main sequence over 6 amplitudes
   (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
   timed once as a batch; ``max_error`` is its largest duration error [%]
