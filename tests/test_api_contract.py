@@ -192,6 +192,14 @@ MISUSE: dict[str, list] = {
         ("muscle", lambda: eyecontrol.solve_saccade(0.1, muscle="x"), BAD, "unknown muscle model"),
         ("params", lambda: eyecontrol.solve_saccade(0.1, params="paper"), BAD, "PlantParams"),
         ("start", lambda: eyecontrol.solve_saccade(0.1, from_theta=60 * DEG), BAD, "from_theta")],
+    "solve_binocular_saccade": [
+        ("same point", lambda: saccade.solve_binocular_saccade([0, 0, 1], [0, 0, 1]), BAD, "are the same fixation"),
+        ("text", lambda: saccade.solve_binocular_saccade("a", [0, 0, 1]), BAD, "start must be 3 numbers")],
+    "depth_grid": [
+        ("text", lambda: saccade.depth_grid([0, 0, 1], ["x"], [0]), BAD, "amplitudes must be"),
+        ("NaN", lambda: saccade.depth_grid([0, 0, 1], [math.nan], [0]), BAD, "finite version amplitudes")],
+    "depth_sequence": [
+        ("behind", lambda: saccade.depth_sequence([0, 0, 1], [[0, 0, -1]]), BAD, "behind the eyes")],
     "main_sequence": [
         ("empty", lambda: eyecontrol.main_sequence([]), BAD, "non-empty"),
         ("NaN", lambda: eyecontrol.main_sequence([0.1, math.nan]), BAD, r"amplitudes\[1\] = nan"),
@@ -250,7 +258,8 @@ EXEMPT = {
     # the exception family
     "EyeControlError", "InvalidInput", "SolverNotFound", "Infeasible", "NotConverged",
     # result containers, built by the solvers and returned to the caller
-    "SolveResult", "InverseResult", "PulleyInverseResult", "DirectResult", "SimulationResult", "SaccadeResult", "MainSequenceResult",
+    "SolveResult", "InverseResult", "PulleyInverseResult", "DirectResult", "BinocularSaccadeResult", "EyeSaccade",
+    "DepthSequenceResult", "SimulationResult", "SaccadeResult", "MainSequenceResult",
     "PulleySweep", "Plant", "SaccadeProblem", "Comparison", "BenchRow", "Suite",
     # no arguments
     "available_qp_solvers", "machine_info",

@@ -7,6 +7,7 @@
 - :mod:`.alignment`: Helmholtz angles of lines of sight, horizontal vergence, vertical misalignment.
 - :mod:`.direct`: the binocular direct problem, eight forces to two equilibria and a fixation point.
 - :mod:`.fixate`: both eyes' orientations and forces for a target, on fixed or active pulleys.
+- :mod:`.motion`: version and vergence of moving lines of sight, and their rates.
 """
 
 from .alignment import helmholtz_angles, horizontal_vergence, vertical_misalignment
@@ -25,6 +26,7 @@ from .head import (
     to_eye_frame,
     to_head_frame,
 )
+from .motion import BinocularMotion, binocular_motion
 from .rules import (
     L2_GAIN_DEFAULT,
     RULES,
@@ -87,4 +89,6 @@ __all__ = [
     "EyeStatics",
     "BinocularFixation",
     "fixate",
+    "BinocularMotion",
+    "binocular_motion",
 ]

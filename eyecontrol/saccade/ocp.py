@@ -56,6 +56,20 @@ Decision vector: ``[X (nx x (K M + 1)), P (8 x K), T_k / T_REF (K)]`` with
 tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
 in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
 interval keeps the KKT system banded (see :mod:`.assembly`).
+
+Several eyes, one duration.  Given one :class:`PlantParams` per eye, the NLP
+is the eyes' single-eye NLPs side by side, ``w = [w_1; w_2; ...]`` (each in
+the layout above, with its own plant, steps and duration copies), with the
+last duration copies linked, ``T_1 = T_e`` (free time; with a fixed duration
+the bounds tie them).  The Jacobian and the Hessian are block diagonal apart
+from the link rows, so the KKT system is one band per eye (the eyes'
+states interleaved at every node with shared duration copies couple the two
+bands: that two-eye solve cost 2.6 single-eye solves, this one about 2).  The
+cost is the sum of the eyes' single-eye costs
+with the same weights, the cost of time included for each eye.  The step
+Functions are each eye's own, compiled once per :class:`PlantParams` (two
+identical eyes share one library).  With one eye this is exactly the
+single-eye problem.
 """
 
 from __future__ import annotations
@@ -63,7 +77,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -111,6 +126,7 @@ MIN_INTERVALS = int(RANGES["intervals"].lo)
 # A solve is converged only when its continuity defect, recomputed from the solution, is at most this
 # (the scaled state's units, see solve.continuity_defect); IPOPT is told the same (constr_viol_tol).
 DEFECT_TOL = 1e-6
+QUICK_MAX_ITER = 30  # iterations of a quick first attempt (30 two-eye solves took 13-18)
 N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
@@ -126,14 +142,19 @@ class SaccadeProblem:
 
     Attributes
     ----------
-    plant : the plant whose ODE the problem integrates.
+    plant : the plant whose ODE the problem integrates (the first eye's, with several).
     intervals, substeps : ``K`` control intervals, ``M`` lifted RK4 substeps each.
     mode : "free" (free final time) or "fixed" (duration fixed by the bounds).
     solver : the IPOPT ``nlpsol`` Function.
-    steps : the per-step Functions (compiled or SX).
+    steps : the per-step Functions (compiled or SX); the first eye's, with several.
     compiled : whether the step Functions run as native code.
     nw, ng : numbers of decision variables and constraints.
     build_time_s : wall-clock seconds spent building (compiling included).
+    plants, eye_steps : each eye's plant and step Functions (``(plant,)``, ``(steps,)`` for one eye).
+
+    With several eyes, :meth:`pack` and :meth:`unpack` take and give the eyes'
+    node states and controls side by side (``(K M + 1, sum nx)``, ``(K, 8 n)``),
+    and :meth:`eye` is one eye's single-eye problem.
     """
 
     plant: Plant
@@ -146,10 +167,18 @@ class SaccadeProblem:
     nw: int
     ng: int
     build_time_s: float
+    plants: tuple[Plant, ...] = ()
+    eye_steps: tuple[StepFunctions, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.plants:
+            object.__setattr__(self, "plants", (self.plant,))
+        if not self.eye_steps:
+            object.__setattr__(self, "eye_steps", (self.steps,))
 
     @property
     def nx(self) -> int:
-        return self.plant.nx
+        return sum(p.nx for p in self.plants)
 
     @property
     def n_steps(self) -> int:
@@ -158,16 +187,50 @@ class SaccadeProblem:
     @property
     def state_scale(self) -> np.ndarray:
         """Scale of each state component: the NLP holds ``x / scale``."""
-        return _scale(self.nx)
+        return np.concatenate([_scale(p.nx) for p in self.plants])
+
+    def _views(self) -> list["SaccadeProblem"]:
+        """Each eye's single-eye problem (the layout of its block; the solver is the whole problem's)."""
+        if len(self.plants) == 1:
+            return [self]
+        S, K = self.n_steps, self.intervals
+        ties = K - 1 if self.mode == "free" else 0
+        return [replace(self, plant=pl, steps=st, plants=(pl,), eye_steps=(st,), nw=pl.nx * (S + 1) + NU * K + K,
+                        ng=pl.nx * S + ties + 8 * K) for pl, st in zip(self.plants, self.eye_steps)]
+
+    def _split(self, v: np.ndarray, sizes: Sequence[int]) -> list[np.ndarray]:
+        return np.split(np.asarray(v, dtype=float).ravel(), np.cumsum(sizes)[:-1])
+
+    def eye(self, eye: int, sol: dict) -> tuple["SaccadeProblem", dict]:
+        """Eye ``eye``'s single-eye problem and its part of IPOPT's solution ``sol`` (``x``, ``lam_x``,
+        ``g``, ``lam_g``).  With one eye: ``(self, sol)``."""
+        if len(self.plants) == 1:
+            return self, sol
+        views = self._views()
+        part = {k: self._split(sol[k], [v.nw for v in views])[eye] for k in ("x", "lam_x")}
+        part.update({k: self._split(sol[k], [v.ng for v in views] + [len(views) - 1])[eye] for k in ("g", "lam_g")})
+        return views[eye], {**sol, **part}
+
+    def join(self, ws: Sequence[np.ndarray]) -> np.ndarray:
+        """The decision vector made of the eyes' single-eye vectors ``ws``."""
+        return np.concatenate([np.asarray(w, dtype=float).ravel() for w in ws])
 
     def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from node states (K M + 1, nx), controls (K, 8) and duration [s]."""
+        """Decision vector from node states (K M + 1, nx), controls (K, 8 per eye) and duration [s]."""
+        if len(self.plants) > 1:
+            cols = np.cumsum([p.nx for p in self.plants])[:-1]
+            return self.join([v.pack(x, u, T) for v, x, u in zip(self._views(), np.split(np.asarray(X), cols, axis=1),
+                                                                 np.split(np.asarray(U), len(self.plants), axis=1))])
         Xs = np.asarray(X, dtype=float) / self.state_scale
         return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
                                np.full(self.intervals, T / T_REF_S)])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Node states (K M + 1, nx), controls (K, 8) and duration [s] from a decision vector."""
+        """Node states (K M + 1, nx), controls (K, 8 per eye) and duration [s] from a decision vector."""
+        if len(self.plants) > 1:
+            views = self._views()
+            parts = [v.unpack(x) for v, x in zip(views, self._split(w, [v.nw for v in views]))]
+            return np.hstack([X for X, _, _ in parts]), np.hstack([U for _, U, _ in parts]), parts[0][2]
         w = np.asarray(w, dtype=float).ravel()
         nX = (self.n_steps + 1) * self.nx
         X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
@@ -180,8 +243,14 @@ class SaccadeProblem:
 
         The final quaternion's scalar part stays free: the three vector
         components fix the orientation, and fixing all four would
-        over-determine it by the round-off drift of ``|q|``.
+        over-determine it by the round-off drift of ``|q|``.  With several
+        eyes ``x_start`` and ``x_end`` are the eyes' states side by side.
         """
+        if len(self.plants) > 1:
+            sizes = [p.nx for p in self.plants]
+            parts = [v.bounds(a, b, duration, n_max) for v, a, b in
+                     zip(self._views(), self._split(x_start, sizes), self._split(x_end, sizes))]
+            return np.concatenate([lo for lo, _ in parts]), np.concatenate([hi for _, hi in parts])
         n, nx = self.n_steps + 1, self.nx
         lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)
         # No state bounds on the path: |q| = 1 follows from the dynamics and 0 <= F <= N_max
@@ -196,7 +265,13 @@ class SaccadeProblem:
 
     def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
         """``(lbg, ubg)``: defects and duration ties are equalities; at each interval's end node
-        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows)."""
+        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows); each eye's rows in
+        turn, then the duration links (equalities)."""
+        if len(self.plants) > 1:
+            parts = [v.constraint_bounds(n_max) for v in self._views()]
+            links = np.zeros(self.ng - sum(len(lo) for lo, _ in parts))
+            return (np.concatenate([lo for lo, _ in parts] + [links]),
+                    np.concatenate([hi for _, hi in parts] + [links]))
         n = 4 * self.intervals
         n_eq = self.ng - 2 * n
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
@@ -210,9 +285,10 @@ def _scale(nx: int) -> np.ndarray:
     return s
 
 
-def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
-    """IPOPT's settings; ``robust`` keeps MUMPS's default pivot tolerance (slower, steadier)."""
-    return {
+def _ipopt_options(verbose: bool, robust: bool = False, quick: bool = False) -> dict:
+    """IPOPT's settings; ``robust`` keeps MUMPS's default pivot tolerance (slower, steadier);
+    ``quick`` gives up early on a solve that crawls (a first attempt that a better start follows)."""
+    opts = {
         "ipopt.print_level": 5 if verbose else 0,
         "print_time": bool(verbose),
         "ipopt.sb": "yes",
@@ -236,6 +312,17 @@ def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
     }
+    if quick:
+        # A solve that goes wrong here crawls: the inertia correction raises the Hessian's
+        # regularisation to 1e10-1e17 through ~20 factorisations per iteration (seen: 60
+        # iterations in 340 s).  Capped, such an iteration fails in a few factorisations.  The
+        # constraint multipliers' step chosen to reduce the dual infeasibility: with the default
+        # (the primal step) 8 of 30 two-eye solves went astray after a long early step and took
+        # 50-350 iterations; with it all 30 took 13-18.  The default pivot tolerance: with 1e-10
+        # the mirror-image movements of two eyes come out 4e-6 deg apart, with 1e-6 4e-10 deg.
+        opts.update({"ipopt.max_iter": QUICK_MAX_ITER, "ipopt.max_hessian_perturbation": 1e6,
+                     "ipopt.alpha_for_y": "min-dual-infeas", "ipopt.mumps_pivtol": 1e-6})
+    return opts
 
 
 def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
@@ -272,9 +359,10 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
     return native, all(g.class_name() == "External" for g in (native.step, native.jac, native.hess))
 
 
-def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
-                  substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False, robust: bool = False) -> SaccadeProblem:
+def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, muscle: str = "linear",
+                  intervals: int = 100, substeps: int | None = None, *, mode: str = "free",
+                  compile_steps: bool = True, verbose: bool = False, robust: bool = False,
+                  quick: bool = False) -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -284,10 +372,12 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     with the late-effort weight ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)``
     at the interval midpoints ``t_k``.  ``(c, lambda, p)`` are NLP
     parameters (defaults and their reasons in :mod:`eyecontrol.saccade.solve`).
+    With several eyes ``J`` is the sum of their single-eye costs (module docstring).
 
     Parameters
     ----------
-    params : plant parameters; the paper's preset by default.
+    params : plant parameters, the paper's preset by default; a sequence gives one
+        eye block per entry, all sharing the duration.
     muscle : "linear" (default) or "hill".
     intervals : ``K >= 5`` control intervals.
     substeps : lifted RK4 substeps per interval; :func:`default_substeps` by default.
@@ -296,42 +386,83 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         run in CasADi's virtual machine when False or when no C compiler is found.
     verbose : let IPOPT print its log.
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
+    quick : IPOPT that gives up after ``QUICK_MAX_ITER`` iterations or a Hessian
+        regularisation above 1e6, steps the multipliers to reduce the dual
+        infeasibility and keeps MUMPS's default pivot tolerance (the two-eye solve's
+        first attempt, see :func:`eyecontrol.saccade.solve.solve_eyes`).
 
     Raises
     ------
     InvalidInput
         ``intervals`` or ``substeps`` outside ``RANGES`` (5-1000, 1-100), an unknown muscle
-        model or mode, ``tau_act <= tau_deact``.
+        model or mode, ``tau_act <= tau_deact``, an empty or mistyped eye list.
     """
-    params = check_params(params)
+    eyes = (params,) if params is None or isinstance(params, PlantParams) else tuple(params)
+    if not eyes:
+        raise InvalidInput(f"params must be a PlantParams or a non-empty sequence of them, got {params!r}")
+    eyes = tuple(check_params(e) for e in eyes)
     K = check_int("intervals", intervals)
     check_choice("muscle model", muscle, ("linear", "hill"))
     check_choice("mode", mode, ("free", "fixed"))
     M = default_substeps(K) if substeps is None else check_int("substeps", substeps)
     check_int("shooting_steps", K * M, f"intervals x substeps = {K} x {M}")
-    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
+    return _build(eyes, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(quick))
 
 
 @lru_cache(maxsize=16)
-def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool, robust: bool = False) -> SaccadeProblem:
+def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str, compile_steps: bool,
+           verbose: bool, robust: bool = False, quick: bool = False) -> SaccadeProblem:
     t0 = time.perf_counter()
-    plant = build_plant(params, muscle)
-    fns, compiled = _step_functions(params, muscle, compile_steps)
-    plain, _ = _step_functions(params, muscle, False)
-    nx, S = plant.nx, K * M
+    plants = tuple(build_plant(e, muscle) for e in eyes)
+    steps = [_step_functions(e, muscle, compile_steps) for e in eyes]
+    S, tie = K * M, mode == "free"
+    sizes = [pl.nx * (S + 1) + NU * K + K for pl in plants]
+    n_rows = [pl.nx * S + (K - 1 if tie else 0) + 8 * K for pl in plants]
+    links = len(eyes) - 1 if tie else 0
+    nw, ng = sum(sizes), sum(n_rows) + links
+    w = ca.MX.sym("w", nw)
+    p = ca.MX.sym("p", N_PARAMS)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
+    if len(eyes) == 1:  # the single-eye NLP itself
+        nlps = [_eye_nlp(w, p, lam_f, lam_g, steps[0][0], _step_functions(eyes[0], muscle, False)[0], plants[0].nx,
+                         K, M, tie)]
+    else:
+        ow, og = np.cumsum([0] + sizes), np.cumsum([0] + n_rows)
+        nlps = [_eye_nlp(w[int(ow[e]):int(ow[e + 1])], p, lam_f, lam_g[int(og[e]):int(og[e + 1])], steps[e][0],
+                         _step_functions(eyes[e], muscle, False)[0], plants[e].nx, K, M, tie)
+                for e in range(len(eyes))]
+    g, g_plain, cost, jac, hess = (ca.vertcat(*[n[i] for n in nlps]) if i < 2 else
+                                   sum((n[i] for n in nlps[1:]), nlps[0][i]) if i == 2 else
+                                   ca.diagcat(*[n[i] for n in nlps]) for i in range(5))
+    if links:  # T_1 = T_e at the last copies
+        last = [int(o) - 1 for o in np.cumsum(sizes)]
+        link = ca.DM(ca.Sparsity.triplet(links, nw, list(range(links)) * 2, [last[0]] * links + last[1:]),
+                     [1.0] * links + [-1.0] * links)
+        g, g_plain = ca.vertcat(g, ca.mtimes(link, w)), ca.vertcat(g_plain, ca.mtimes(link, w))
+        jac = ca.vertcat(jac, ca.MX(link))
+    opts = _ipopt_options(verbose, robust, quick)
+    opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
+                                   ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g_plain, "p": p}, opts)
+    build = time.perf_counter() - t0
+    return SaccadeProblem(plant=plants[0], intervals=K, substeps=M, mode=mode, solver=solver, steps=steps[0][0],
+                          compiled=all(c for _, c in steps), nw=nw, ng=ng, build_time_s=build, plants=plants,
+                          eye_steps=tuple(f for f, _ in steps))
+
+
+def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions, plain: StepFunctions, nx: int,
+             K: int, M: int, tie: bool) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
+    """One eye's ``(g, g_plain, cost, jac_g, triu hess_lag)`` on its decision vector ``w`` (module docstring)."""
+    S = K * M
     nX = nx * (S + 1)
     nw = nX + NU * K + K
     c = T_REF_S / S
-
-    w = ca.MX.sym("w", nw)
-    p = ca.MX.sym("p", N_PARAMS)
     Xs = ca.reshape(w[:nX], nx, S + 1)
     U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K
     expand = np.repeat(np.arange(K), M).tolist()
     Uexp, Texp = U[:, expand], Ts[:, expand]
-    tie = mode == "free"
 
     # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles)
     blocks = np.arange(K)
@@ -363,16 +494,7 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
 
     jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
     sigma = lam_f * wexp
     tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
-    opts = _ipopt_options(verbose, robust)
-    opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-    g = constraints(plain.step)
-    opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
-                                   ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
-    build = time.perf_counter() - t0
-    return SaccadeProblem(plant=plant, intervals=K, substeps=M, mode=mode, solver=solver, steps=fns, compiled=compiled,
-                          nw=nw, ng=int(g.numel()), build_time_s=build)
+    return g, constraints(plain.step), cost, jac, hess
