@@ -60,6 +60,8 @@ def test_the_cost_weights_translate_eyecontrols_cost(monkeypatch):
     assert captured["duration"] is None and captured["time_bounds"][1] == pytest.approx(1.5 * 0.065)
     np.testing.assert_allclose(captured["q1"], [0.0, math.radians(20.0), 0.0], atol=1e-15)
     assert captured["control_bound"] * DEGROOTE_MAX_FORCE_N == pytest.approx(5.0)
+    blend = DEGROOTE_MAX_FORCE_N / captured["spec"]["actuator"]["properties"]["activation_dynamics_smoothing"]
+    assert blend == pytest.approx(moco.MOCO_ACTIVATION_BLEND_N)  # [N]: tanh(b (e - a)) = tanh((N - F) / blend)
 
 
 @pytest.mark.parametrize("weights, match", [

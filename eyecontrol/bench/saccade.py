@@ -162,10 +162,16 @@ def _moco(suite: Suite) -> None:
         kw = dict(duration=duration, intervals=MOCO_INTERVALS, weights=weights)
         try:
             times, ours = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=2.0, warmup=1)
+        except EyeControlError as exc:
+            suite.notes.append(f"{case}: the OCP failed: {exc}")
+            continue
+        try:
             moco = moco_saccade(AMPLITUDE, DIRECTION, timeout_s=MOCO_TIMEOUT_S, **kw)
         except EyeControlError as exc:
             suite.notes.append(f"{case}: {exc}")
-            continue
+            if exc.result is None:
+                continue
+            moco = exc.result  # its last iterate: shown, and marked as a failure (found 0)
         rel = {"peak velocity": moco.peak_velocity / ours.peak_velocity - 1}
         if mode == "free":
             rel["duration"] = moco.duration_s / ours.duration_s - 1

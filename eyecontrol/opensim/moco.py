@@ -11,6 +11,9 @@ given is what :func:`eyecontrol.saccade.solve_saccade` is given:
   (:func:`eyecontrol.saccade.holding.holding_state`), as activations
   ``F / f_max``;
 - drives in ``[0, N_MAX]``, as excitations in ``[0, N_MAX / f_max]``;
+- eq. (15)'s switch between ``tau_act`` and ``tau_deact`` blended over
+  ``MOCO_ACTIVATION_BLEND_N`` (the OCP's switch is exact; a sharper blend stalls
+  Moco's IPOPT);
 - the cost ``int sum N^2 dt / T_REF + lambda T / T_REF`` (no late-effort
   growth, ``c = 0``, and a linear cost of time, ``p = 1``): a MocoControlGoal of
   weight ``f_max^2 / T_REF`` and, when ``lambda > 0``, a MocoFinalTimeGoal of
@@ -50,6 +53,11 @@ from .runtime import run_worker
 __all__ = ["MocoSaccadeResult", "moco_saccade", "MOCO_SOLVER"]
 
 MOCO_SOLVER = "moco-casadi"
+# The width [N] of the activation/deactivation switch in the Moco study.  The plant's 0.05 N
+# (ACTIVATION_BLEND_N, which the exported model keeps) ended both 50-interval solves in IPOPT's
+# Error_In_Step_Computation after ~500 iterations; eyecontrol's OCP has an exact switch (its split
+# controls), so either width is an approximation of the same eq. (15).
+MOCO_ACTIVATION_BLEND_N = 0.5
 SPEED_BOUND_RAD_S = 5.0 * OMEGA_REF  # ~2900 deg/s: never active in a saccade below 40 deg
 
 
@@ -139,9 +147,11 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
     F0, F1 = holding_state(plant, u0)[1], holding_state(plant, u1)[1]
     q0, q1 = (gimbal_angles(rotvec_to_matrix(u)) for u in (u0, u1))
     f_max = DEGROOTE_MAX_FORCE_N
+    spec = model_spec(params, actuator="degroote")
+    spec["actuator"]["properties"]["activation_dynamics_smoothing"] = f_max / MOCO_ACTIVATION_BLEND_N
     task = {
         "task": "moco",
-        "spec": model_spec(params, actuator="degroote"),
+        "spec": spec,
         "duration": duration,
         "time_bounds": list(T_bounds),
         "q0": q0.tolist(), "q1": q1.tolist(),
