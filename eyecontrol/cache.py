@@ -111,6 +111,21 @@ class Store:
             self._build(key, build, meta)
         return path
 
+    def intact(self, key: str) -> bool:
+        """Whether the artifact ``key`` matches the size and sha256 its manifest records.
+
+        For a caller that holds an artifact's path from an earlier build
+        (another artifact may refer to it) and must know it is still whole
+        before it opens it; the rest of the manifest is not compared.
+        """
+        try:
+            recorded = json.loads(self._manifest(key).read_text(encoding="utf-8"))
+            data = (self.folder / key).read_bytes()
+        except (OSError, ValueError):
+            return False
+        return isinstance(recorded, dict) and recorded.get("size") == len(data) and \
+            recorded.get("sha256") == hashlib.sha256(data).hexdigest()
+
     def _manifest(self, key: str) -> Path:
         return self.folder / f"{key}.json"
 

@@ -21,6 +21,7 @@ import os
 import shutil
 import subprocess
 import warnings
+import weakref
 from pathlib import Path
 
 import casadi as ca
@@ -28,10 +29,12 @@ import casadi as ca
 from .cache import Store, StoreUnavailable
 from .errors import SolverNotFound
 
-__all__ = ["cache_dir", "compile_function", "compiler_available"]
+__all__ = ["cache_dir", "compile_function", "compiler_available", "library_of"]
 
 _FLAGS = ("-O2", "-fPIC", "-shared")
 _KILL_WAIT_S = 5.0
+# the verified library each compiled Function was loaded from (a serialised Function refers to it by path)
+_LIBRARIES: "weakref.WeakKeyDictionary[ca.Function, Path]" = weakref.WeakKeyDictionary()
 
 
 def cache_dir() -> Path:
@@ -92,9 +95,16 @@ def compile_function(f: ca.Function, *, directory: Path | None = None) -> ca.Fun
                       "set EYECONTROL_CACHE to a writable folder", RuntimeWarning, stacklevel=2)
         return f
     try:
-        return ca.external(name, str(library))
+        native = ca.external(name, str(library))
     except RuntimeError as exc:
         raise SolverNotFound(f"the library that {cc} built for {name} does not load: {exc}") from exc
+    _LIBRARIES[native] = library
+    return native
+
+
+def library_of(f: ca.Function) -> Path | None:
+    """The cached library that :func:`compile_function` loaded ``f`` from; ``None`` for any other Function."""
+    return _LIBRARIES.get(f)
 
 
 def _compile(cc: str, source: str, out: Path, name: str) -> None:

@@ -58,12 +58,23 @@ class StepFunctions:
         self.jac = ca.Function("saccade_step_jac", [xs, u, Ts, c], [ca.jacobian(nxt, z)], opts)
         self.hess = ca.Function("saccade_step_hess", [xs, u, Ts, c, lam, sigma], [hess], opts)
 
+    @classmethod
+    def from_functions(cls, step: ca.Function, effort: ca.Function, jac: ca.Function,
+                       hess: ca.Function) -> "StepFunctions":
+        """The four Functions built earlier (e.g. loaded from disk), as a :class:`StepFunctions`."""
+        out = object.__new__(cls)
+        out.nx, out.nu = step.size1_in(0), step.size1_in(1)
+        out.step, out.effort, out.jac, out.hess = step, effort, jac, hess
+        return out
+
+    def functions(self) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
+        """``(step, effort, jac, hess)``, the arguments of :meth:`from_functions`."""
+        return self.step, self.effort, self.jac, self.hess
+
     def compiled(self, compile_fn) -> "StepFunctions":
         """The same Functions replaced by ``compile_fn(f)`` (native code); the effort stays SX."""
-        out = object.__new__(StepFunctions)
-        out.nx, out.nu, out.effort = self.nx, self.nu, self.effort
-        out.step, out.jac, out.hess = (compile_fn(f) for f in (self.step, self.jac, self.hess))
-        return out
+        return StepFunctions.from_functions(compile_fn(self.step), self.effort, compile_fn(self.jac),
+                                            compile_fn(self.hess))
 
 
 def step_functions(rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,

@@ -267,7 +267,7 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
 
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
                   substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False, robust: bool = False) -> SaccadeProblem:
+                  verbose: bool = False, robust: bool = False, persist: bool = True) -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -289,6 +289,8 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         run in CasADi's virtual machine when False or when no C compiler is found.
     verbose : let IPOPT print its log.
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
+    persist : load the problem that an earlier process saved in the cache folder,
+        and save it there after building it (:mod:`eyecontrol.saccade.persist`).
 
     Raises
     ------
@@ -309,7 +311,19 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     M = default_substeps(K) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
-    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
+    return _problem(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(persist))
+
+
+@lru_cache(maxsize=16)
+def _problem(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool, verbose: bool,
+             robust: bool, persist: bool) -> SaccadeProblem:
+    args = dict(params=params, muscle=muscle, K=K, M=M, mode=mode, compile_steps=compile_steps, verbose=verbose,
+                robust=robust)
+    if not persist:
+        return _build(**args)
+    from .persist import load_or_build  # it builds with _build, on a miss
+
+    return load_or_build(_build, **args)
 
 
 @lru_cache(maxsize=16)
