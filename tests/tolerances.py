@@ -100,6 +100,11 @@ SACCADE_HOLDING_N = 1e-6
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
 
+# A saved and loaded saccade problem against the one built in the process: the same graph, the
+# same operations in the same order and the same IPOPT, so the same iterates up to round-off
+# (observed bit-identical); relative, and absolute for entries near zero.
+SACCADE_PERSIST_REL = 1e-12
+
 # --- compiled Functions (eyecontrol.compiled)
 # Native code against CasADi's SX virtual machine: the same double operations (gcc -O2, no
 # fast-math) on O(1) values; libm's sin/exp may differ in the last ulp.

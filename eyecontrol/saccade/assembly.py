@@ -20,10 +20,16 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from .integrator import etdrk4_step, rk4_step
+
 __all__ = ["StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
 
 class StepFunctions:
-    """One RK4 step in scaled variables, its effort, Jacobian and Lagrangian Hessian.
+    """One integration step in scaled variables, its effort, Jacobian and Lagrangian Hessian.
+
+    The step is classical RK4, or with ``linear`` (the diagonal of the plant's
+    viscous mode, :func:`.integrator.viscous_rates`) the exponential RK4 of
+    :func:`.integrator.etdrk4_step`.
 
     ``step(xs, u, Ts, c) -> xs_next``: state ``x = scale * xs``, controls ``u``,
     duration ``T = T_REF * Ts``, step length ``h = c * Ts`` (``c = T_REF / (K M)``).
@@ -34,17 +40,13 @@ class StepFunctions:
     """
 
     def __init__(self, rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
-                 t_ref: float) -> None:
+                 t_ref: float, linear: np.ndarray | None = None) -> None:
         xs, u = ca.SX.sym("xs", nx), ca.SX.sym("u", nu)
         Ts, c = ca.SX.sym("Ts"), ca.SX.sym("c")
         lam, sigma = ca.SX.sym("lam", nx), ca.SX.sym("sigma")
         S = ca.DM(scale)
         x, h = S * xs, c * Ts
-        k1 = rate(x, u)
-        k2 = rate(x + h / 2 * k1, u)
-        k3 = rate(x + h / 2 * k2, u)
-        k4 = rate(x + h * k3, u)
-        x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x1 = rk4_step(rate, x, u, h) if linear is None else etdrk4_step(rate, linear, x, u, h)
         nxt = x1 / S
         n0, n1 = drive(x, u), drive(x1, u)
         effort = h / (3 * t_ref) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
@@ -78,9 +80,9 @@ class StepFunctions:
 
 
 def step_functions(rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
-                   t_ref: float) -> StepFunctions:
+                   t_ref: float, linear: np.ndarray | None = None) -> StepFunctions:
     """Build the per-step Functions for the rate ``rate(x, u)`` (see :class:`StepFunctions`)."""
-    return StepFunctions(rate, drive, nx, nu, scale, t_ref)
+    return StepFunctions(rate, drive, nx, nu, scale, t_ref, linear)
 
 
 def _local_columns(nx: int, nu: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:

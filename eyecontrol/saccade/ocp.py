@@ -73,6 +73,8 @@ from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
 from ..plant import Plant, build_plant
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
+from .holding import holding_state
+from .integrator import viscous_rates
 
 __all__ = [
     "SaccadeProblem",
@@ -81,6 +83,7 @@ __all__ = [
     "T_REF_S",
     "OMEGA_REF",
     "MAX_STEP_S",
+    "INTEGRATORS",
     "FREE_DURATION_BOUNDS_S",
     "FREE_DURATION_SPAN",
     "MAX_DURATION_S",
@@ -92,11 +95,15 @@ __all__ = [
 
 T_REF_S = 0.1  # duration scale of the decision variable [s]
 OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
-# Largest RK4 substep [s].  The plant's fastest mode is inertia over viscosity,
-# J / (B + muscle viscosity) ~ 0.3 ms; RK4 is stable up to 2.8x that.  At 0.5 ms
-# that mode is still damped, and the driven motion (time scale > 5 ms) is
-# integrated far better than the 1 % that interval refinement is held to.
-MAX_STEP_S = 0.5e-3
+# Largest substep [s] of each integrator (:mod:`.integrator`).  The plant's fastest mode is
+# inertia over viscosity, J / (B + muscle viscosity) ~ 0.3 ms.  Classical RK4 is stable up to 2.8x
+# that; at 0.5 ms the mode is still damped.  The exponential RK4 integrates that mode exactly: at
+# 1.5 ms (the step at the longest free 40 deg saccade, 100 intervals) it is stable, and at the
+# optimum's ~0.9 ms the peak velocity moves by 0.014 % against a converged integration.  Both
+# integrate the driven motion (time scale > 5 ms) far better than the 1 % that interval
+# refinement is held to.
+MAX_STEP_S = {"rk4": 0.5e-3, "etd4": 1.5e-3}
+INTEGRATORS = tuple(MAX_STEP_S)
 FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.09 s)
 # Free time is also bounded by this multiple of the human duration 2.2 A + 21 ms: the optima lie
 # within 0.8-1.1 of it, and a tighter bound needs fewer RK4 substeps (a smaller NLP).  A solve
@@ -109,9 +116,10 @@ N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
 
-def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1]) -> int:
-    """RK4 substeps per interval so that no substep exceeds ``MAX_STEP_S`` at ``max_duration``."""
-    return max(1, math.ceil(max_duration / (intervals * MAX_STEP_S) - 1e-9))
+def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1],
+                     integrator: str = "etd4") -> int:
+    """Substeps per interval so that no substep exceeds ``MAX_STEP_S[integrator]`` at ``max_duration``."""
+    return max(1, math.ceil(max_duration / (intervals * MAX_STEP_S[integrator]) - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -246,11 +254,17 @@ def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
 
 
 @lru_cache(maxsize=8)
-def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
-    plant = build_plant(params, muscle)
-    fns = step_functions(*_split_dynamics(plant), plant.nx, NU, _scale(plant.nx), T_REF_S)
+def _step_functions(params: PlantParams, muscle: str, compile_steps: bool,
+                    integrator: str = "etd4") -> tuple[StepFunctions, bool]:
     if not compile_steps:
-        return fns, False
+        plant = build_plant(params, muscle)
+        rate, drive = _split_dynamics(plant)
+        linear = None
+        if integrator == "etd4":  # the viscous mode at rest at primary, holding drives included
+            _, F_rest = holding_state(plant, np.zeros(3))
+            linear = viscous_rates(rate, np.concatenate([[1.0, 0, 0, 0], np.zeros(3), F_rest]), slice(4, 7), NU)
+        return step_functions(rate, drive, plant.nx, NU, _scale(plant.nx), T_REF_S, linear), False
+    fns, _ = _step_functions(params, muscle, False, integrator)
     from ..compiled import compile_function, compiler_available
 
     if not compiler_available():
@@ -267,7 +281,8 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
 
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
                   substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False, robust: bool = False, persist: bool = True) -> SaccadeProblem:
+                  verbose: bool = False, robust: bool = False, persist: bool = True,
+                  integrator: str = "etd4") -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -283,7 +298,7 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     params : plant parameters; the paper's preset by default.
     muscle : "linear" (default) or "hill".
     intervals : ``K >= 5`` control intervals.
-    substeps : lifted RK4 substeps per interval; :func:`default_substeps` by default.
+    substeps : lifted substeps per interval; :func:`default_substeps` by default.
     mode : "free" (free final time, the default) or "fixed" (duration fixed through the bounds).
     compile_steps : compile the three per-step Functions (cached on disk); they
         run in CasADi's virtual machine when False or when no C compiler is found.
@@ -291,6 +306,8 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
     persist : load the problem that an earlier process saved in the cache folder,
         and save it there after building it (:mod:`eyecontrol.saccade.persist`).
+    integrator : "etd4" (default), the exponential RK4 of :mod:`.integrator`, or
+        "rk4", classical RK4 (which needs about three times the substeps).
 
     Raises
     ------
@@ -307,18 +324,21 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         raise InvalidInput(f"unknown muscle model {muscle!r}; expected 'linear' or 'hill'")
     if mode not in ("free", "fixed"):
         raise InvalidInput(f"unknown mode {mode!r}; expected 'free' or 'fixed'")
+    if integrator not in INTEGRATORS:
+        raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {list(INTEGRATORS)}")
     K = int(intervals)
-    M = default_substeps(K) if substeps is None else int(substeps)
+    M = default_substeps(K, integrator=integrator) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
-    return _problem(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(persist))
+    return _problem(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(persist),
+                    integrator)
 
 
 @lru_cache(maxsize=16)
 def _problem(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool, verbose: bool,
-             robust: bool, persist: bool) -> SaccadeProblem:
+             robust: bool, persist: bool, integrator: str) -> SaccadeProblem:
     args = dict(params=params, muscle=muscle, K=K, M=M, mode=mode, compile_steps=compile_steps, verbose=verbose,
-                robust=robust)
+                robust=robust, integrator=integrator)
     if not persist:
         return _build(**args)
     from .persist import load_or_build  # it builds with _build, on a miss
@@ -328,11 +348,11 @@ def _problem(params: PlantParams, muscle: str, K: int, M: int, mode: str, compil
 
 @lru_cache(maxsize=16)
 def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool, robust: bool = False) -> SaccadeProblem:
+           verbose: bool, robust: bool = False, integrator: str = "etd4") -> SaccadeProblem:
     t0 = time.perf_counter()
     plant = build_plant(params, muscle)
-    fns, compiled = _step_functions(params, muscle, compile_steps)
-    plain, _ = _step_functions(params, muscle, False)
+    fns, compiled = _step_functions(params, muscle, compile_steps, integrator)
+    plain, _ = _step_functions(params, muscle, False, integrator)
     nx, S = plant.nx, K * M
     nX = nx * (S + 1)
     nw = nX + NU * K + K

@@ -57,8 +57,8 @@ from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
 from .holding import holding_state, least_effort_state
-from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem,
-                  default_substeps)
+from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX, SaccadeProblem,
+                  build_problem, default_substeps)
 from .result import SaccadeResult, peak_of
 
 __all__ = [
@@ -216,6 +216,7 @@ def solve_saccade(
     holding: str = "least_effort",
     warm_start: SaccadeResult | None = None,
     compile_steps: bool = True,
+    integrator: str = "etd4",
     verbose: bool = False,
 ) -> SaccadeResult:
     """Plan the optimal saccade from rest at the start to rest at the target.
@@ -240,6 +241,7 @@ def solve_saccade(
         guessed duration; ``iterations`` counts them all.
     compile_steps : run the per-step Functions as native code (compiled once,
         cached on disk; see :func:`eyecontrol.saccade.ocp.build_problem`).
+    integrator : "etd4" (default) or "rk4" (see :mod:`eyecontrol.saccade.integrator`).
     verbose : IPOPT's log on stdout.
 
     Returns
@@ -272,10 +274,9 @@ def solve_saccade(
     else:
         T_bounds = (duration, duration)
     if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:
-        substeps = default_substeps(int(intervals), T_bounds[1])
+        substeps = default_substeps(int(intervals), T_bounds[1], integrator if integrator in INTEGRATORS else "etd4")
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
-                            compile_steps=compile_steps,
-                            verbose=bool(verbose))
+                            compile_steps=compile_steps, verbose=bool(verbose), integrator=integrator)
     build_time = problem.build_time_s
 
     f0, F0 = holding_state(problem.plant, u0, holding)
@@ -333,7 +334,7 @@ def solve_saccade(
             seed = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
                                  duration=T_guess, intervals=intervals, substeps=problem.substeps, muscle=muscle,
                                  params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
-                                 verbose=verbose)
+                                 integrator=integrator, verbose=verbose)
             iterations += seed.iterations
             sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
             if status not in SUCCESS:
@@ -343,7 +344,8 @@ def solve_saccade(
                 iterations += exc.result.iterations
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
-                               compile_steps=compile_steps, verbose=bool(verbose), robust=True)
+                               compile_steps=compile_steps, verbose=bool(verbose), robust=True,
+                               integrator=integrator)
         sol, status, stats = run(guess(T_guess), steady.solver)
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
     solve_time = time.perf_counter() - t0
