@@ -135,7 +135,10 @@ def test_a_damaged_library_is_never_opened(cache):
     loaded = persist.load_or_build(build, **ARGS)
     assert build.calls == 1 and loaded.steps.step.class_name() == "External"
     np.testing.assert_allclose(np.array(loaded.steps.step([1, 2, 3])).ravel(), 2 * np.sin([1, 2, 3]))
-    library.write_bytes(library.read_bytes()[:100])  # truncated: opening it could kill the process
+    # truncated (into a new file: this process has the old one mapped): opening it could kill the process
+    part = library.with_name(library.name + ".tmp")
+    part.write_bytes(library.read_bytes()[:100])
+    os.replace(part, library)
     persist.load_or_build(build, **ARGS)
     assert build.calls == 2
 

@@ -65,7 +65,7 @@ class StepFunctions:
                        hess: ca.Function) -> "StepFunctions":
         """The four Functions built earlier (e.g. loaded from disk), as a :class:`StepFunctions`."""
         out = object.__new__(cls)
-        out.nx, out.nu = step.size1_in(0), step.size1_in(1)
+        out.nx, out.nu = effort.size1_in(0), effort.size1_in(1)
         out.step, out.effort, out.jac, out.hess = step, effort, jac, hess
         return out
 
