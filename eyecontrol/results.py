@@ -28,6 +28,8 @@ def to_jsonable(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
+        if value.dtype.kind in "iu" or (value.dtype.kind == "f" and np.isfinite(value).all()):
+            return value.tolist()  # already JSON types: no walk over every element
         return to_jsonable(value.tolist())
     if isinstance(value, (list, tuple)):
         return [to_jsonable(v) for v in value]

@@ -63,7 +63,15 @@ class _Parser(argparse.ArgumentParser):
 EXIT_BROKEN_PIPE = 141
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or of ``command`` alone when a module of that name declares it.
+
+    One command's parser imports only that command's module (and what it needs), which
+    keeps a single command's start-up short; ``--help`` and unknown names get all of them.
+    """
+    modules = COMMANDS
+    if command is not None and command.replace("-", "_") in COMMANDS:
+        modules = (command.replace("-", "_"),)
     parser = _Parser(
         prog="eyecontrol",
         description="Oculomotor plant toolkit: inverse and direct static problems, "
@@ -71,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"eyecontrol {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in COMMANDS:
+    for name in modules:
         try:
             module = importlib.import_module(f".{name}", __name__)
         except ModuleNotFoundError as exc:
@@ -105,7 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(argv: Sequence[str] | None) -> int:
-    parser = build_parser()
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words[0] if words and not words[0].startswith("-") else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # usage errors (2), --help and --version (0)

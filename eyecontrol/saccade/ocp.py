@@ -403,7 +403,7 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
     opts = _ipopt_options(verbose, robust)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-    g = constraints(plain.step)
+    g = constraints(fns.step if __import__("os").environ.get("EC_GFAST") else plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)

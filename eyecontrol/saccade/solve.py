@@ -127,15 +127,18 @@ def saccade_endpoints(amplitude: float, direction: float, from_alpha: float = 0.
                            f"got {math.degrees(t0):g} deg")
     u0 = listing_axis(a0) * t0
     e = listing_axis(alpha)
-    q0 = rotvec_to_quat(u0)
-    lo, hi = 0.0, 2.0 * A + 1e-9  # the angle grows monotonically with s from 0 past A by 2A
-    for _ in range(80):  # bisection: s -> angle(R(u0 + s e) R0^T) is increasing
-        mid = 0.5 * (lo + hi)
-        if _angle_between(q0, rotvec_to_quat(u0 + mid * e)) < A:
-            lo = mid
-        else:
-            hi = mid
-    u1 = u0 + 0.5 * (lo + hi) * e
+    if t0 == 0.0:
+        u1 = A * e  # from primary the angle of R(s e) is s itself
+    else:
+        q0 = rotvec_to_quat(u0)
+        lo, hi = 0.0, 2.0 * A + 1e-9  # the angle grows monotonically with s from 0 past A by 2A
+        for _ in range(80):  # bisection: s -> angle(R(u0 + s e) R0^T) is increasing
+            mid = 0.5 * (lo + hi)
+            if _angle_between(q0, rotvec_to_quat(u0 + mid * e)) < A:
+                lo = mid
+            else:
+                hi = mid
+        u1 = u0 + 0.5 * (lo + hi) * e
     if np.linalg.norm(u1) > math.radians(MAX_ECCENTRICITY_DEG) + 1e-12:
         raise InvalidInput(f"the target lies {math.degrees(np.linalg.norm(u1)):.3g} deg from primary, beyond "
                            f"the supported {MAX_ECCENTRICITY_DEG:g} deg; use a smaller amplitude or another start")
