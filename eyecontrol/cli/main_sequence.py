@@ -29,7 +29,7 @@ from ._common import (
     require_finite,
 )
 from . import _signals
-from .saccade import add_saccade_options
+from .saccade import THREADS, add_saccade_options
 
 COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "acceleration_fraction", "status",
            "iterations", "solve_time_s", "reference_duration_s")
@@ -112,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         if todo:
             res = main_sequence(np.radians(todo), np.radians(args.direction), intervals=args.intervals,
-                                muscle=args.muscle, params=plant_from_args(args), progress=finished)
+                                muscle=args.muscle, params=plant_from_args(args), threads=THREADS,
+                                progress=finished)
     except EyeControlError as exc:
         kept = f"; the finished rows are kept in {sweep.partial}: rerun to resume" if sweep else ""
         return fail(f"{exc}{kept}", exc.exit_code, args, status=exc.status, result=exc.result)

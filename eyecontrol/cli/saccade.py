@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 import numpy as np
 
@@ -11,6 +12,9 @@ from . import _signals
 from ._common import add_common, add_number, check_outputs, emit, format_table, plant_from_args, require_finite
 
 MUSCLE_CHOICES = ("linear", "hill")
+# One command solves one saccade at a time: two threads evaluate its step derivatives (a third
+# less wall time; see eyecontrol.saccade.ocp.build_problem), where the machine has two cores.
+THREADS = min(2, os.cpu_count() or 1)
 
 
 def add_saccade_options(p: argparse.ArgumentParser) -> None:
@@ -45,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs({"--plot": args.plot})
     res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
                         duration=args.duration, intervals=args.intervals, muscle=args.muscle,
-                        params=plant_from_args(args), verbose=args.verbose)
+                        params=plant_from_args(args), threads=THREADS, verbose=args.verbose)
     require_finite("the saccade's residual", res.residual)
     payload = res.summary()
     _signals.check()

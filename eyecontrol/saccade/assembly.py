@@ -104,14 +104,20 @@ def _ccs(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.S
     return sp, order
 
 
+def _mapped(f: ca.Function, n: int, threads: int) -> ca.Function:
+    """``f`` over ``n`` steps, on ``threads`` threads (the steps are independent)."""
+    return f.map(n, "serial") if threads <= 1 else f.map(n, "thread", int(threads))
+
+
 def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float,
                       n_steps: int, substeps: int, nw: int, tie_durations: bool,
-                      linear: tuple[np.ndarray, np.ndarray, np.ndarray]) -> ca.MX:
+                      linear: tuple[np.ndarray, np.ndarray, np.ndarray], threads: int = 1) -> ca.MX:
     """The sparse Jacobian ``dg/dw`` as an MX expression.
 
     Rows: the ``nx n_steps`` defects, then (``tie_durations``) the ``K - 1``
     rows ``T_k - T_{k+1}``, then constant linear rows given as triplets
-    ``linear = (rows, cols, values)`` counted from the end of those.
+    ``linear = (rows, cols, values)`` counted from the end of those.  The
+    step Jacobians are evaluated on ``threads`` threads.
     """
     nx = fns.nx
     sp_loc = fns.jac.sparsity_out(0)
@@ -132,20 +138,22 @@ def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c
     n_lin = int(r_lin.max()) + 1 if len(r_lin) else 0
     sp, order = _ccs(nx * n_steps + n_tie + n_lin, nw, np.r_[rows_j, rows_i, rows_t, nx * n_steps + n_tie + r_lin],
                      np.r_[cols_j, cols_i, cols_t, c_lin])
-    blocks = fns.jac.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c)
+    blocks = _mapped(fns.jac, n_steps, threads)(Xs[:, :n_steps], Uexp, Texp, c)
     values = ca.vertcat(blocks.nz[:], -ca.DM.ones(nx * n_steps), ca.DM.ones(n_tie), -ca.DM.ones(n_tie),
                         ca.DM(v_lin))
     return ca.MX(sp, values[order.tolist()])
 
 
 def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float, lam: ca.MX,
-                     sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int) -> ca.MX:
+                     sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int,
+                     threads: int = 1) -> ca.MX:
     """The upper triangle of the Lagrangian's Hessian (nw x nw) as an MX expression.
 
     ``lam`` (nx x n_steps) are the constraint multipliers, ``sigma``
     (1 x n_steps) each step's effort weight times the objective multiplier,
     ``extra_tt`` the cost of time's second derivative, which the objective
-    puts on the last interval's duration.
+    puts on the last interval's duration.  The step Hessians are evaluated on
+    ``threads`` threads.
     """
     nx = fns.nx
     nz = nx + fns.nu
@@ -167,7 +175,7 @@ def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c:
     cols2 = cols[first][:, b_loc[e2]].ravel()
     sp, order = _ccs(nw, nw, np.r_[rows1, rows2], np.r_[cols1, cols2])
 
-    blocks = fns.hess.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c, lam, sigma)
+    blocks = _mapped(fns.hess, n_steps, threads)(Xs[:, :n_steps], Uexp, Texp, c, lam, sigma)
     H = ca.reshape(blocks.nz[:], sp_loc.nnz(), n_steps)
     v1 = ca.vec(H[e1.tolist(), :])
     n2 = len(e2)

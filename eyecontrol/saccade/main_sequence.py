@@ -24,6 +24,7 @@ def main_sequence(
     params: PlantParams | None = None,
     weights: Mapping[str, float] | None = None,
     warm: bool = True,
+    threads: int = 1,
     progress: Callable[[int, SaccadeResult], None] | None = None,
 ) -> MainSequenceResult:
     """Solve one free-time saccade per amplitude from primary position.
@@ -38,6 +39,7 @@ def main_sequence(
     direction : angle alpha [rad] of the movement's Listing-plane direction (eq. 41).
     intervals, muscle, params, weights : as in :func:`solve_saccade`.
     warm : warm-start each solve from the previous one.
+    threads : threads for the step derivatives (see :func:`eyecontrol.saccade.ocp.build_problem`).
     progress : called as ``progress(i, result)`` after each solve (e.g. a progress bar).
 
     Returns
@@ -64,7 +66,7 @@ def main_sequence(
     for count, i in enumerate(order):
         try:
             res = solve_saccade(amps[i], direction, intervals=intervals, muscle=muscle, params=params,
-                                weights=weights, warm_start=prev if warm else None)
+                                weights=weights, warm_start=prev if warm else None, threads=threads)
         except EyeControlError as exc:
             done = [r for r in results if r is not None]
             partial = _collect(np.array([r.amplitude for r in done]), direction, done, time.perf_counter() - t0)

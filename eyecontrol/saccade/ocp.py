@@ -112,6 +112,7 @@ FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
+MAX_THREADS = 64  # threads for the step derivatives (build_problem's ``threads``)
 N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
@@ -282,7 +283,7 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool,
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
                   substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
                   verbose: bool = False, robust: bool = False, persist: bool = True,
-                  integrator: str = "etd4") -> SaccadeProblem:
+                  integrator: str = "etd4", threads: int = 1) -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
     Cost (normalised by ``T_REF_S`` and 1 N^2)::
@@ -308,6 +309,10 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         and save it there after building it (:mod:`eyecontrol.saccade.persist`).
     integrator : "etd4" (default), the exponential RK4 of :mod:`.integrator`, or
         "rk4", classical RK4 (which needs about three times the substeps).
+    threads : threads that evaluate the step Jacobians and Hessians (1: serial).
+        Two cut a 20 deg solve's wall time by about a third on an otherwise idle
+        machine, for ~20 % more CPU time; processes that already share the cores
+        (a sweep with one worker per core) should keep 1.
 
     Raises
     ------
@@ -326,19 +331,21 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         raise InvalidInput(f"unknown mode {mode!r}; expected 'free' or 'fixed'")
     if integrator not in INTEGRATORS:
         raise InvalidInput(f"unknown integrator {integrator!r}; expected one of {list(INTEGRATORS)}")
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= MAX_THREADS:
+        raise InvalidInput(f"threads must be an integer in [1, {MAX_THREADS}], got {threads!r}")
     K = int(intervals)
     M = default_substeps(K, integrator=integrator) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
     return _problem(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(persist),
-                    integrator)
+                    integrator, int(threads))
 
 
 @lru_cache(maxsize=16)
 def _problem(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool, verbose: bool,
-             robust: bool, persist: bool, integrator: str) -> SaccadeProblem:
+             robust: bool, persist: bool, integrator: str, threads: int) -> SaccadeProblem:
     args = dict(params=params, muscle=muscle, K=K, M=M, mode=mode, compile_steps=compile_steps, verbose=verbose,
-                robust=robust, integrator=integrator)
+                robust=robust, integrator=integrator, threads=threads)
     if not persist:
         return _build(**args)
     from .persist import load_or_build  # it builds with _build, on a miss
@@ -348,7 +355,7 @@ def _problem(params: PlantParams, muscle: str, K: int, M: int, mode: str, compil
 
 @lru_cache(maxsize=16)
 def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool, robust: bool = False, integrator: str = "etd4") -> SaccadeProblem:
+           verbose: bool, robust: bool = False, integrator: str = "etd4", threads: int = 1) -> SaccadeProblem:
     t0 = time.perf_counter()
     plant = build_plant(params, muscle)
     fns, compiled = _step_functions(params, muscle, compile_steps, integrator)
@@ -396,11 +403,12 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     T_last = Ts[:, -1]
     cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
 
-    jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
+    jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals), threads)
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
     sigma = lam_f * wexp
     tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
-    hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
+    hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw,
+                            threads)
     opts = _ipopt_options(verbose, robust)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
     g = constraints(fns.step if __import__("os").environ.get("EC_GFAST") else plain.step)

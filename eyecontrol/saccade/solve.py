@@ -220,6 +220,7 @@ def solve_saccade(
     warm_start: SaccadeResult | None = None,
     compile_steps: bool = True,
     integrator: str = "etd4",
+    threads: int = 1,
     verbose: bool = False,
 ) -> SaccadeResult:
     """Plan the optimal saccade from rest at the start to rest at the target.
@@ -245,6 +246,7 @@ def solve_saccade(
     compile_steps : run the per-step Functions as native code (compiled once,
         cached on disk; see :func:`eyecontrol.saccade.ocp.build_problem`).
     integrator : "etd4" (default) or "rk4" (see :mod:`eyecontrol.saccade.integrator`).
+    threads : threads for the step derivatives (see :func:`eyecontrol.saccade.ocp.build_problem`).
     verbose : IPOPT's log on stdout.
 
     Returns
@@ -279,7 +281,8 @@ def solve_saccade(
     if substeps is None and isinstance(intervals, (int, np.integer)) and intervals >= 1:
         substeps = default_substeps(int(intervals), T_bounds[1], integrator if integrator in INTEGRATORS else "etd4")
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
-                            compile_steps=compile_steps, verbose=bool(verbose), integrator=integrator)
+                            compile_steps=compile_steps, verbose=bool(verbose), integrator=integrator,
+                            threads=threads)
     build_time = problem.build_time_s
 
     f0, F0 = holding_state(problem.plant, u0, holding)
@@ -337,7 +340,7 @@ def solve_saccade(
             seed = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
                                  duration=T_guess, intervals=intervals, substeps=problem.substeps, muscle=muscle,
                                  params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
-                                 integrator=integrator, verbose=verbose)
+                                 integrator=integrator, threads=threads, verbose=verbose)
             iterations += seed.iterations
             sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
             if status not in SUCCESS:
@@ -348,7 +351,7 @@ def solve_saccade(
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True,
-                               integrator=integrator)
+                               integrator=integrator, threads=threads)
         sol, status, stats = run(guess(T_guess), steady.solver)
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
     solve_time = time.perf_counter() - t0
