@@ -2,11 +2,13 @@
 
 :func:`opti_saccade` is the saccade of :func:`eyecontrol.saccade.solve_saccade`
 at a fixed duration, written the plain way with :class:`casadi.Opti`: MX
-symbols, RK4 multiple shooting unrolled in Python (``M`` substeps inside each
-interval, not lifted), no ``map``, no compiled code, no warm start.  It is the
-same discrete NLP (same dynamics, grid, cost and boundary conditions) with
-the same IPOPT tolerances, so its optimum agrees with the project's to the
-solvers' tolerance.
+symbols, multiple shooting unrolled in Python (``M`` substeps inside each
+interval, not lifted), no ``map``, no compiled code, no warm start.  Each
+substep is the OCP's own integration step (:mod:`eyecontrol.saccade.integrator`:
+the exponential RK4 by default, classical RK4 on request), so it is the same
+discrete NLP (same dynamics, grid, cost and boundary conditions) with the same
+IPOPT tolerances, and its optimum agrees with the project's to the solvers'
+tolerance.
 """
 
 from __future__ import annotations
@@ -21,14 +23,15 @@ from ..geometry import quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
 from ..plant import build_plant
 from ..saccade.holding import holding_state
-from ..saccade.ocp import N_MAX, NU, T_REF_S, _ipopt_options, _split_dynamics, build_problem
+from ..saccade.integrator import etdrk4_step, rk4_step
+from ..saccade.ocp import N_MAX, NU, T_REF_S, _ipopt_options, _split_dynamics, _viscous_linear, build_problem
 from ..saccade.solve import DEFAULT_WEIGHTS, initial_guess, saccade_endpoints
 
 __all__ = ["opti_saccade"]
 
 
 def opti_saccade(amplitude: float, direction: float, duration: float, intervals: int, substeps: int,
-                 params: PlantParams | None = None) -> dict:
+                 params: PlantParams | None = None, integrator: str = "etd4") -> dict:
     """Solve the fixed-duration saccade with a plain Opti formulation.
 
     Returns a dict with ``rotation_vector`` ((K+1, 3) at the interval
@@ -39,11 +42,12 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
     t0 = time.perf_counter()
     K, M = int(intervals), int(substeps)
     plant = build_plant(params, "linear")
-    ref = build_problem(params, "linear", K, M, mode="fixed")  # for the endpoints and the guess only
+    ref = build_problem(params, "linear", K, M, mode="fixed", integrator=integrator)  # for the guess only
     u0, u1 = saccade_endpoints(amplitude, direction)
     _, F0 = holding_state(plant, u0)
     _, F1 = holding_state(plant, u1)
     rate, drive = _split_dynamics(plant)
+    linear = _viscous_linear(plant, rate) if integrator == "etd4" else None
     x0 = np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0])
     q1 = rotvec_to_quat(u1)
 
@@ -59,11 +63,7 @@ def opti_saccade(amplitude: float, direction: float, duration: float, intervals:
     for k in range(K):
         x, u = X[:, k], U[:, k]
         for _ in range(M):
-            k1 = rate(x, u)
-            k2 = rate(x + h / 2 * k1, u)
-            k3 = rate(x + h / 2 * k2, u)
-            k4 = rate(x + h * k3, u)
-            x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            x_next = rk4_step(rate, x, u, h) if linear is None else etdrk4_step(rate, linear, x, u, h)
             n0, n1 = drive(x, u), drive(x_next, u)
             cost += wk[k] * h / (3 * T_REF_S) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
             x = x_next

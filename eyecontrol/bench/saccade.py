@@ -1,46 +1,77 @@
-"""Benchmark suite ``saccade``: the project's OCP against a plain Opti formulation.
+"""Benchmark suite ``saccade``: the project's OCP in process and as a command, against plain Opti.
 
-The case is the 20 deg saccade (direction 90 deg) at the human duration
-(65 ms), where both formulations solve the same discrete NLP.  Rows:
+Solvers (``--solver``) and their rows:
 
-- ``ocp`` cold: :func:`eyecontrol.saccade.solve_saccade` from its
-  minimum-jerk guess (the problem is built once, outside the timing; its
-  build time, compilation included, is ``build_s``);
-- ``ocp`` warm: the same solve given a neighbouring solution (the 18 deg
-  saccade) as ``warm_start``, as the main-sequence sweep does.  At a fixed
-  duration the warm start adds nothing (it carries the duration over, and
-  the path is rebuilt by inverse dynamics), so this ratio stays near 1;
-- ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` (MX, RK4
-  multiple shooting unrolled, no map, no warm start), timed once;
-- ``sweep``: the default free-time main sequence over 6 amplitudes
-  (5-30 deg), warm-started in turn (:func:`eyecontrol.saccade.main_sequence`),
-  timed once as a batch; ``max_error`` is its largest duration error [%]
-  against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
-  within the issue's 30 %.
+- ``ocp``: the 20 deg saccade solved in process by
+  :func:`eyecontrol.saccade.solve_saccade`, the problem built (or loaded)
+  once outside the timing, its build time in ``build_s``.
+  ``20deg_free_K100``: the default command's saccade (free time, direction
+  0, 100 intervals), serial (``ocp``) and with the step derivatives on two
+  threads (``ocp-2threads``).  ``20deg_K*``: at the fixed human duration
+  (65 ms, direction 90 deg), cold and warm-started from the 18 deg optimum
+  (``ocp-warm``, as the main-sequence sweep does);
+- ``rk4``: the same free saccade with classical RK4 (two substeps per
+  interval), the integrator before the exponential one;
+- ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` at the fixed
+  duration (MX, shooting unrolled, no map, no compiled code), in process;
+- ``process``: whole processes, timed from launch to exit with bytecode
+  cached as an installed package has it: ``eyecontrol saccade --amplitude 20
+  --direction 0 --json`` on a cold cache (no saved problem: it builds and
+  saves the NLP; the compiled step libraries are copied in, their one-off
+  compile is not timed) and warm (it loads it); the fixed-duration
+  saccade as a command and as a plain Opti script; ``eyecontrol
+  main-sequence`` over 6 amplitudes (5-30 deg, warm);
+- ``table``: the iteration table, one row per amplitude over 8 directions
+  (0, 45, ..., 315 deg) at the default settings: ``found`` counts the
+  directions solved by the first attempt in at most ``FIRST_ATTEMPT_MAX_IT``
+  iterations, the settings list those iterations, and ``max_error`` is the
+  largest of them [iterations];
+- ``sweep``: the default free-time main sequence over 6 amplitudes in
+  process, warm-started in turn; ``max_error`` is its largest duration error
+  [%] against the human ``2.2 A + 21`` ms and ``found`` counts the saccades
+  within 30 %.
 
-``max_error`` is the largest deviation [deg] of the orientation at the
-interval boundaries from the converged OCP at the same grid; ``found`` counts
-runs that converged and agree within ``AGREE_DEG``.  Ratio: Opti over cold OCP
-(goal >= 20); cold over warm.
+For the ``ocp``, ``rk4``, ``opti`` and ``process`` rows ``max_error`` is the
+largest deviation [deg] of the orientation at the interval boundaries from
+the converged OCP of the same case, and ``found`` counts answers within
+``AGREE_DEG``.  Ratios: Opti over the OCP (in process, goal >= 20; as whole
+processes, goal >= 30), RK4 over the exponential integrator, serial over
+two threads, cold over warm, and warm over the warm command.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
+from ..compiled import cache_dir
 from ..errors import EyeControlError
 from ..saccade import main_sequence, reference_duration, solve_saccade
 from .baselines import opti_saccade
 from .core import BenchRow, Ratio, Suite, summarize, time_call
 
-__all__ = ["run", "SOLVERS", "AGREE_DEG"]
+__all__ = ["run", "SOLVERS", "AGREE_DEG", "FIRST_ATTEMPT_MAX_IT", "SOLVE_GOAL_S"]
 
-SOLVERS = ("ocp", "opti", "sweep")
+SOLVERS = ("ocp", "rk4", "opti", "process", "table", "sweep")
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+TABLE_DEG = (2.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0)
+TABLE_DIRECTIONS_DEG = tuple(range(0, 360, 45))
+FIRST_ATTEMPT_MAX_IT = 40  # the iteration table's goal: every case on its first attempt within this
 AGREE_DEG = 0.01  # the issue's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
+SOLVE_GOAL_S = 0.15  # the 20 deg solve's goal, median [s]
+PROCESS_GOAL_S = 1.0  # the warm command's goal [s]
+SWEEP_PROCESS_GOAL_S = 3.0  # the 6-amplitude main sequence as a whole process [s]
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
 
 
@@ -53,29 +84,84 @@ def _error(u: np.ndarray, ref: np.ndarray) -> float:
 
 
 def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
-    """Time the saccade OCP (cold and warm) and the Opti baseline; see the module docstring."""
+    """Time the saccade OCP in process and as a command against Opti; see the module docstring."""
     chosen = list(SOLVERS) if not solvers else [s for s in solvers if s in SOLVERS]
     suite = Suite("saccade")
-    grids = [(10, 13)] if quick else [(50, 6), (100, 3), (200, 2)]
     budget = 1.0 if quick else 5.0
-    for K, M in grids:
+    if "ocp" in chosen or "rk4" in chosen:
+        _free(suite, chosen, quick, budget)
+    if "ocp" in chosen or "opti" in chosen:
+        _fixed(suite, chosen, quick, budget)
+    if "process" in chosen:
+        _processes(suite, quick)
+    if "table" in chosen:
+        _table(suite, quick)
+    if "sweep" in chosen:
+        _sweep(suite, quick)
+    return suite
+
+
+def _free(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
+    """The default command's 20 deg saccade in process: serial, two threads, and RK4."""
+    K = 20 if quick else 100
+    case = f"20deg_free_K{K}"
+    try:
+        ref = solve_saccade(AMPLITUDE, 0.0, intervals=K)
+    except EyeControlError as exc:
+        suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
+        return
+    ref_u = _boundaries(ref)
+    rows: dict[str, BenchRow] = {}
+    variants = []
+    if "ocp" in chosen:
+        variants += [("ocp", {}, ""), ("ocp-2threads", {"threads": 2}, ", step derivatives on 2 threads")]
+    if "rk4" in chosen:
+        variants.append(("ocp-rk4", {"integrator": "rk4"}, ", classical RK4"))
+    for name, kw, what in variants:
+        try:
+            solve_saccade(AMPLITUDE, 0.0, intervals=K, **kw)  # builds (or loads) outside the timing
+            times, res = time_call(lambda: solve_saccade(AMPLITUDE, 0.0, intervals=K, **kw), budget_s=budget,
+                                   warmup=0)
+        except EyeControlError as exc:
+            suite.notes.append(f"{case} / {name}: {exc}")
+            continue
+        # RK4 carries 2 substeps per interval: compare the interval boundaries
+        err = _error(_boundaries(res), ref_u)
+        med, p95, total = summarize(times)
+        rows[name] = BenchRow("saccade", case, name, f"free time, K={K} M={res.substeps}{what}, {res.iterations} it",
+                              1, med, p95, total, res.build_time_s, int(res.converged and err <= AGREE_DEG), err)
+        suite.rows.append(rows[name])
+    for name, what in (("ocp", "serial"), ("ocp-2threads", "two threads")):
+        if name in rows and not quick:  # the goal is set for the default 100 intervals
+            met = "met" if rows[name].median_s <= SOLVE_GOAL_S else "not met"
+            suite.notes.append(f"saccade: the {case} solve ({what}) takes {rows[name].median_s:.3f} s median in "
+                               f"process (goal <= {SOLVE_GOAL_S:g} s: {met})")
+    if "ocp" in rows and "ocp-rk4" in rows:
+        suite.ratios.append(Ratio.between(f"rk4 / exponential RK4, {case}", rows["ocp-rk4"], rows["ocp"]))
+    if "ocp" in rows and "ocp-2threads" in rows:
+        suite.ratios.append(Ratio.between(f"serial / 2 threads, {case}", rows["ocp"], rows["ocp-2threads"]))
+
+
+def _fixed(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
+    """The 20 deg saccade at the fixed human duration: OCP cold and warm, and the Opti baseline."""
+    grids = [10] if quick else [50, 100, 200]
+    for K in grids:
         case = f"20deg_K{K}"
-        kw = dict(duration=DURATION, intervals=K, substeps=M)
+        kw = dict(duration=DURATION, intervals=K)
         try:
             ref = solve_saccade(AMPLITUDE, DIRECTION, **kw)
         except EyeControlError as exc:
             suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
             continue
         ref_u = _boundaries(ref)
-        ocp_median = warm_median = None
+        ocp_row = warm_row = None
         if "ocp" in chosen:
             times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=budget, warmup=0)
             err = _error(_boundaries(res), ref_u)
             med, p95, total = summarize(times)
-            ocp_median = med
-            suite.rows.append(BenchRow("saccade", case, "ocp", f"cold, K={K} M={M}, {res.iterations} it", 1,
-                                       med, p95, total, ref.build_time_s,
-                                       int(res.converged and err <= AGREE_DEG), err))
+            ocp_row = BenchRow("saccade", case, "ocp", f"cold, K={K} M={res.substeps}, {res.iterations} it", 1,
+                               med, p95, total, ref.build_time_s, int(res.converged and err <= AGREE_DEG), err)
+            suite.rows.append(ocp_row)
             try:
                 near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
             except EyeControlError as exc:
@@ -86,34 +172,186 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                        budget_s=budget, warmup=0)
                 err = _error(_boundaries(res), ref_u)
                 med, p95, total = summarize(times)
-                warm_median = med
-                suite.rows.append(BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
-                                           med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err))
-        if ocp_median and warm_median:
-            suite.ratios.append(Ratio(f"ocp cold / warm, K={K}", "ocp", "ocp-warm", ocp_median / warm_median, None))
+                warm_row = BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
+                                    med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err)
+                suite.rows.append(warm_row)
+        if ocp_row and warm_row:
+            suite.ratios.append(Ratio.between(f"ocp cold / warm, K={K}", ocp_row, warm_row))
         if "opti" in chosen and (quick or K <= 100):
             try:
-                base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, M)
+                base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, ref.substeps)
             except EyeControlError as exc:
                 suite.notes.append(f"{case}: {exc}")
                 continue
             err = _error(base["rotation_vector"], ref_u)
             ok = base["status"] == "Solve_Succeeded" and err <= AGREE_DEG
             t = base["solve_time_s"]
-            suite.rows.append(BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
-                                       t, t, t, base["build_time_s"], int(ok), err))
-            if ocp_median:
-                suite.ratios.append(Ratio(f"opti / ocp (cold), K={K}", "opti", "ocp", t / ocp_median, 20.0))
-    if "sweep" in chosen:
-        _sweep(suite, quick)
-    return suite
+            opti_row = BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
+                                t, t, t, base["build_time_s"], int(ok), err)
+            suite.rows.append(opti_row)
+            if ocp_row:
+                suite.ratios.append(Ratio.between(f"opti / ocp (cold), K={K}", opti_row, ocp_row, 20.0))
+
+
+# --- whole processes ------------------------------------------------------------------------------------------
+
+_OPTI_SCRIPT = """
+import json, math, sys
+from eyecontrol.bench.baselines import opti_saccade
+r = opti_saccade(math.radians(20), math.radians(90), {duration!r}, {K}, {M})
+json.dump({{"status": r["status"], "iterations": r["iterations"],
+            "rotation_vector_deg": [[math.degrees(v) for v in row] for row in r["rotation_vector"]]}}, sys.stdout)
+"""
+
+
+class _Processes:
+    """Runs commands as fresh processes on one cache folder, with bytecode cached as after an install."""
+
+    def __init__(self, folder: Path) -> None:
+        self.cache = folder / "cache"
+        self.env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        self.env.update(EYECONTROL_CACHE=str(self.cache), PYTHONPYCACHEPREFIX=str(folder / "pycache"))
+        self.cache.mkdir()
+        source = cache_dir()  # the compiled step libraries: their one-off compile is not what is timed
+        for path in source.glob("saccade_step*.so*"):
+            shutil.copy2(path, self.cache / path.name)
+
+    def run(self, args: list[str]) -> tuple[float, float, str]:
+        """(wall s, CPU s, stdout) of ``python args``; raises EyeControlError on a failure."""
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, *args], env=self.env, capture_output=True, text=True,
+                              timeout=3600)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        if proc.returncode != 0:
+            raise EyeControlError(f"{' '.join(args[:4])} ... exited with {proc.returncode}: "
+                                  f"{proc.stderr.strip().splitlines()[-1:] or ''}")
+        return wall, cpu, proc.stdout
+
+    def timed(self, args: list[str], reps: int) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Per-run wall and CPU seconds of ``reps`` runs, and the last run's JSON."""
+        walls, cpus, out = [], [], ""
+        for _ in range(reps):
+            wall, cpu, out = self.run(args)
+            walls.append(wall)
+            cpus.append(cpu)
+        return np.array(walls), np.array(cpus), json.loads(out)
+
+
+def _processes(suite: Suite, quick: bool) -> None:
+    K = 20 if quick else 100
+    reps = 3 if quick else 7
+    free = ["-m", "eyecontrol", "saccade", "--amplitude", "20", "--direction", "0", "--intervals", str(K), "--json"]
+    fixed = ["-m", "eyecontrol", "saccade", "--amplitude", "20", "--direction", "90", "--duration", str(DURATION),
+             "--intervals", str(K), "--json"]
+    sweep = ["-m", "eyecontrol", "main-sequence", "--amplitudes", *(f"{a:g}" for a in SWEEP_DEG),
+             "--direction", "90", "--intervals", str(K), "--json", "--no-progress"]
+    try:
+        ref_free = solve_saccade(AMPLITUDE, 0.0, intervals=K)
+        ref_fixed = solve_saccade(AMPLITUDE, DIRECTION, duration=DURATION, intervals=K)
+    except EyeControlError as exc:
+        suite.notes.append(f"process: the reference OCP solves failed: {exc}")
+        return
+    with tempfile.TemporaryDirectory(prefix="eyecontrol-bench-") as tmp:
+        procs = _Processes(Path(tmp))
+        rows: dict[str, BenchRow] = {}
+
+        def add(name: str, case: str, args: list[str], reps_: int, what: str, ref=None, ref_u=None) -> None:
+            try:
+                walls, cpus, out = procs.timed(args, reps_)
+            except (EyeControlError, subprocess.TimeoutExpired, ValueError) as exc:
+                suite.notes.append(f"{case} / {name}: {exc}")
+                return
+            if ref_u is None:  # the main sequence: every saccade solved
+                err, ok = 0.0, bool(out.get("rows")) and all(r["status"] == "Solve_Succeeded" for r in out["rows"])
+            else:
+                u = np.radians(np.array(out["rotation_vector_deg"]))
+                err = _error(u[::ref.substeps] if ref is not None else u, ref_u)
+                ok = out.get("status") == "Solve_Succeeded" and err <= AGREE_DEG
+            med, p95, total = summarize(walls)
+            rows[name] = BenchRow("saccade", case, name, f"{what}; CPU {np.median(cpus):.3g} s median", 1,
+                                  med, p95, total, 0.0, int(ok), err)
+            suite.rows.append(rows[name])
+
+        try:
+            procs.run(["-m", "eyecontrol", "--version"])  # bytecode of every module, as after an install
+        except EyeControlError as exc:
+            suite.notes.append(f"process: {exc}")
+            return
+        add("cli-cold", f"process_20deg_free_K{K}", free, 1, "eyecontrol saccade, no saved problem: builds and saves",
+            ref_free, _boundaries(ref_free))
+        add("cli-warm", f"process_20deg_free_K{K}", free, reps, "eyecontrol saccade, loads the saved problem",
+            ref_free, _boundaries(ref_free))
+        procs.run(fixed)  # saves its problem
+        add("cli-warm", f"process_20deg_K{K}", fixed, reps, "eyecontrol saccade --duration 0.065, warm",
+            ref_fixed, _boundaries(ref_fixed))
+        procs.run(sweep)
+        add("cli-warm", f"process_main_sequence_{len(SWEEP_DEG)}_K{K}", sweep, 3 if not quick else 1,
+            "eyecontrol main-sequence, warm")
+        script = _OPTI_SCRIPT.format(duration=DURATION, K=K, M=ref_fixed.substeps)
+        add("opti", f"process_20deg_K{K}", ["-c", script], 1, "python: the plain Opti script", None,
+            _boundaries(ref_fixed))
+    free_case, fixed_case = f"process_20deg_free_K{K}", f"process_20deg_K{K}"
+    cold = next((r for r in suite.rows if r.case == free_case and r.solver == "cli-cold"), None)
+    warm = next((r for r in suite.rows if r.case == free_case and r.solver == "cli-warm"), None)
+    fixed_warm = next((r for r in suite.rows if r.case == fixed_case and r.solver == "cli-warm"), None)
+    opti = next((r for r in suite.rows if r.case == fixed_case and r.solver == "opti"), None)
+    if cold and warm:
+        suite.ratios.append(Ratio.between("command cold / warm cache", cold, warm))
+    if opti and fixed_warm:
+        suite.ratios.append(Ratio.between(f"opti / eyecontrol saccade, whole processes, K={K}", opti, fixed_warm,
+                                          30.0))
+    if warm and not quick:
+        met = "met" if warm.median_s < PROCESS_GOAL_S else "not met"
+        suite.notes.append(f"saccade: the warm command takes {warm.median_s:.3f} s median "
+                           f"(goal < {PROCESS_GOAL_S:g} s: {met})")
+    seq = next((r for r in suite.rows if r.case.startswith("process_main_sequence")), None)
+    if seq and not quick:
+        met = "met" if seq.median_s < SWEEP_PROCESS_GOAL_S else "not met"
+        suite.notes.append(f"saccade: the {len(SWEEP_DEG)}-amplitude main sequence takes {seq.median_s:.2f} s as a "
+                           f"whole process (goal < {SWEEP_PROCESS_GOAL_S:g} s: {met})")
+
+
+# --- iteration table ------------------------------------------------------------------------------------------
+
+def _table(suite: Suite, quick: bool) -> None:
+    K = 20 if quick else 100
+    amplitudes = (5.0, 20.0, 40.0) if quick else TABLE_DEG
+    directions = TABLE_DIRECTIONS_DEG[::4] if quick else TABLE_DIRECTIONS_DEG
+    solve_saccade(math.radians(amplitudes[0]), 0.0, intervals=K)  # the build, outside the timing
+    firsts = []
+    for A in amplitudes:
+        its, times, first = [], [], 0
+        for D in directions:
+            t0 = time.perf_counter()
+            try:
+                res = solve_saccade(math.radians(A), math.radians(D), intervals=K)
+            except EyeControlError as exc:
+                res = exc.result
+            times.append(time.perf_counter() - t0)
+            it = res.iterations if res is not None and res.attempts == 1 else -1
+            its.append(it)
+            first += int(res is not None and res.converged and res.attempts == 1 and it <= FIRST_ATTEMPT_MAX_IT)
+        med, p95, total = summarize(np.array(times))
+        shown = " ".join(str(i) if i >= 0 else "retry" for i in its)
+        suite.rows.append(BenchRow("saccade", f"iterations_{A:g}deg", "table",
+                                   f"first-attempt iterations at {'/'.join(f'{d:g}' for d in directions)} deg: "
+                                   f"{shown}", len(directions), med, p95, total, 0.0, first,
+                                   float(max(its) if min(its) >= 0 else math.nan)))
+        firsts.append(first)
+    suite.notes.append(f"saccade: iteration table (default settings, K={K}, free time, from primary): {sum(firsts)} "
+                       f"of {len(amplitudes) * len(directions)} cases solved on the first attempt within "
+                       f"{FIRST_ATTEMPT_MAX_IT} iterations (rows iterations_*)")
 
 
 def _sweep(suite: Suite, quick: bool) -> None:
-    K = 20 if quick else 50
+    K = 20 if quick else 100
     amps = np.radians(SWEEP_DEG[::2] if quick else SWEEP_DEG)
     case = f"main_sequence_{len(amps)}_K{K}"
     try:
+        main_sequence(amps[:1], DIRECTION, intervals=K)  # the build, outside the timing
         times, res = time_call(lambda: main_sequence(amps, DIRECTION, intervals=K), budget_s=0.0, warmup=0, min_reps=1)
     except EyeControlError as exc:
         suite.notes.append(f"{case}: the main-sequence sweep failed: {exc}")

@@ -66,7 +66,7 @@ def etdrk4_step(rate, linear: np.ndarray, x: ca.SX, u: ca.SX, h: ca.SX) -> ca.SX
     """
     L = np.asarray(linear, dtype=float)
     nx = L.size
-    half, full = [ca.SX(1.0)] * nx, [ca.SX(1.0)] * nx
+    half, full = [1.0] * nx, [1.0] * nx
     a_w, c1, c2, c3 = [h / 2] * nx, [h / 6] * nx, [h / 6] * nx, [h / 6] * nx
     for i in np.flatnonzero(L):
         z = L[i] * h

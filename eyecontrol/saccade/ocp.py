@@ -254,16 +254,19 @@ def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
             ca.Function("saccade_drive", [x, P], [x[7:] + up - down]))
 
 
+def _viscous_linear(plant: Plant, rate: ca.Function) -> np.ndarray:
+    """The exponential integrator's ``L``: the viscous mode at rest at primary, holding drives included."""
+    _, F_rest = holding_state(plant, np.zeros(3))
+    return viscous_rates(rate, np.concatenate([[1.0, 0, 0, 0], np.zeros(3), F_rest]), slice(4, 7), NU)
+
+
 @lru_cache(maxsize=8)
 def _step_functions(params: PlantParams, muscle: str, compile_steps: bool,
                     integrator: str = "etd4") -> tuple[StepFunctions, bool]:
     if not compile_steps:
         plant = build_plant(params, muscle)
         rate, drive = _split_dynamics(plant)
-        linear = None
-        if integrator == "etd4":  # the viscous mode at rest at primary, holding drives included
-            _, F_rest = holding_state(plant, np.zeros(3))
-            linear = viscous_rates(rate, np.concatenate([[1.0, 0, 0, 0], np.zeros(3), F_rest]), slice(4, 7), NU)
+        linear = _viscous_linear(plant, rate) if integrator == "etd4" else None
         return step_functions(rate, drive, plant.nx, NU, _scale(plant.nx), T_REF_S, linear), False
     fns, _ = _step_functions(params, muscle, False, integrator)
     from ..compiled import compile_function, compiler_available

@@ -49,6 +49,8 @@ class SaccadeResult(SolveResult):
     max_torsion : largest |u_z| along the trajectory [rad] (Listing's law in flight).
     cost : the optimal objective; weights : the cost weights used.
     muscle, intervals, substeps, mode : the problem solved ("free" or "fixed" time).
+    attempts : IPOPT runs until this result (1: the first attempt solved it; more
+        when the solve fell back to its later attempts, :func:`.solve.solve_saccade`).
     lam_g, lam_x, w : IPOPT's solution and multipliers (for warm starts).
     residual : the largest multiple-shooting continuity defect (scaled units).
     """
@@ -79,6 +81,7 @@ class SaccadeResult(SolveResult):
     intervals: int
     substeps: int
     mode: str
+    attempts: int = 1
     w: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     lam_g: np.ndarray = field(repr=False)
@@ -104,6 +107,7 @@ class SaccadeResult(SolveResult):
             "status": self.status,
             "converged": self.converged,
             "iterations": self.iterations,
+            "attempts": self.attempts,
             "build_time_s": self.build_time_s,
             "solve_time_s": self.solve_time_s,
             "muscle": self.muscle,

@@ -300,7 +300,10 @@ def solve_saccade(
     p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
     lbg, ubg = problem.constraint_bounds()
 
+    runs = [0]  # IPOPT runs, the result's ``attempts``
+
     def run(w0: np.ndarray, solver=problem.solver) -> tuple[dict, str, dict]:
+        runs[0] += 1
         try:
             sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
         except RuntimeError as exc:
@@ -342,12 +345,14 @@ def solve_saccade(
                                  params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
                                  integrator=integrator, threads=threads, verbose=verbose)
             iterations += seed.iterations
+            runs[0] += seed.attempts
             sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
             if status not in SUCCESS:
                 iterations += int(stats.get("iter_count", 0))
         except EyeControlError as exc:
             if exc.result is not None:
                 iterations += exc.result.iterations
+                runs[0] += exc.result.attempts
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True,
@@ -359,6 +364,7 @@ def solve_saccade(
     result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
                      "fixed" if duration is not None else "free", build_time, solve_time)
     result.iterations += extra_iterations
+    result.attempts = runs[0]
     if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
         status = result.status = "Duration_At_Bound"
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
