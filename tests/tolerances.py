@@ -161,3 +161,22 @@ PULLEY_RANK3_MIN_RATIO = 1e-3
 # The torque residual of a qpsolvers backend's forces: QP_FORCE_ATOL on the rows divided by r, times r
 # (DAQP leaves ~1e-10 N, 1.3e-12 N m, at a target 1e8 m away).
 QP_TORQUE_RESIDUAL_NM = 0.011 * QP_FORCE_ATOL
+
+# --- the saccade OCP's exponential RK4 step (eyecontrol.saccade.integrator)
+# phi_k from its Taylor series (|z| < 0.5) or its closed form against the exact rational series:
+# round-off, and the closed form's cancellation just above |z| = 0.5 (e^z - 1 - z - z^2/2 ~ z^3/6
+# from terms of size ~1: a relative ~1e-14 after the division by z^3).
+ETD_PHI_REL = 1e-13
+# A linear system with constant forcing is integrated exactly: round-off of O(1) states.
+ETD_LINEAR_REL = 1e-13
+# Fourth order: halving the step divides the error by 2^4 = 16, up to higher-order terms at these
+# steps (observed 15-17).
+ETD_ORDER_RATIO = (12.0, 20.0)
+# 1.5 ms steps of the plant (the longest the OCP takes) over a 30 ms lateral-rectus pulse that turns
+# the eye by 14 deg, against a converged RK4 (0.025 ms steps), in quaternion components: the step's
+# fourth-order error on the driven motion (observed 3.8e-4, ~0.04 deg; at the ~1 ms steps of a
+# free-time optimum it is ~5x smaller).
+ETD_PLANT_RAD = 1e-3
+# The optimal saccade with the exponential step (one substep per interval) against classical RK4
+# (three) at the same intervals: the 1 % on duration and peak velocity (observed ~0.1 %).
+SACCADE_INTEGRATOR_REL = 0.01
