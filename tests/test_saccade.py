@@ -13,12 +13,14 @@ from eyecontrol.saccade.ocp import N_MAX
 from eyecontrol.saccade.result import peak_of
 from eyecontrol.simulate import simulate
 from tolerances import (
+    SACCADE_BOUND_SLACK_N,
     SACCADE_DURATION_REL,
     SACCADE_HOLDING_N,
     SACCADE_LANDING_DEG,
     SACCADE_PEAK_VELOCITY_20_DEG_S,
     SACCADE_PULSE_RATIO,
     SACCADE_REFINEMENT_REL,
+    SACCADE_SPLIT_N,
     SACCADE_TORSION_DEG,
 )
 
@@ -78,12 +80,13 @@ def test_20_deg_pulse_step(sac20):
     # being linear in time over an interval, is at most h / tau_deact of its active state inside
     mid = slice(len(medial) // 10, len(medial) // 2)
     assert np.all(medial[mid] < 0.1 * r.drive[-1, 2])
-    assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / TAU_DEACT * 1.01)
+    assert np.all(medial[mid] < r.active_state[:-1, 2][mid] * r.duration_s / r.intervals / TAU_DEACT * 1.01
+                  + SACCADE_BOUND_SLACK_N)
     assert np.all(r.drive >= 0) and np.all(r.drive <= N_MAX)
-    # the split controls are complementary: never both a rise and a fall of the drive (to the
-    # ~1e-5 N that IPOPT's interior point, stopped at mu >= 1e-9, leaves between a variable and its bound)
+    # the split controls are complementary: never both a rise and a fall of the drive (to what
+    # IPOPT's interior point leaves between a variable and its bound)
     _, U, _ = build_problem(intervals=r.intervals, substeps=r.substeps).unpack(r.w)
-    assert np.max(np.minimum(U[:, :4], U[:, 4:])) < 1e-4
+    assert np.max(np.minimum(U[:, :4], U[:, 4:])) < SACCADE_SPLIT_N
 
 
 def test_main_sequence_emerges(sweep):

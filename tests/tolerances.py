@@ -93,6 +93,14 @@ SACCADE_DURATION_REL = 0.30
 # The agonist's tendon force and drive peak at least 1.3x their holding levels: the issue's
 # pulse-step acceptance (observed 1.35x at 20 deg, more at smaller amplitudes).
 SACCADE_PULSE_RATIO = 1.3
+# What IPOPT's interior point, stopped at mu >= 1e-9, leaves between a drive and its bound [N]
+# (observed up to ~3e-6 N where the antagonist's active state is down to 2e-4 N).
+SACCADE_BOUND_SLACK_N = 1e-5
+# The split controls' complementarity min(P+, P-) [N]: zero at the NLP's optimum, and IPOPT stops
+# (tol 1e-6) at a barrier parameter ~1e-8 where x z = mu; an idle muscle's controls have multipliers
+# of only ~1e-5, so they sit up to ~mu / z from their bound (observed 5e-4 N at 20 deg in the first
+# intervals, for the vertical recti of a horizontal saccade).
+SACCADE_SPLIT_N = 1e-3
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
 # Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; each

@@ -1,6 +1,6 @@
 """Sparse constraint Jacobian and Lagrangian Hessian of the lifted multiple-shooting NLP.
 
-The NLP's constraints are ``S = K M`` copies of one RK4 step,
+The NLP's constraints are ``S = K M`` copies of one integration step,
 ``g_j = phi(x_j, u_{k(j)}, T_{k(j)}) - x_{j+1}``, with ``k(j) = j // M``.  The
 duration has one copy ``T_k`` per interval (tied by ``T_k = T_{k+1}`` with
 free time): a single duration variable would be a dense column in the

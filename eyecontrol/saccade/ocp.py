@@ -30,18 +30,22 @@ problem formulations for solving the muscle redundancy problem", Ann.
 Biomed. Eng. 44 (2016), in its exact split form.
 
 The saccade's time ``[0, T]`` is cut into ``K`` intervals; on each the
-controls are constant and the state is carried by ``M`` classical RK4
-substeps of length ``h = T / (K M)``, time-scaled by ``T``, which is a
-decision variable with free final time.  The substeps are *lifted*: the
-state at every substep is a shooting node of the NLP, so each constraint is
-one RK4 step, ``g_j = phi(x_j, N_k(j), T) - x_{j+1}``.  That keeps the
+controls are constant and the state is carried by ``M`` substeps of length
+``h = T / (K M)``, time-scaled by ``T``, which is a decision variable with
+free final time.  Each substep is an exponential RK4 step that integrates
+the plant's 0.3 ms viscous mode exactly (:mod:`.integrator`), so one
+substep per interval is enough at 100 intervals (classical RK4, still
+available, needs two or three, and its NLP converges less steadily).  The
+substeps are *lifted*: the state at every substep is a shooting node of the
+NLP, so each constraint is one step, ``g_j = phi(x_j, N_k(j), T) - x_{j+1}``.  That keeps the
 derivative Functions small: one step's Jacobian and Lagrangian Hessian are
 SX Functions, mapped over the ``K M`` steps with :meth:`casadi.Function.map`
 and scattered into the sparse NLP matrices (:mod:`.assembly`), which are
 handed to IPOPT (:func:`casadi.nlpsol`) as ``jac_g`` and ``hess_lag``.  The
 three step Functions are compiled to native code and cached on disk
 (:mod:`eyecontrol.compiled`) when a C compiler is there; the NLP itself is
-never compiled.
+never compiled.  The built solver is saved in the same cache and loaded by
+later processes (:mod:`.persist`).
 
 Everything that changes between saccades enters through the variable bounds
 and parameters, not the graph: the start state (fixed at rest), the
@@ -98,15 +102,15 @@ OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
 # Largest substep [s] of each integrator (:mod:`.integrator`).  The plant's fastest mode is
 # inertia over viscosity, J / (B + muscle viscosity) ~ 0.3 ms.  Classical RK4 is stable up to 2.8x
 # that; at 0.5 ms the mode is still damped.  The exponential RK4 integrates that mode exactly: at
-# 1.5 ms (the step at the longest free 40 deg saccade, 100 intervals) it is stable, and at the
-# optimum's ~0.9 ms the peak velocity moves by 0.014 % against a converged integration.  Both
-# integrate the driven motion (time scale > 5 ms) far better than the 1 % that interval
-# refinement is held to.
+# 1.5 ms (the step at the longest free 40 deg saccade, 100 intervals) it is stable, and the free
+# 40 deg optimum (0.9 ms steps) with one substep differs from the one with three by 0.06 % in
+# duration and 0.07 % in peak velocity.  Both integrate the driven motion (time scale > 5 ms) far
+# better than the 1 % that interval refinement is held to.
 MAX_STEP_S = {"rk4": 0.5e-3, "etd4": 1.5e-3}
 INTEGRATORS = tuple(MAX_STEP_S)
 FREE_DURATION_BOUNDS_S = (5e-3, 0.15)  # free final time lies here (40 deg needs ~0.09 s)
 # Free time is also bounded by this multiple of the human duration 2.2 A + 21 ms: the optima lie
-# within 0.8-1.1 of it, and a tighter bound needs fewer RK4 substeps (a smaller NLP).  A solve
+# within 0.8-1.1 of it, and a tighter bound needs fewer substeps (a smaller NLP).  A solve
 # whose duration reaches the bound is reported as not converged, never as an optimum.
 FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
@@ -130,7 +134,7 @@ class SaccadeProblem:
     Attributes
     ----------
     plant : the plant whose ODE the problem integrates.
-    intervals, substeps : ``K`` control intervals, ``M`` lifted RK4 substeps each.
+    intervals, substeps : ``K`` control intervals, ``M`` lifted integration substeps each.
     mode : "free" (free final time) or "fixed" (duration fixed by the bounds).
     solver : the IPOPT ``nlpsol`` Function.
     steps : the per-step Functions (compiled or SX).

@@ -233,7 +233,7 @@ def solve_saccade(
     from_alpha, from_theta : the start's Listing orientation [rad]; primary by default.
     duration : fixed duration [s]; ``None`` (default) leaves it free.
     intervals : shooting intervals ``K >= 5``.
-    substeps : lifted RK4 substeps per interval; by default enough for steps of at
+    substeps : lifted integration substeps per interval; by default enough for steps of at
         most ``MAX_STEP_S`` up to the longest duration allowed.
     muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
     params : plant parameters; the paper's preset by default.
@@ -365,7 +365,9 @@ def solve_saccade(
                      "fixed" if duration is not None else "free", build_time, solve_time)
     result.iterations += extra_iterations
     result.attempts = runs[0]
-    if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
+    # IPOPT's interior point stops ~mu / multiplier inside an active bound (seen: 2e-6 relative); a true
+    # optimum lies far inside it (0.8-1.1 of the human duration, the bound at FREE_DURATION_SPAN)
+    if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-4):
         status = result.status = "Duration_At_Bound"
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
         result.converged = False
