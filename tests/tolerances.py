@@ -101,6 +101,9 @@ SACCADE_BOUND_SLACK_N = 1e-5
 # of only ~1e-5, so they sit up to ~mu / z from their bound (observed 5e-4 N at 20 deg in the first
 # intervals, for the vertical recti of a horizontal saccade).
 SACCADE_SPLIT_N = 1e-3
+# Every saccade at the default settings solves on its first attempt within this many IPOPT
+# iterations: the goal (observed 12-17 over 2-40 deg in 24 directions).
+SACCADE_FIRST_ATTEMPT_IT = 40
 # The holding drive at the target equals the final active state (bounds), to IPOPT's tolerance.
 SACCADE_HOLDING_N = 1e-6
 # Bench saccade: the Opti baseline and warm starts solve the same discrete NLP as the OCP; each

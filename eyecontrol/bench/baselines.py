@@ -3,12 +3,13 @@
 :func:`opti_saccade` is the saccade of :func:`eyecontrol.saccade.solve_saccade`
 at a fixed duration, written the plain way with :class:`casadi.Opti`: MX
 symbols, multiple shooting unrolled in Python (``M`` substeps inside each
-interval, not lifted), no ``map``, no compiled code, no warm start.  Each
-substep is the OCP's own integration step (:mod:`eyecontrol.saccade.integrator`:
-the exponential RK4 by default, classical RK4 on request), so it is the same
-discrete NLP (same dynamics, grid, cost and boundary conditions) with the same
-IPOPT tolerances, and its optimum agrees with the project's to the solvers'
-tolerance.
+interval, not lifted), no ``map``, no compiled code, no warm start, and
+classical RK4 substeps, as a plain formulation would have them.  With
+``integrator="rk4"`` it is the same discrete NLP as
+:func:`eyecontrol.saccade.solve_saccade` with that integrator (same dynamics,
+grid, cost and boundary conditions, the same IPOPT tolerances), so their optima
+agree to the solvers' tolerance; ``integrator="etd4"`` steps with the OCP's
+default exponential RK4 instead (:mod:`eyecontrol.saccade.integrator`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ __all__ = ["opti_saccade"]
 
 
 def opti_saccade(amplitude: float, direction: float, duration: float, intervals: int, substeps: int,
-                 params: PlantParams | None = None, integrator: str = "etd4") -> dict:
+                 params: PlantParams | None = None, integrator: str = "rk4") -> dict:
     """Solve the fixed-duration saccade with a plain Opti formulation.
 
     Returns a dict with ``rotation_vector`` ((K+1, 3) at the interval

@@ -13,7 +13,9 @@ Solvers (``--solver``) and their rows:
 - ``rk4``: the same free saccade with classical RK4 (two substeps per
   interval), the integrator before the exponential one;
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` at the fixed
-  duration (MX, shooting unrolled, no map, no compiled code), in process;
+  duration (MX, RK4 shooting unrolled, no map, no compiled code), in process;
+  its answer is checked against the OCP with RK4 at the same grid (the same
+  discrete NLP), its time against the OCP's default;
 - ``process``: whole processes, timed from launch to exit with bytecode
   cached as an installed package has it: ``eyecontrol saccade --amplitude 20
   --direction 0 --json`` on a cold cache (no saved problem: it builds and
@@ -177,16 +179,18 @@ def _fixed(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
                 suite.rows.append(warm_row)
         if ocp_row and warm_row:
             suite.ratios.append(Ratio.between(f"ocp cold / warm, K={K}", ocp_row, warm_row))
-        if "opti" in chosen and (quick or K <= 100):
+        if "opti" in chosen and (quick or K == 100):
             try:
-                base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, ref.substeps)
+                ref_rk4 = solve_saccade(AMPLITUDE, DIRECTION, integrator="rk4", **kw)
+                base = opti_saccade(AMPLITUDE, DIRECTION, DURATION, K, ref_rk4.substeps)
             except EyeControlError as exc:
                 suite.notes.append(f"{case}: {exc}")
                 continue
-            err = _error(base["rotation_vector"], ref_u)
+            err = _error(base["rotation_vector"], _boundaries(ref_rk4))
             ok = base["status"] == "Solve_Succeeded" and err <= AGREE_DEG
             t = base["solve_time_s"]
-            opti_row = BenchRow("saccade", case, "opti", f"MX, no map, {base['iterations']} it", 1,
+            opti_row = BenchRow("saccade", case, "opti", f"MX, no map, RK4 M={ref_rk4.substeps}, "
+                                f"{base['iterations']} it", 1,
                                 t, t, t, base["build_time_s"], int(ok), err)
             suite.rows.append(opti_row)
             if ocp_row:
@@ -251,6 +255,7 @@ def _processes(suite: Suite, quick: bool) -> None:
     try:
         ref_free = solve_saccade(AMPLITUDE, 0.0, intervals=K)
         ref_fixed = solve_saccade(AMPLITUDE, DIRECTION, duration=DURATION, intervals=K)
+        ref_rk4 = solve_saccade(AMPLITUDE, DIRECTION, duration=DURATION, intervals=K, integrator="rk4")
     except EyeControlError as exc:
         suite.notes.append(f"process: the reference OCP solves failed: {exc}")
         return
@@ -290,9 +295,9 @@ def _processes(suite: Suite, quick: bool) -> None:
         procs.run(sweep)
         add("cli-warm", f"process_main_sequence_{len(SWEEP_DEG)}_K{K}", sweep, 3 if not quick else 1,
             "eyecontrol main-sequence, warm")
-        script = _OPTI_SCRIPT.format(duration=DURATION, K=K, M=ref_fixed.substeps)
-        add("opti", f"process_20deg_K{K}", ["-c", script], 1, "python: the plain Opti script", None,
-            _boundaries(ref_fixed))
+        script = _OPTI_SCRIPT.format(duration=DURATION, K=K, M=ref_rk4.substeps)
+        add("opti", f"process_20deg_K{K}", ["-c", script], 1, f"python: the plain Opti script, RK4 M={ref_rk4.substeps}",
+            None, _boundaries(ref_rk4))
     free_case, fixed_case = f"process_20deg_free_K{K}", f"process_20deg_K{K}"
     cold = next((r for r in suite.rows if r.case == free_case and r.solver == "cli-cold"), None)
     warm = next((r for r in suite.rows if r.case == free_case and r.solver == "cli-warm"), None)

@@ -182,12 +182,21 @@ class SaccadeProblem:
         return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
 
     def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
-               n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
+               n_max: float = N_MAX, *, fix_torsion: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """``(lbx, ubx)``: start fixed; end quaternion vector part, velocity and active states fixed.
 
         The final quaternion's scalar part stays free: the three vector
         components fix the orientation, and fixing all four would
         over-determine it by the round-off drift of ``|q|``.
+
+        With ``fix_torsion=False`` the final torsional components (``q_z``
+        and ``omega_z``) stay free too.  At Listing orientations the recti's
+        torques have no torsional component (the mirror pulleys, eq. 7), so
+        the torsion follows from the mechanics and is not the controls' to
+        set: fixing it adds two end constraints whose Jacobian rows nearly
+        vanish.  IPOPT then carries multipliers of ~1e7 and crawls (small
+        oblique saccades: 40-300 iterations); without them every case
+        takes 12-20.  The caller checks the landing afterwards.
         """
         n, nx = self.n_steps + 1, self.nx
         lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)
@@ -195,6 +204,8 @@ class SaccadeProblem:
         # from the control constraints (see constraint_bounds).
         lo[0], hi[0] = x_start, x_start
         lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
+        if not fix_torsion:
+            lo[-1, [3, 6]], hi[-1, [3, 6]] = -np.inf, np.inf
         s = self.state_scale
         K = self.intervals
         lbx = np.concatenate([(lo / s).ravel(), np.zeros(NU * K), np.full(K, duration[0] / T_REF_S)])
@@ -418,7 +429,7 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
                             threads)
     opts = _ipopt_options(verbose, robust)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-    g = constraints(fns.step if __import__("os").environ.get("EC_GFAST") else plain.step)
+    g = constraints(plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
     solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)

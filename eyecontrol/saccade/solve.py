@@ -83,6 +83,12 @@ SUCCESS = ("Solve_Succeeded",)
 # NLP is caught as an evaluation failure, so nothing else gets here.  Retrying would swallow the
 # interrupt, so it is raised again as KeyboardInterrupt.
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
+# The landing: the end orientation's Listing components are fixed by bounds (met to IPOPT's ~1e-10
+# deg) and its torsion is left to the mechanics (below 1e-5 deg with the mirror pulleys).  Pulleys
+# that do not keep Listing's law leave the torsion off and the target, whose holding drives balance
+# only the two torques in Listing's half-angle plane (eq. 24), unheld at rest: reported, never
+# returned (with the torsion fixed instead, IPOPT finds such a problem infeasible).
+LANDING_TOL_RAD = math.radians(1e-3)
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -294,7 +300,8 @@ def solve_saccade(
         raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall outside "
                            f"[0, {N_MAX:g}] N; choose a less eccentric start or target")
     T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
-    lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
+    # the torsion is left to land by the mechanics (see SaccadeProblem.bounds); the landing is checked below
+    lbx, ubx = problem.bounds(x_start, x_end, T_bounds, fix_torsion=False)
 
     t0 = time.perf_counter()
     p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
@@ -369,6 +376,8 @@ def solve_saccade(
     # optimum lies far inside it (0.8-1.1 of the human duration, the bound at FREE_DURATION_SPAN)
     if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-4):
         status = result.status = "Duration_At_Bound"
+    if status in SUCCESS and not result.final_error <= LANDING_TOL_RAD:
+        status = result.status = "Target_Missed"
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
         result.converged = False
         cls = Infeasible if "Infeasible" in status else NotConverged
@@ -376,8 +385,10 @@ def solve_saccade(
                 f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
                 f" the free duration reached its bound {T_bounds[1] * 1e3:.1f} ms (FREE_DURATION_SPAN times the "
                 "human duration); raise the time_weight" if status == "Duration_At_Bound" else
+                f" it lands {math.degrees(result.final_error):.3g} deg from the target, whose torsion this plant's "
+                "pulleys do not hold (they do not keep Listing's law)" if status == "Target_Missed" else
                 " try more intervals, another start or the default weights")
-        source = "status" if status == "Duration_At_Bound" else "IPOPT status"
+        source = "status" if status in ("Duration_At_Bound", "Target_Missed") else "IPOPT status"
         raise cls(f"the saccade's NLP was not solved: {source} {status} after {result.iterations} "
                   f"iterations;{hint}", status=status, result=result)
     return result
