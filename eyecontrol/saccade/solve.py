@@ -83,12 +83,14 @@ SUCCESS = ("Solve_Succeeded",)
 # NLP is caught as an evaluation failure, so nothing else gets here.  Retrying would swallow the
 # interrupt, so it is raised again as KeyboardInterrupt.
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
-# The landing: the end orientation's Listing components are fixed by bounds (met to IPOPT's ~1e-10
-# deg) and its torsion is left to the mechanics (below 1e-5 deg with the mirror pulleys).  Pulleys
-# that do not keep Listing's law leave the torsion off and the target, whose holding drives balance
-# only the two torques in Listing's half-angle plane (eq. 24), unheld at rest: reported, never
-# returned (with the torsion fixed instead, IPOPT finds such a problem infeasible).
-LANDING_TOL_RAD = math.radians(1e-3)
+# The landing, held to the 0.01 deg acceptance of the landing: the end orientation's Listing
+# components are fixed by bounds (met to IPOPT's ~1e-10 deg) and its torsion is left to the
+# mechanics: below 1e-5 deg from primary, up to ~5e-4 deg for oblique saccades from eccentric
+# starts (the half-angle rule's second-order torsion in flight).  Pulleys that do not keep
+# Listing's law leave the torsion off (0.25 deg for a 1 mm shift) and the target, whose holding
+# drives balance only the two torques in Listing's half-angle plane (eq. 24), unheld at rest:
+# reported, never returned (with the torsion fixed instead, IPOPT finds such a problem infeasible).
+LANDING_TOL_RAD = math.radians(0.01)
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
