@@ -196,7 +196,7 @@ class SaccadeProblem:
         set: fixing it adds two end constraints whose Jacobian rows nearly
         vanish.  IPOPT then carries multipliers of ~1e7 and crawls (small
         oblique saccades: 40-300 iterations); without them every case
-        takes 12-20.  The caller checks the landing afterwards.
+        takes 12-17 (2-40 deg, 24 directions).  The caller checks the landing afterwards.
         """
         n, nx = self.n_steps + 1, self.nx
         lo, hi = np.full((n, nx), -np.inf), np.full((n, nx), np.inf)

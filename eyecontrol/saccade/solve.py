@@ -85,7 +85,7 @@ SUCCESS = ("Solve_Succeeded",)
 INTERRUPTED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 # The landing, held to the 0.01 deg acceptance of the landing: the end orientation's Listing
 # components are fixed by bounds (met to IPOPT's ~1e-10 deg) and its torsion is left to the
-# mechanics: below 1e-5 deg from primary, up to ~5e-4 deg for oblique saccades from eccentric
+# mechanics: it lands within 1e-6 deg from primary, ~5e-4 deg for oblique saccades from eccentric
 # starts (observed over 5-25 deg from 20-40 deg eccentric).  Pulleys that do not keep
 # Listing's law leave the torsion off (0.25 deg for a 1 mm shift) and the target, whose holding
 # drives balance only the two torques in Listing's half-angle plane (eq. 24), unheld at rest:
