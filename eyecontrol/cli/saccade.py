@@ -12,8 +12,8 @@ from . import _signals
 from ._common import add_common, add_number, check_outputs, emit, format_table, plant_from_args, require_finite
 
 MUSCLE_CHOICES = ("linear", "hill")
-# One command solves one saccade at a time: two threads evaluate its step derivatives (a third
-# less wall time; see eyecontrol.saccade.ocp.build_problem), where the machine has two cores.
+# One command solves one saccade at a time: two threads evaluate its step derivatives where the
+# machine has two cores (see eyecontrol.saccade.ocp.build_problem: faster when a core is free).
 THREADS = min(2, os.cpu_count() or 1)
 
 

@@ -327,10 +327,11 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         and save it there after building it (:mod:`eyecontrol.saccade.persist`).
     integrator : "etd4" (default), the exponential RK4 of :mod:`.integrator`, or
         "rk4", classical RK4 (which needs about three times the substeps).
-    threads : threads that evaluate the step Jacobians and Hessians (1: serial).
-        Two cut a 20 deg solve's wall time by about a third on an otherwise idle
-        machine, for ~20 % more CPU time; processes that already share the cores
-        (a sweep with one worker per core) should keep 1.
+    threads : threads that evaluate the step Jacobians and Hessians (1: serial;
+        the answers are the same to the bit).  On two cores, two cut a 20 deg
+        solve from 0.22 s to 0.15 s while a core was free, for ~20 % more CPU
+        time, and gained nothing with both cores busy; processes that already
+        share the cores (a sweep with one worker per core) should keep 1.
 
     Raises
     ------
