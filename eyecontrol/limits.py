@@ -96,6 +96,16 @@ RANGES: dict[str, Range] = {
     "focal_px": Range(0.0, 1e7, "px", "focal length", lo_open=True),
     "image_px": Range(1.0, 1e6, "px", "image size"),
     "workers": Range(1, 256, "", "worker processes"),
+    # saccade costs (eyecontrol.saccade.costs): the drive's noise is white with intensity (k N)^2; k = 1 s^0.5
+    # is 1000 % relative SD over 10 ms, far beyond any muscle, and k = 0 would leave no variance to minimise
+    "noise_constant": Range(0.0, 1.0, "s^0.5", "signal-dependent noise constant", lo_open=True),
+    # the post-saccadic fixation period: 0 is the variance at the saccade's end; fixations last < 1 s
+    "fixation_period": Range(0.0, 1.0, "s", "post-saccadic fixation period"),
+    # the variance [deg^2] a second of flight is worth: 0 leaves the duration to its bound; 1e6 is a
+    # 1000 deg SD for a second, beyond any meaning
+    "variance_time_weight": Range(0.0, 1e6, "deg^2/s", "cost of time against variance"),
+    # the effort's weight against the normalised jerk: a regulariser, so at most comparable to it
+    "effort_weight": Range(0.0, 1.0, "", "effort weight of the min-jerk cost", lo_open=True),
 }
 
 

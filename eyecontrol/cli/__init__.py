@@ -19,7 +19,7 @@ from ..errors import EyeControlError
 from ._common import CliError, fail
 
 # Command modules, in the order --help shows them.
-COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "bench")
+COMMANDS = ("inverse", "direct", "compare", "simulate", "saccade", "main_sequence", "compare_costs", "bench")
 
 
 class _Parser(argparse.ArgumentParser):

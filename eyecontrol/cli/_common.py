@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import math
 import os
 import sys
-from collections.abc import Iterable, Sequence
+import tempfile
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -29,6 +31,7 @@ __all__ = [
     "read_csv",
     "write_csv",
     "check_writable",
+    "atomic_output",
     "check_forces",
     "log",
 ]
@@ -199,11 +202,31 @@ def check_writable(path: str | None) -> None:
         raise CliError(f"cannot write {path}: permission denied")
 
 
+@contextlib.contextmanager
+def atomic_output(path: str) -> Iterator[str]:
+    """A temporary file next to ``path`` (same extension), renamed over ``path`` when the block succeeds.
+
+    So a file never appears half-written under its final name; on failure the
+    temporary file is removed.
+    """
+    folder = os.path.dirname(os.path.abspath(path))
+    stem, ext = os.path.splitext(os.path.basename(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=ext, dir=folder)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def write_csv(path: str, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Write a CSV table; an unwritable path is a CliError (exit 2)."""
+    """Write a CSV table (atomically, :func:`atomic_output`); an unwritable path is a CliError (exit 2)."""
     check_writable(path)
     try:
-        with open(path, "w", newline="") as handle:
+        with atomic_output(path) as tmp, open(tmp, "w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(header)
             for row in rows:

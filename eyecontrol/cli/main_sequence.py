@@ -9,7 +9,7 @@ import numpy as np
 
 from ..saccade import main_sequence, reference_duration
 from ._common import add_common, check_writable, emit, finite_float, format_table, plant_from_args, write_csv
-from .saccade import MUSCLE_CHOICES, _intervals
+from .saccade import MUSCLE_CHOICES, _intervals, add_cost_options, cost_weights
 
 COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "acceleration_fraction", "status",
            "iterations", "solve_time_s")
@@ -29,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="PATH", help="write duration and peak velocity against amplitude")
     p.add_argument("--csv", metavar="PATH", help="write one row per amplitude")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_cost_options(p)
     add_common(p)
     p.set_defaults(func=run)
 
@@ -56,10 +57,11 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.plot)
     check_writable(args.csv)
     amps = np.radians(np.asarray(args.amplitudes, dtype=float))
+    weights = cost_weights(args)
     update, close = _progress_bar(len(amps), not args.no_progress)
     try:
         res = main_sequence(amps, np.radians(args.direction), intervals=args.intervals, muscle=args.muscle,
-                            params=plant_from_args(args), progress=update)
+                            params=plant_from_args(args), progress=update, cost=args.cost, weights=weights)
     finally:
         close()
     rows = res.rows()
@@ -72,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         from ..plots.saccade import plot_main_sequence
 
         plot_main_sequence(res, path=args.plot)
-    payload = {"direction_deg": args.direction, "rows": rows, "status": res.status,
+    payload = {"direction_deg": args.direction, "cost": args.cost, "rows": rows, "status": res.status,
                "converged": res.converged, "build_time_s": res.build_time_s, "solve_time_s": res.solve_time_s}
     table = format_table(list(COLUMNS) + ["reference_duration_s"],
                          [[row[c] for c in COLUMNS] + [row["reference_duration_s"]] for row in rows])

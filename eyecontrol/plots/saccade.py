@@ -11,7 +11,7 @@ from ..geometry import MUSCLES
 from ..saccade.result import MainSequenceResult, SaccadeResult
 from ..saccade.solve import reference_duration
 
-__all__ = ["plot_saccade", "plot_main_sequence"]
+__all__ = ["plot_saccade", "plot_main_sequence", "plot_cost_comparison"]
 
 
 def plot_saccade(result: SaccadeResult, path: str | None = None) -> "matplotlib.figure.Figure":
@@ -74,4 +74,54 @@ def plot_main_sequence(result: MainSequenceResult, path: str | None = None) -> "
     fig.suptitle("Main sequence")
     if path:
         fig.savefig(path, dpi=120)
+    return fig
+
+
+def plot_cost_comparison(comparison, path: str | None = None) -> "matplotlib.figure.Figure":
+    """One row (a subfigure) per cost: normalised velocity profiles, duration and peak velocity.
+
+    Left: speed over peak speed against time over duration, one curve per
+    amplitude.  Middle: duration against the human ``2.2 A + 21`` ms.  Right:
+    peak velocity against the human means and SDs of
+    :data:`eyecontrol.saccade.compare_costs.HUMAN_PEAK_VELOCITY` (Hopf et al. 2018).
+    """
+    from ..saccade.compare_costs import HUMAN_PEAK_VELOCITY
+
+    names = list(comparison.costs)
+    fig = plt.figure(figsize=(11.0, 3.2 * len(names)), layout="constrained")
+    subs = np.atleast_1d(fig.subfigures(len(names), 1))
+    amp_max = float(np.degrees(np.max(comparison.amplitudes)))
+    grid = np.linspace(0.0, amp_max * 1.05, 50)
+    human = np.array(HUMAN_PEAK_VELOCITY)
+    cmap = plt.get_cmap("viridis")
+    for sub, name in zip(subs, names):
+        ms = comparison.sequences[name]
+        ax1, ax2, ax3 = sub.subplots(1, 3)
+        amps = np.degrees(ms.amplitudes)
+        for a, r in sorted(zip(amps, ms.saccades), key=lambda x: x[0]):
+            ax1.plot(r.t / r.duration_s, r.speed / r.peak_velocity, color=cmap(a / max(amp_max, 1.0)),
+                     label=f"{a:g} deg")
+        ax1.set_xlabel("t / T")
+        ax1.set_ylabel("speed / peak")
+        ax1.legend(fontsize=7, loc="upper right")
+        order = np.argsort(amps)
+        ax2.plot(grid, reference_duration(np.radians(grid)) * 1e3, "k--", label="human 2.2 A + 21 ms")
+        ax2.plot(amps[order], ms.duration_s[order] * 1e3, "o-", label=name)
+        ax2.set_xlabel("amplitude [deg]")
+        ax2.set_ylabel("duration [ms]")
+        ax2.legend(fontsize=7, loc="upper left")
+        ax3.errorbar(human[:, 0], human[:, 1], yerr=human[:, 2], fmt="ks", capsize=3,
+                     label="human (Hopf et al. 2018)")
+        ax3.plot(amps[order], np.degrees(ms.peak_velocity[order]), "o-", label=name)
+        ax3.set_xlabel("amplitude [deg]")
+        ax3.set_ylabel("peak velocity [deg/s]")
+        ax3.legend(fontsize=7, loc="upper left")
+        for ax in (ax1, ax2, ax3):
+            ax.grid(True, alpha=0.3)
+        for ax in (ax2, ax3):
+            ax.set_xlim(left=0)
+            ax.set_ylim(bottom=0)
+        sub.suptitle(f"cost: {name}", fontsize=10)
+    if path:
+        fig.savefig(path, dpi=110)
     return fig

@@ -13,28 +13,67 @@ the global sparse matrices by a fixed index pattern.  Entries that several
 steps share (the drive of an interval and the duration) are summed with a
 constant matrix product.  The step Functions may be compiled
 (:mod:`eyecontrol.compiled`), which is where the speed comes from.
+
+The objective's per-step term comes from the cost (:mod:`.costs`): by default
+the effort, otherwise the cost's ``stage`` of :class:`StepSymbols`, with
+per-step parameters ``theta``.  Its Hessian is part of the step's Lagrangian
+Hessian, so a cost adds no Hessian entries of its own beyond its cost of time.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
-__all__ = ["StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
+__all__ = ["StepSymbols", "StepFunctions", "step_functions", "jacobian_function", "hessian_function"]
+
+
+@dataclass(frozen=True)
+class StepSymbols:
+    """The symbols of one lifted RK4 step that a cost's per-step term is written in (SI units).
+
+    ``x``, ``x1``: the (unscaled) state at the step's start and end; ``u`` its
+    controls; ``h`` its length [s]; ``Ts`` the duration over ``T_REF``;
+    ``n0``, ``n1`` the drives at its start and end (linear in time between);
+    ``rate(x, u)`` the ODE; ``theta`` the cost's per-step parameters;
+    ``t_ref`` the duration scale [s].
+    """
+
+    x: ca.SX
+    x1: ca.SX
+    u: ca.SX
+    h: ca.SX
+    Ts: ca.SX
+    n0: ca.SX
+    n1: ca.SX
+    rate: ca.Function
+    theta: ca.SX
+    t_ref: float
+
+    def drive_squares(self) -> ca.SX:
+        """``int_step N_i^2 dt / t_ref`` per drive, exact for drives linear in time (Simpson's rule)."""
+        n0, n1 = self.n0, self.n1
+        return self.h / (3 * self.t_ref) * (n0 * n0 + n0 * n1 + n1 * n1)
 
 class StepFunctions:
-    """One RK4 step in scaled variables, its effort, Jacobian and Lagrangian Hessian.
+    """One RK4 step in scaled variables, its cost, Jacobian and Lagrangian Hessian.
 
     ``step(xs, u, Ts, c) -> xs_next``: state ``x = scale * xs``, controls ``u``,
     duration ``T = T_REF * Ts``, step length ``h = c * Ts`` (``c = T_REF / (K M)``).
-    ``effort(xs, u, Ts, c) -> int_step sum_i N_i^2 dt / T_REF``, exact for a drive
-    ``N = drive(x, u)`` that is linear in time over the step (Simpson's rule).
+    ``cost(xs, u, Ts, c[, theta])`` is the objective's term of the step: by default
+    (``terms=None``) the effort ``int_step sum_i N_i^2 dt / T_REF``, exact for a
+    drive ``N = drive(x, u)`` that is linear in time over the step (Simpson's
+    rule); otherwise ``terms.stage(StepSymbols)`` with ``terms.n_theta``
+    per-step parameters ``theta`` (:mod:`.costs`).
     ``jac(xs, u, Ts, c) -> d xs_next / d(xs, u, Ts)``.
-    ``hess(xs, u, Ts, c, lam, sigma) -> triu hessian of lam . step + sigma effort``.
+    ``hess(xs, u, Ts, c, lam, sigma[, theta]) -> triu hessian of lam . step + sigma cost``.
     """
 
     def __init__(self, rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
-                 t_ref: float) -> None:
+                 t_ref: float, terms: Any = None) -> None:
         xs, u = ca.SX.sym("xs", nx), ca.SX.sym("u", nu)
         Ts, c = ca.SX.sym("Ts"), ca.SX.sym("c")
         lam, sigma = ca.SX.sym("lam", nx), ca.SX.sym("sigma")
@@ -47,29 +86,37 @@ class StepFunctions:
         x1 = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         nxt = x1 / S
         n0, n1 = drive(x, u), drive(x1, u)
-        effort = h / (3 * t_ref) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
+        n_theta = 0 if terms is None else int(terms.n_theta)
+        theta = ca.SX.sym("theta", n_theta)
+        if terms is None:  # the effort: these expressions and names are those of every earlier build
+            stage = h / (3 * t_ref) * ca.sum1(n0 * n0 + n0 * n1 + n1 * n1)
+            cost_name, hess_name = "saccade_step_effort", "saccade_step_hess"
+        else:
+            stage = terms.stage(StepSymbols(x, x1, u, h, Ts, n0, n1, rate, theta, t_ref))
+            cost_name, hess_name = f"saccade_step_cost_{terms.kind}", f"saccade_step_hess_{terms.kind}"
+        extra = [theta] if n_theta else []
         z = ca.vertcat(xs, u, Ts)
-        lagr = ca.dot(lam, nxt) + sigma * effort
+        lagr = ca.dot(lam, nxt) + sigma * stage
         hess = ca.triu(ca.hessian(lagr, z)[0])
         opts = {"cse": True}
-        self.nx, self.nu = nx, nu
+        self.nx, self.nu, self.n_theta = nx, nu, n_theta
         self.step = ca.Function("saccade_step", [xs, u, Ts, c], [nxt], opts)
-        self.effort = ca.Function("saccade_step_effort", [xs, u, Ts, c], [effort], opts)
+        self.cost = ca.Function(cost_name, [xs, u, Ts, c, *extra], [stage], opts)
         self.jac = ca.Function("saccade_step_jac", [xs, u, Ts, c], [ca.jacobian(nxt, z)], opts)
-        self.hess = ca.Function("saccade_step_hess", [xs, u, Ts, c, lam, sigma], [hess], opts)
+        self.hess = ca.Function(hess_name, [xs, u, Ts, c, lam, sigma, *extra], [hess], opts)
 
     def compiled(self, compile_fn) -> "StepFunctions":
-        """The same Functions replaced by ``compile_fn(f)`` (native code); the effort stays SX."""
+        """The same Functions replaced by ``compile_fn(f)`` (native code); the cost stays SX."""
         out = object.__new__(StepFunctions)
-        out.nx, out.nu, out.effort = self.nx, self.nu, self.effort
+        out.nx, out.nu, out.n_theta, out.cost = self.nx, self.nu, self.n_theta, self.cost
         out.step, out.jac, out.hess = (compile_fn(f) for f in (self.step, self.jac, self.hess))
         return out
 
 
 def step_functions(rate: ca.Function, drive: ca.Function, nx: int, nu: int, scale: np.ndarray,
-                   t_ref: float) -> StepFunctions:
+                   t_ref: float, terms: Any = None) -> StepFunctions:
     """Build the per-step Functions for the rate ``rate(x, u)`` (see :class:`StepFunctions`)."""
-    return StepFunctions(rate, drive, nx, nu, scale, t_ref)
+    return StepFunctions(rate, drive, nx, nu, scale, t_ref, terms)
 
 
 def _local_columns(nx: int, nu: int, n_nodes: int, n_steps: int, substeps: int) -> np.ndarray:
@@ -126,13 +173,15 @@ def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c
 
 
 def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float, lam: ca.MX,
-                     sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int) -> ca.MX:
+                     sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int,
+                     theta: ca.MX | None = None) -> ca.MX:
     """The upper triangle of the Lagrangian's Hessian (nw x nw) as an MX expression.
 
     ``lam`` (nx x n_steps) are the constraint multipliers, ``sigma``
     (1 x n_steps) each step's effort weight times the objective multiplier,
     ``extra_tt`` the cost of time's second derivative, which the objective
-    puts on the last interval's duration.
+    puts on the last interval's duration, ``theta`` (n_theta x n_steps) the
+    cost's per-step parameters, if it has any.
     """
     nx = fns.nx
     nz = nx + fns.nu
@@ -154,7 +203,8 @@ def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c:
     cols2 = cols[first][:, b_loc[e2]].ravel()
     sp, order = _ccs(nw, nw, np.r_[rows1, rows2], np.r_[cols1, cols2])
 
-    blocks = fns.hess.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c, lam, sigma)
+    extra = [theta] if fns.n_theta else []
+    blocks = fns.hess.map(n_steps, "serial")(Xs[:, :n_steps], Uexp, Texp, c, lam, sigma, *extra)
     H = ca.reshape(blocks.nz[:], sp_loc.nnz(), n_steps)
     v1 = ca.vec(H[e1.tolist(), :])
     n2 = len(e2)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
+from .costs import SaccadeCost
 from .result import MainSequenceResult, SaccadeResult
 from .solve import solve_saccade
 
@@ -25,8 +26,9 @@ def main_sequence(
     weights: Mapping[str, float] | None = None,
     warm: bool = True,
     progress: Callable[[int, SaccadeResult], None] | None = None,
+    cost: str | SaccadeCost = "effort",
 ) -> MainSequenceResult:
-    """Solve one free-time saccade per amplitude from primary position.
+    """Solve one saccade per amplitude from primary position (free time, unless the cost has none).
 
     The amplitudes are solved in increasing order; with ``warm=True`` each
     solve starts at the previous optimum's duration, scaled along the human
@@ -36,7 +38,7 @@ def main_sequence(
     ----------
     amplitudes : (n,) saccade amplitudes [rad], each in (0, 40 deg].
     direction : angle alpha [rad] of the movement's Listing-plane direction (eq. 41).
-    intervals, muscle, params, weights : as in :func:`solve_saccade`.
+    intervals, muscle, params, weights, cost : as in :func:`solve_saccade`.
     warm : warm-start each solve from the previous one.
     progress : called as ``progress(i, result)`` after each solve (e.g. a progress bar).
 
@@ -64,7 +66,7 @@ def main_sequence(
     for count, i in enumerate(order):
         try:
             res = solve_saccade(amps[i], direction, intervals=intervals, muscle=muscle, params=params,
-                                weights=weights, warm_start=prev if warm else None)
+                                weights=weights, warm_start=prev if warm else None, cost=cost)
         except EyeControlError as exc:
             done = [r for r in results if r is not None]
             partial = _collect(np.array([r.amplitude for r in done]), direction, done, time.perf_counter() - t0)

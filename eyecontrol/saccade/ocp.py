@@ -48,8 +48,11 @@ and parameters, not the graph: the start state (fixed at rest), the
 target's quaternion vector part, zero final velocity and the final active
 states (fixed), the duration (``lbx = ubx`` for a fixed duration, a range for
 free time) and the cost weights (parameters).  So one build per
-``(params, muscle, K, M)`` serves every amplitude, direction, start,
-duration and weight, and IPOPT removes the fixed variables itself.
+``(params, muscle, K, M)`` and kind of cost serves every amplitude,
+direction, start, duration and weight, and IPOPT removes the fixed variables
+itself.  The cost is one of :mod:`.costs`: its terms give the objective's
+term of each step, the steps' weights and the cost of time, and nothing else
+here depends on it.
 
 Decision vector: ``[X (nx x (K M + 1)), P (8 x K), T_k / T_REF (K)]`` with
 ``omega`` scaled by ``OMEGA_REF``.  The duration has one copy per interval,
@@ -73,6 +76,7 @@ from ..errors import EyeControlError, InvalidInput
 from ..params import PlantParams
 from ..plant import Plant, build_plant
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
+from .costs import CostTerms, SaccadeCost, get_cost
 
 __all__ = [
     "SaccadeProblem",
@@ -105,7 +109,7 @@ FREE_DURATION_SPAN = 1.5
 MAX_DURATION_S = 0.5  # longest fixed duration [s]
 N_MAX = 5.0  # upper bound of every neural drive [N], ~6x the holding drive at primary
 MIN_INTERVALS = 5
-N_PARAMS = 3  # NLP parameters: late-effort growth c, time weight, time exponent
+N_PARAMS = 3  # NLP parameters of the effort cost: late-effort growth c, time weight, time exponent
 NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
 
@@ -128,6 +132,7 @@ class SaccadeProblem:
     compiled : whether the step Functions run as native code.
     nw, ng : numbers of decision variables and constraints.
     build_time_s : wall-clock seconds spent building (compiling included).
+    terms : the cost's NLP terms (:mod:`.costs`); ``p`` has ``terms.n_params(n_steps)`` entries.
     """
 
     plant: Plant
@@ -140,6 +145,7 @@ class SaccadeProblem:
     nw: int
     ng: int
     build_time_s: float
+    terms: CostTerms
 
     @property
     def nx(self) -> int:
@@ -246,9 +252,12 @@ def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
 
 
 @lru_cache(maxsize=8)
-def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tuple[StepFunctions, bool]:
+def _step_functions(params: PlantParams, muscle: str, compile_steps: bool,
+                    terms: CostTerms | None = None) -> tuple[StepFunctions, bool]:
     plant = build_plant(params, muscle)
-    fns = step_functions(*_split_dynamics(plant), plant.nx, NU, _scale(plant.nx), T_REF_S)
+    # the effort's step Functions are built as they always were (terms=None): the same code, the same cache
+    stage_terms = None if terms is None or terms.kind == "effort" else terms
+    fns = step_functions(*_split_dynamics(plant), plant.nx, NU, _scale(plant.nx), T_REF_S, stage_terms)
     if not compile_steps:
         return fns, False
     from ..compiled import compile_function, compiler_available
@@ -267,16 +276,18 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool) -> tu
 
 def build_problem(params: PlantParams | None = None, muscle: str = "linear", intervals: int = 100,
                   substeps: int | None = None, *, mode: str = "free", compile_steps: bool = True,
-                  verbose: bool = False, robust: bool = False) -> SaccadeProblem:
+                  verbose: bool = False, robust: bool = False,
+                  cost: str | SaccadeCost = "effort") -> SaccadeProblem:
     """Build (once per arguments, then cached) the saccade NLP.
 
-    Cost (normalised by ``T_REF_S`` and 1 N^2)::
+    The default cost, ``effort`` (normalised by ``T_REF_S`` and 1 N^2)::
 
         J = sum_k w_k int_{interval k} |N(t)|^2 dt / T_REF  +  lambda (T / T_REF)^p
 
     with the late-effort weight ``w_k = exp(c t_k / T) / mean_k exp(c t_k / T)``
     at the interval midpoints ``t_k``.  ``(c, lambda, p)`` are NLP
     parameters (defaults and their reasons in :mod:`eyecontrol.saccade.solve`).
+    The other costs of :mod:`.costs` have their own terms and parameters.
 
     Parameters
     ----------
@@ -289,11 +300,13 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
         run in CasADi's virtual machine when False or when no C compiler is found.
     verbose : let IPOPT print its log.
     robust : IPOPT with MUMPS's default pivot tolerance, the solver's last attempt.
+    cost : a cost name of :data:`eyecontrol.saccade.costs.COSTS` or a cost; only its kind
+        matters here (its parameter values enter through ``p``).
 
     Raises
     ------
     InvalidInput
-        Fewer than 5 intervals, a bad substep count, an unknown muscle model,
+        Fewer than 5 intervals, a bad substep count, an unknown muscle model or cost,
         ``tau_act <= tau_deact``.
     """
     params = params or PlantParams.paper()
@@ -309,23 +322,25 @@ def build_problem(params: PlantParams | None = None, muscle: str = "linear", int
     M = default_substeps(K) if substeps is None else int(substeps)
     if M < 1:
         raise InvalidInput(f"substeps must be at least 1, got {substeps!r}")
-    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust))
+    terms = get_cost(cost).terms()
+    return _build(params, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), terms)
 
 
 @lru_cache(maxsize=16)
 def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_steps: bool,
-           verbose: bool, robust: bool = False) -> SaccadeProblem:
+           verbose: bool, robust: bool = False, terms: CostTerms | None = None) -> SaccadeProblem:
     t0 = time.perf_counter()
+    terms = terms or get_cost("effort").terms()
     plant = build_plant(params, muscle)
-    fns, compiled = _step_functions(params, muscle, compile_steps)
-    plain, _ = _step_functions(params, muscle, False)
+    fns, compiled = _step_functions(params, muscle, compile_steps, terms)
+    plain, _ = _step_functions(params, muscle, False, terms)
     nx, S = plant.nx, K * M
     nX = nx * (S + 1)
     nw = nX + NU * K + K
     c = T_REF_S / S
 
     w = ca.MX.sym("w", nw)
-    p = ca.MX.sym("p", N_PARAMS)
+    p = ca.MX.sym("p", terms.n_params(S))
     Xs = ca.reshape(w[:nX], nx, S + 1)
     U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K
@@ -355,18 +370,19 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     # keeps the SX step, which CasADi can differentiate for its optional sensitivities.
     g = constraints(fns.step)
 
-    tau = (np.arange(K) + 0.5) / K
-    wk = ca.exp(p[0] * ca.DM(tau).T)
-    wk = wk / ca.sum2(wk) * K
-    wexp = wk[:, expand]
+    # the cost's three terms (eyecontrol.saccade.costs): step weights and parameters, the cost of time
+    wexp, theta = terms.step_weights(p, K, M)
+    extra = [theta] if theta is not None else []
     T_last = Ts[:, -1]
-    cost = ca.sum2(wexp * plain.effort.map(S, "serial")(Xs[:, :S], Uexp, Texp, c)) + p[1] * T_last ** p[2]
+    time_cost, time_curvature = terms.time_cost(T_last, p)
+    cost = ca.sum2(wexp * plain.cost.map(S, "serial")(Xs[:, :S], Uexp, Texp, c, *extra)) + time_cost
 
     jac = jacobian_function(fns, Xs, Uexp, Texp, c, S, M, nw, tie, (lin_rows, lin_cols, lin_vals))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.numel())
     sigma = lam_f * wexp
-    tt = lam_f * p[1] * p[2] * (p[2] - 1) * T_last ** (p[2] - 2)
-    hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw)
+    tt = lam_f * time_curvature
+    hess = hessian_function(fns, Xs, Uexp, Texp, c, ca.reshape(lam_g[:nx * S], nx, S), sigma, tt, S, M, nw,
+                            theta)
     opts = _ipopt_options(verbose, robust)
     opts["jac_g"] = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
     g = constraints(plain.step)
@@ -375,4 +391,4 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
     build = time.perf_counter() - t0
     return SaccadeProblem(plant=plant, intervals=K, substeps=M, mode=mode, solver=solver, steps=fns, compiled=compiled,
-                          nw=nw, ng=int(g.numel()), build_time_s=build)
+                          nw=nw, ng=int(g.numel()), build_time_s=build, terms=terms)

@@ -47,7 +47,13 @@ class SaccadeResult(SolveResult):
     acceleration_fraction : time of peak velocity / duration.
     final_error : angle between the reached and the target orientation [rad].
     max_torsion : largest |u_z| along the trajectory [rad] (Listing's law in flight).
-    cost : the optimal objective; weights : the cost weights used.
+    cost : the optimal objective; weights : the cost's parameters used.
+    cost_name : the cost (:data:`eyecontrol.saccade.costs.COSTS`).
+    variance : the fixation-period variance of the orientation [rad^2] under the
+        cost's noise model (variance costs only, else NaN).
+    fixed_point : one record per solve of a variance cost's fixed point: ``duration_s``,
+        ``variance_rad2``, ``ipopt_iterations`` and ``weight_change`` (the relative change
+        of the noise weights computed from that solve; the last is below the tolerance).
     muscle, intervals, substeps, mode : the problem solved ("free" or "fixed" time).
     lam_g, lam_x, w : IPOPT's solution and multipliers (for warm starts).
     residual : the largest multiple-shooting continuity defect (scaled units).
@@ -82,6 +88,9 @@ class SaccadeResult(SolveResult):
     w: np.ndarray = field(repr=False)
     lam_x: np.ndarray = field(repr=False)
     lam_g: np.ndarray = field(repr=False)
+    cost_name: str = "effort"
+    variance: float = float("nan")
+    fixed_point: list[dict[str, float]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields, without the raw NLP vectors."""
@@ -104,6 +113,10 @@ class SaccadeResult(SolveResult):
             "status": self.status,
             "converged": self.converged,
             "iterations": self.iterations,
+            "cost": self.cost_name,
+            "variance_deg2": deg(deg(self.variance)),
+            "endpoint_sd_deg": deg(np.sqrt(self.variance)),
+            "fixed_point": self.fixed_point,
             "build_time_s": self.build_time_s,
             "solve_time_s": self.solve_time_s,
             "muscle": self.muscle,

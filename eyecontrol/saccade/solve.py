@@ -1,8 +1,12 @@
 """Solving one optimal saccade: endpoints, holding forces, initial guess, IPOPT.
 
-Cost and its default weights
-----------------------------
-The cost is effort plus a cost of time (Harris & Wolpert 2006; Shadmehr et
+The cost is one of :mod:`eyecontrol.saccade.costs` (``cost=``); the variance
+costs are solved as a fixed point of their noise weights (see
+:func:`solve_saccade` and :mod:`eyecontrol.saccade.variance`).
+
+The default cost and its weights
+--------------------------------
+The default cost, ``effort``, is effort plus a cost of time (Harris & Wolpert 2006; Shadmehr et
 al. 2010), with free final time::
 
     J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  +  lambda (T / T_REF)^p,
@@ -56,13 +60,17 @@ import numpy as np
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, listing_from_rotvec, quat_multiply, quat_to_rotvec, rotvec_to_quat
 from ..params import PlantParams
+from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
 from .holding import holding_state, least_effort_state
-from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, SaccadeProblem, build_problem,
-                  default_substeps)
+from .ocp import (FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, MAX_DURATION_S, N_MAX, T_REF_S, SaccadeProblem,
+                  build_problem, default_substeps)
 from .result import SaccadeResult, peak_of
+from .variance import drive_squares, noise_weights
 
 __all__ = [
     "DEFAULT_WEIGHTS",
+    "FIXED_POINT_TOL",
+    "FIXED_POINT_MAX_ITER",
     "MAX_AMPLITUDE_DEG",
     "MAX_ECCENTRICITY_DEG",
     "saccade_endpoints",
@@ -70,13 +78,16 @@ __all__ = [
     "solve_saccade",
 ]
 
-# The defaults (see the module docstring for what they give and what they do not):
-DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0}
 MAX_AMPLITUDE_DEG = 40.0
 MAX_ECCENTRICITY_DEG = 45.0  # targets and starts stay within the oculomotor range
 # IPOPT's "Solved_To_Acceptable_Level" can stop a crawl far from the optimum (seen: 30 deg in 66 ms
 # instead of 80 ms), so only a full solve counts; anything else goes to the retry, then fails.
 SUCCESS = ("Solve_Succeeded",)
+# The fixed point of the noise weights: stop when the weights of a solution differ from those it
+# was solved with by at most this, relative to the largest weight (and their duration slopes
+# likewise).  IPOPT's tol 1e-6 leaves weight changes of ~5e-5 between successive solves.
+FIXED_POINT_TOL = 1e-4
+FIXED_POINT_MAX_ITER = 30
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -184,17 +195,6 @@ def _controls(problem: SaccadeProblem, F: np.ndarray, dt: float) -> np.ndarray:
     return np.concatenate([up, down], axis=1).reshape(K, 8)
 
 
-def _weights(weights: Mapping[str, float] | None) -> dict[str, float]:
-    out = dict(DEFAULT_WEIGHTS)
-    for key, value in (weights or {}).items():
-        if key not in out:
-            raise InvalidInput(f"unknown cost weight {key!r}; expected some of {sorted(out)}")
-        out[key] = _finite(key, value)
-    if out["time_weight"] < 0 or out["time_exponent"] <= 0:
-        raise InvalidInput(f"time_weight must be >= 0 and time_exponent > 0, got {out}")
-    return out
-
-
 def solve_saccade(
     amplitude: float,
     direction: float = 0.0,
@@ -211,6 +211,7 @@ def solve_saccade(
     warm_start: SaccadeResult | None = None,
     compile_steps: bool = True,
     verbose: bool = False,
+    cost: str | SaccadeCost = "effort",
 ) -> SaccadeResult:
     """Plan the optimal saccade from rest at the start to rest at the target.
 
@@ -220,13 +221,16 @@ def solve_saccade(
     direction : angle alpha [rad] of the Listing-plane direction ``v(alpha)``
         (eq. 41) along which the eye moves.
     from_alpha, from_theta : the start's Listing orientation [rad]; primary by default.
-    duration : fixed duration [s]; ``None`` (default) leaves it free.
+    duration : fixed duration [s]; ``None`` (default) leaves it free, or, for a cost
+        without a free-time optimum (``min-variance``, ``min-jerk``), fixes it at the
+        human ``2.2 A + 21`` ms.
     intervals : shooting intervals ``K >= 5``.
     substeps : lifted RK4 substeps per interval; by default enough for steps of at
         most ``MAX_STEP_S`` up to the longest duration allowed.
     muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
     params : plant parameters; the paper's preset by default.
-    weights : cost weights overriding :data:`DEFAULT_WEIGHTS`.
+    weights : the cost's parameters overriding its defaults (for ``effort``,
+        :data:`DEFAULT_WEIGHTS`; the others: :mod:`eyecontrol.saccade.costs`).
     warm_start : an earlier result (same ``intervals`` and muscle): with free time
         the first attempt starts at its duration, scaled along the human main
         sequence to this amplitude.  Should an attempt fail, the solve retries
@@ -235,6 +239,11 @@ def solve_saccade(
     compile_steps : run the per-step Functions as native code (compiled once,
         cached on disk; see :func:`eyecontrol.saccade.ocp.build_problem`).
     verbose : IPOPT's log on stdout.
+    cost : a name of :data:`eyecontrol.saccade.costs.COSTS` (default ``effort``) or a cost.
+        A variance cost is solved as a fixed point: its noise weights come from the
+        initial guess, then from each solution, which is solved again, warm-started,
+        until its weights change by less than :data:`FIXED_POINT_TOL`;
+        ``fixed_point`` records the iterations.
 
     Returns
     -------
@@ -248,16 +257,19 @@ def solve_saccade(
         IPOPT found the problem infeasible, e.g. a duration too short for the
         drive bounds ``0 <= N <= N_MAX``.
     NotConverged
-        Any other IPOPT failure; ``.result`` holds the last iterate.
+        Any other IPOPT failure, or noise weights that do not settle; ``.result``
+        holds the last iterate.
     """
     params = params or PlantParams.paper()
+    the_cost = get_cost(cost, weights)
     u0, u1 = saccade_endpoints(amplitude, direction, from_alpha, from_theta)
+    if duration is None and not the_cost.free_time:
+        duration = float(reference_duration(amplitude))
     if duration is not None:
         duration = _finite("duration", duration)
         lo, hi = FREE_DURATION_BOUNDS_S[0], MAX_DURATION_S
         if not lo <= duration <= hi:
             raise InvalidInput(f"duration must be in [{lo:g}, {hi:g}] s, got {duration:g} s")
-    w_cost = _weights(weights)
     if duration is None:
         T_bounds = (FREE_DURATION_BOUNDS_S[0],
                     min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * float(reference_duration(amplitude))))
@@ -267,7 +279,7 @@ def solve_saccade(
         substeps = default_substeps(int(intervals), T_bounds[1])
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
                             compile_steps=compile_steps,
-                            verbose=bool(verbose))
+                            verbose=bool(verbose), cost=the_cost)
     build_time = problem.build_time_s
 
     f0, F0 = holding_state(problem.plant, u0, holding)
@@ -282,20 +294,31 @@ def solve_saccade(
     lbx, ubx = problem.bounds(x_start, x_end, T_bounds)
 
     t0 = time.perf_counter()
-    p = [w_cost["late_growth"], w_cost["time_weight"], w_cost["time_exponent"]]
     lbg, ubg = problem.constraint_bounds()
-
-    def run(w0: np.ndarray, solver=problem.solver) -> tuple[dict, str, dict]:
-        try:
-            sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=p)
-        except RuntimeError as exc:
-            raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
-        stats = solver.stats()
-        return sol, str(stats.get("return_status", "unknown")), stats
 
     @lru_cache(maxsize=None)
     def guess(T: float) -> np.ndarray:
         return initial_guess(problem, u0, u1, T)
+
+    def nlp_parameters(w: np.ndarray) -> tuple[np.ndarray, object]:
+        """The cost's ``p`` and (variance costs) the noise weights of the trajectory ``w``."""
+        noise = None
+        if the_cost.fixed_point:
+            X, U, T = problem.unpack(w)
+            noise = noise_weights(problem.plant, X, U, T, problem.substeps, the_cost.values["noise_constant"],
+                                  the_cost.values["fixation_s"])
+        return the_cost.nlp_parameters(amplitude, T_guess, T_REF_S, noise), noise
+
+    p, noise = nlp_parameters(guess(T_guess))
+
+    def run(w0: np.ndarray, solver=problem.solver, p_nlp: np.ndarray | None = None) -> tuple[dict, str, dict]:
+        try:
+            sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                         p=p if p_nlp is None else p_nlp)
+        except RuntimeError as exc:
+            raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
+        stats = solver.stats()
+        return sol, str(stats.get("return_status", "unknown")), stats
 
     # Attempts, until one solves, each from the inverse-dynamics guess at a duration: a warm
     # start's duration scaled along the human main sequence (free time; transporting the earlier
@@ -319,8 +342,8 @@ def solve_saccade(
         try:
             seed = solve_saccade(amplitude, direction, from_alpha=from_alpha, from_theta=from_theta,
                                  duration=T_guess, intervals=intervals, substeps=problem.substeps, muscle=muscle,
-                                 params=params, weights=w_cost, holding=holding, compile_steps=compile_steps,
-                                 verbose=verbose)
+                                 params=params, holding=holding, compile_steps=compile_steps,
+                                 verbose=verbose, cost=the_cost)
             iterations += seed.iterations
             sol, status, stats = run(seed.w)  # the same variables: only the duration's bounds differ
             if status not in SUCCESS:
@@ -330,14 +353,23 @@ def solve_saccade(
                 iterations += exc.result.iterations
     if status not in SUCCESS:  # last: MUMPS's default pivot tolerance, from the cold guess
         steady = build_problem(params, muscle, intervals, problem.substeps, mode=problem.mode,
-                               compile_steps=compile_steps, verbose=bool(verbose), robust=True)
+                               compile_steps=compile_steps, verbose=bool(verbose), robust=True, cost=the_cost)
         sol, status, stats = run(guess(T_guess), steady.solver)
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
+    history: list[dict] = []
+    if the_cost.fixed_point and status in SUCCESS:
+        sol, status, stats, p, noise, history = _fixed_point(problem, sol, stats, p, noise, nlp_parameters, run,
+                                                             guess)
+        extra_iterations += sum(h["ipopt_iterations"] for h in history[:-1])
     solve_time = time.perf_counter() - t0
 
-    result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, w_cost,
+    result = _result(problem, sol, status, stats, u0, u1, f0, f1, amplitude, direction, dict(the_cost.values),
                      "fixed" if duration is not None else "free", build_time, solve_time)
     result.iterations += extra_iterations
+    result.cost_name, result.fixed_point = the_cost.name, history
+    if noise is not None:
+        X, U, T = problem.unpack(result.w)
+        result.variance = noise.variance(drive_squares(X, U, problem.substeps, T / problem.n_steps))
     if status in SUCCESS and duration is None and result.duration_s >= T_bounds[1] * (1 - 1e-6):
         status = result.status = "Duration_At_Bound"
     if status not in SUCCESS or not np.all(np.isfinite(result.w)):
@@ -347,11 +379,56 @@ def solve_saccade(
                 f"{N_MAX:g} N; leave it free or make it longer" if cls is Infeasible else
                 f" the free duration reached its bound {T_bounds[1] * 1e3:.1f} ms (FREE_DURATION_SPAN times the "
                 "human duration); raise the time_weight" if status == "Duration_At_Bound" else
+                f" the noise weights still changed by {history[-1]['weight_change']:.2g} after "
+                f"{len(history)} solves" if status == "Fixed_Point_Not_Converged" else
                 " try more intervals, another start or the default weights")
-        source = "status" if status == "Duration_At_Bound" else "IPOPT status"
+        source = "IPOPT status" if status not in ("Duration_At_Bound", "Fixed_Point_Not_Converged") else "status"
         raise cls(f"the saccade's NLP was not solved: {source} {status} after {result.iterations} "
                   f"iterations;{hint}", status=status, result=result)
     return result
+
+
+def _weight_change(new, old) -> float:
+    """Largest change of the noise weights and of their duration slopes, each relative to its largest."""
+    def rel(a: np.ndarray, b: np.ndarray) -> float:
+        scale = np.max(np.abs(b))
+        return float(np.max(np.abs(a - b)) / scale) if scale > 0 else 0.0
+    return max(rel(new.weights, old.weights), rel(new.d_weights_dT, old.d_weights_dT))
+
+
+def _fixed_point(problem: SaccadeProblem, sol: dict, stats: dict, p: np.ndarray, noise, nlp_parameters, run,
+                 guess) -> tuple[dict, str, dict, np.ndarray, object, list[dict]]:
+    """Solve again with the noise weights of each solution until they are its own (solve -> weights -> solve).
+
+    ``sol`` solved the NLP with parameters ``p`` (noise weights ``noise``).
+    Each round computes the weights of the solution; if they differ from
+    those it was solved with by at most :data:`FIXED_POINT_TOL`, the solution
+    is the fixed point; else the NLP is solved again with the new weights,
+    from the solution (then, should that fail, from the cold guess at its
+    duration).  Returns the last solve, its status, stats, parameters and
+    weights, and one record per solve.
+    """
+    history: list[dict] = []
+    status = "Solve_Succeeded"
+    for _ in range(FIXED_POINT_MAX_ITER):
+        w = np.array(sol["x"]).ravel()
+        X, U, T = problem.unpack(w)
+        p_next, noise_next = nlp_parameters(w)
+        change = _weight_change(noise_next, noise)
+        history.append({"duration_s": T, "ipopt_iterations": int(stats.get("iter_count", 0)),
+                        "variance_rad2": noise.variance(drive_squares(X, U, problem.substeps, T / problem.n_steps)),
+                        "weight_change": change})
+        if change <= FIXED_POINT_TOL:
+            return sol, status, stats, p, noise, history
+        p, noise = p_next, noise_next
+        sol, status, stats = run(w, p_nlp=p)
+        if status not in SUCCESS:
+            spent = int(stats.get("iter_count", 0))
+            sol, status, stats = run(guess(T), p_nlp=p)
+            stats = {**stats, "iter_count": int(stats.get("iter_count", 0)) + spent}
+        if status not in SUCCESS:
+            return sol, status, stats, p, noise, history
+    return sol, "Fixed_Point_Not_Converged", stats, p, noise, history
 
 
 def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np.ndarray, u1: np.ndarray,

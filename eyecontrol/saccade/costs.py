@@ -1,0 +1,427 @@
+"""The saccade's cost: named costs, their parameters and sources, and the NLP terms they add.
+
+:data:`COSTS` holds every cost by name; :func:`get_cost` returns one with
+its parameters validated (against :data:`eyecontrol.limits.RANGES`).
+
+- ``effort`` (the default): effort ``int w(t) sum_i N_i^2 dt`` with the
+  late-effort weight ``w(t) = exp(c t / T) / mean(exp(c t / T))``, plus a
+  linear cost of time, free duration.  A stand-in for signal-dependent noise
+  (late drive costs accuracy), fitted to the human main sequence
+  (:mod:`eyecontrol.saccade.solve` gives its weights and what they give).
+- ``min-variance``: the variance of the eye's orientation over a fixation
+  period after the saccade, caused by signal-dependent noise in the drives
+  (Harris & Wolpert, "Signal-dependent noise determines motor planning",
+  Nature 394:780, 1998), at a fixed duration: the human ``2.2 A + 21`` ms
+  unless given, since the variance falls with every millisecond added and has
+  no free-time optimum.  The noise model and its linearisation:
+  :mod:`eyecontrol.saccade.variance`.
+- ``min-variance+time``: the same variance plus a linear cost of time, with
+  free duration (Shadmehr, Orban de Xivry, Xu-Wilson & Shih, "Temporal
+  discounting of reward and the cost of time in motor control",
+  J. Neurosci. 30:10507, 2010; van Beers, "Saccadic eye movements minimize
+  the consequences of motor noise", PLoS ONE 3:e2070, 2008, finds the
+  duration from a constant noise instead).
+- ``min-jerk``: the kinematic classic, ``int |d^2 omega / dt^2|^2 dt``
+  (Flash & Hogan, "The coordination of arm movements", J. Neurosci. 5:1688,
+  1985), at the human duration, for comparison.  A small effort term picks,
+  among the drives that move the eye the same way, the least-effort ones
+  (the jerk depends on 3 of the 8 controls per interval; without it the
+  optimum is not unique).
+
+How a cost enters the NLP (the hook into :func:`eyecontrol.saccade.ocp.build_problem`):
+each cost's :class:`CostTerms` give the NLP builder exactly three things,
+and nothing else of the OCP depends on the cost:
+
+1. ``stage(StepSymbols)``: the objective's term of one lifted RK4 step, with
+   ``n_theta`` per-step parameters ``theta`` (:mod:`.assembly` puts its
+   Hessian into each step's Lagrangian Hessian, so the cost's curvature
+   lies in the banded blocks the steps already have);
+2. ``step_weights(p, K, M)``: each step's weight and its ``theta``, as
+   expressions of the NLP's parameter vector ``p``;
+3. ``time_cost(T, p)``: the cost of time and its second derivative, the only
+   Hessian entry outside the steps.
+
+No cost needs extra states.  For stacked eyes (``n_eyes`` blocks of
+``EYE_NX`` states and ``EYE_NU`` controls) each cost is the sum of the
+eyes' costs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InvalidInput
+from ..limits import check
+from .assembly import StepSymbols
+
+__all__ = [
+    "COSTS",
+    "DEFAULT_COST",
+    "DEFAULT_WEIGHTS",
+    "EYE_NX",
+    "EYE_NU",
+    "VARIANCE_REF_RAD2",
+    "Parameter",
+    "CostTerms",
+    "EffortTerms",
+    "VarianceTerms",
+    "JerkTerms",
+    "SaccadeCost",
+    "get_cost",
+]
+
+EYE_NX = 11  # states of one eye: quaternion, angular velocity, four active states
+EYE_NU = 8  # controls of one eye: P+ and P- of the four muscles
+VARIANCE_REF_RAD2 = math.radians(1.0) ** 2  # the variance costs are measured in deg^2
+DEFAULT_COST = "effort"
+# The effort cost's defaults (their reasons: eyecontrol.saccade.solve).
+DEFAULT_WEIGHTS: dict[str, float] = {"late_growth": 0.5, "time_weight": 0.24, "time_exponent": 1.0}
+
+
+def _eye_slices(n_eyes: int, size: int) -> list[slice]:
+    return [slice(e * size, (e + 1) * size) for e in range(n_eyes)]
+
+
+# ----------------------------------------------------------------------------- NLP terms
+
+@dataclass(frozen=True)
+class CostTerms:
+    """What a cost adds to the NLP (see the module docstring); one class per kind, hashable."""
+
+    n_eyes: int = 1
+    kind: ClassVar[str] = ""
+    n_global: ClassVar[int] = 0  # leading entries of p that are not per-step parameters
+
+    @property
+    def n_theta(self) -> int:
+        """Per-step parameters of :meth:`stage`."""
+        return 0
+
+    def n_params(self, n_steps: int) -> int:
+        """Length of the NLP's parameter vector ``p`` for ``n_steps`` lifted steps."""
+        return self.n_global + self.n_theta * n_steps
+
+    def stage(self, s: StepSymbols) -> ca.SX:
+        raise NotImplementedError
+
+    def step_weights(self, p: ca.MX, intervals: int, substeps: int) -> tuple[ca.MX, ca.MX | None]:
+        """``(weights (1 x S), theta (n_theta x S) or None)`` of the ``S = K M`` steps."""
+        n = intervals * substeps
+        theta = ca.reshape(p[self.n_global:], self.n_theta, n) if self.n_theta else None
+        return ca.MX.ones(1, n), theta
+
+    def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """``(cost of time, its second derivative in Ts)`` at the scaled duration ``Ts``."""
+        return ca.MX(0), ca.MX(0)
+
+
+def _power_time_cost(Ts: ca.MX, weight: ca.MX, exponent: ca.MX) -> tuple[ca.MX, ca.MX]:
+    """``weight Ts^exponent`` and its second derivative."""
+    return weight * Ts ** exponent, weight * exponent * (exponent - 1) * Ts ** (exponent - 2)
+
+
+@dataclass(frozen=True)
+class EffortTerms(CostTerms):
+    """Effort with the late-effort weight, plus ``lambda Ts^p``; ``p = [c, lambda, p]``.
+
+    The step Functions build this cost's stage themselves, as in every build
+    before the cost library (``terms=None`` in :mod:`.assembly`), so that its
+    compiled code, and its answers, are unchanged.
+    """
+
+    kind: ClassVar[str] = "effort"
+    n_global: ClassVar[int] = 3
+
+    def stage(self, s: StepSymbols) -> ca.SX:
+        return s.h / (3 * s.t_ref) * ca.sum1(s.n0 * s.n0 + s.n0 * s.n1 + s.n1 * s.n1)
+
+    def step_weights(self, p: ca.MX, intervals: int, substeps: int) -> tuple[ca.MX, None]:
+        tau = (np.arange(intervals) + 0.5) / intervals
+        wk = ca.exp(p[0] * ca.DM(tau).T)
+        wk = wk / ca.sum2(wk) * intervals
+        return wk[:, np.repeat(np.arange(intervals), substeps).tolist()], None
+
+    def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
+        return _power_time_cost(Ts, p[1], p[2])
+
+
+@dataclass(frozen=True)
+class VarianceTerms(CostTerms):
+    """Noise-weighted squared drives, ``sum_i s_i exp(r_i (Ts - Ts0)) int N_i^2 dt``, plus ``lambda Ts^p``.
+
+    ``p = [lambda, p, theta_0, theta_1, ...]`` with, per step, ``theta =
+    [s (4 per eye), r (4 per eye), Ts0]``: the noise weights of the drives at
+    the duration ``Ts0`` and their logarithmic slopes in the duration
+    (:func:`eyecontrol.saccade.variance.noise_weights`), in units of
+    ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``.  The exponential
+    keeps every weight positive while matching the weight and its derivative
+    in the duration at ``Ts0``, so a fixed point of the weights is stationary
+    in the duration for the variance itself.
+    """
+
+    kind: ClassVar[str] = "variance"
+    n_global: ClassVar[int] = 2
+
+    @property
+    def n_theta(self) -> int:
+        return 8 * self.n_eyes + 1
+
+    def stage(self, s: StepSymbols) -> ca.SX:
+        n = 4 * self.n_eyes
+        w = s.theta[:n] * ca.exp(s.theta[n:2 * n] * (s.Ts - s.theta[2 * n]))
+        return ca.dot(w, s.drive_squares())
+
+    def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
+        return _power_time_cost(Ts, p[0], p[1])
+
+
+@dataclass(frozen=True)
+class JerkTerms(CostTerms):
+    """``a int |jerk|^2 dt + b int sum N^2 dt / T_REF``, ``p = [a, b]``.
+
+    The angular jerk ``d^2 omega / dt^2 = (d omega_dot / dx) dx/dt`` is exact
+    for the plant (the mechanics depend on the state only) and integrated by
+    the trapezoidal rule over each step.
+    """
+
+    kind: ClassVar[str] = "jerk"
+
+    @property
+    def n_theta(self) -> int:
+        return 2
+
+    def n_params(self, n_steps: int) -> int:
+        return 2
+
+    def step_weights(self, p: ca.MX, intervals: int, substeps: int) -> tuple[ca.MX, ca.MX]:
+        n = intervals * substeps
+        return ca.MX.ones(1, n), ca.repmat(p, 1, n)
+
+    def stage(self, s: StepSymbols) -> ca.SX:
+        def jerk_squared(x: ca.SX) -> ca.SX:
+            xdot = s.rate(x, s.u)
+            out = 0
+            for blk in _eye_slices(self.n_eyes, EYE_NX):
+                omega_dot = xdot[blk][4:7]
+                jerk = ca.jtimes(omega_dot, x, xdot)
+                out += ca.sumsqr(jerk)
+            return out
+
+        jerk = s.h / 2 * (jerk_squared(s.x) + jerk_squared(s.x1))
+        return s.theta[0] * jerk + s.theta[1] * ca.sum1(s.drive_squares())
+
+
+# ----------------------------------------------------------------------------- named costs
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter of a cost: default, unit, range key in ``limits.RANGES`` and meaning."""
+
+    name: str
+    default: float
+    unit: str
+    limit: str | None
+    doc: str
+
+
+@dataclass(frozen=True)
+class SaccadeCost:
+    """A named cost with its parameter values (see the module docstring).
+
+    Attributes
+    ----------
+    values : the parameters, validated; :attr:`parameters` lists them.
+    """
+
+    values: Mapping[str, float] = field(default_factory=dict)
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+    citation: ClassVar[str] = ""
+    terms_class: ClassVar[type[CostTerms]] = CostTerms
+    free_time: ClassVar[bool] = True  # its duration is free unless one is given
+    fixed_point: ClassVar[bool] = False  # its NLP parameters depend on the solution (noise weights)
+    parameters: ClassVar[tuple[Parameter, ...]] = ()
+
+    def terms(self, n_eyes: int = 1) -> CostTerms:
+        return self.terms_class(n_eyes=n_eyes)
+
+    def describe(self) -> dict:
+        """Name, parameters and source, for JSON and the documentation."""
+        return {"name": self.name, "parameters": dict(self.values), "summary": self.summary,
+                "citation": self.citation}
+
+    def nlp_parameters(self, amplitude: float, duration: float, t_ref: float, noise=None) -> np.ndarray:
+        """The NLP's parameter vector ``p`` (see the cost's :class:`CostTerms`).
+
+        ``amplitude`` [rad] and ``duration`` [s] are the saccade's (the
+        duration fixed, or the guess in free time); ``noise`` the current
+        :class:`eyecontrol.saccade.variance.NoiseWeights` of a fixed-point cost.
+        """
+        raise NotImplementedError
+
+    @classmethod
+    def validated(cls, weights: Mapping[str, float] | None) -> dict[str, float]:
+        out = {p.name: p.default for p in cls.parameters}
+        limits = {p.name: p.limit for p in cls.parameters}
+        for key, value in (weights or {}).items():
+            if key not in out:
+                raise InvalidInput(f"unknown parameter {key!r} of the {cls.name} cost; expected some of "
+                                   f"{sorted(out)}")
+            out[key] = check(limits[key], value, key) if limits[key] else _finite(key, value)
+        return out
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InvalidInput(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class EffortCost(SaccadeCost):
+    name: ClassVar[str] = "effort"
+    summary: ClassVar[str] = ("effort int w(t) sum N^2 dt, w = exp(c t/T) normalised, plus a linear cost of "
+                              "time; free duration")
+    citation: ClassVar[str] = ("cost of time: Harris & Wolpert 2006, J. Neurosci. 26:3642; Shadmehr et al. 2010, "
+                               "J. Neurosci. 30:10507")
+    terms_class: ClassVar[type[CostTerms]] = EffortTerms
+    parameters: ClassVar[tuple[Parameter, ...]] = (
+        Parameter("late_growth", DEFAULT_WEIGHTS["late_growth"], "", None, "c of the weight exp(c t / T)"),
+        Parameter("time_weight", DEFAULT_WEIGHTS["time_weight"], "N^2", None,
+                  "lambda of lambda (T / 0.1 s)^p, in the effort's units"),
+        Parameter("time_exponent", DEFAULT_WEIGHTS["time_exponent"], "", None, "p of lambda (T / 0.1 s)^p"),
+    )
+
+    @classmethod
+    def validated(cls, weights: Mapping[str, float] | None) -> dict[str, float]:
+        out = dict(DEFAULT_WEIGHTS)
+        for key, value in (weights or {}).items():
+            if key not in out:
+                raise InvalidInput(f"unknown cost weight {key!r}; expected some of {sorted(out)}")
+            out[key] = _finite(key, value)
+        if out["time_weight"] < 0 or out["time_exponent"] <= 0:
+            raise InvalidInput(f"time_weight must be >= 0 and time_exponent > 0, got {out}")
+        return out
+
+    def nlp_parameters(self, amplitude: float, duration: float, t_ref: float, noise=None) -> np.ndarray:
+        v = self.values
+        return np.array([v["late_growth"], v["time_weight"], v["time_exponent"]])
+
+
+# Calibration of the variance costs (eyecontrol.saccade.variance has the model):
+# - NOISE_CONSTANT k [s^0.5]: a drive N carries white noise of intensity (k N)^2, so over a
+#   10 ms window its relative SD is k / sqrt(0.01 s).  It scales the variance by k^2 and does
+#   not move a fixed-duration optimum; with the cost of time it sets the exchange rate.
+#   Chosen so that the motor-noise SD of saccade endpoints is ~4 % of the amplitude: endpoint
+#   SDs are 5-6 % of the amplitude (Kowler & Blaser 1995, Vision Res. 35:1741), and noise in
+#   the motor command explains a little less than half of that variance (van Beers 2007,
+#   J. Neurosci. 27:8757).
+# - FIXATION_S: the positional variance is averaged over the first 50 ms of fixation, about a
+#   quarter of a typical intersaccadic fixation (200-300 ms).
+# - TIME_WEIGHT [deg^2/s]: fitted to the human main sequence 2.2 A + 21 ms (see the module's
+#   calibration notes in eyecontrol.saccade.variance).
+NOISE_CONSTANT = 0.01
+FIXATION_S = 0.05
+TIME_WEIGHT_DEG2_S = 1.0
+
+_NOISE = Parameter("noise_constant", NOISE_CONSTANT, "s^0.5", "noise_constant",
+                   "k: the drive N carries white noise of intensity (k N)^2")
+_FIXATION = Parameter("fixation_s", FIXATION_S, "s", "fixation_period",
+                      "length of the post-saccadic period whose mean positional variance is minimised")
+
+
+@dataclass(frozen=True)
+class MinVarianceCost(SaccadeCost):
+    name: ClassVar[str] = "min-variance"
+    summary: ClassVar[str] = ("variance of the orientation over a post-saccadic fixation period under "
+                              "signal-dependent noise in the drives; fixed duration (2.2 A + 21 ms unless given)")
+    citation: ClassVar[str] = "Harris & Wolpert 1998, Nature 394:780"
+    terms_class: ClassVar[type[CostTerms]] = VarianceTerms
+    free_time: ClassVar[bool] = False
+    fixed_point: ClassVar[bool] = True
+    parameters: ClassVar[tuple[Parameter, ...]] = (_NOISE, _FIXATION)
+
+    def time_weight(self) -> float:
+        return 0.0
+
+    def nlp_parameters(self, amplitude: float, duration: float, t_ref: float, noise=None) -> np.ndarray:
+        if noise is None:
+            raise InvalidInput(f"the {self.name} cost needs the noise weights of a trajectory")
+        s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, 4 E)
+        r = noise.d_weights_dT / np.maximum(noise.weights, np.finfo(float).tiny) * t_ref
+        ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
+        theta = np.hstack([s, r, ts0])  # (S, n_theta): column-major (n_theta x S) when ravelled
+        lam = self.time_weight() * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
+        return np.concatenate([[lam, 1.0], theta.ravel()])
+
+
+@dataclass(frozen=True)
+class MinVarianceTimeCost(MinVarianceCost):
+    name: ClassVar[str] = "min-variance+time"
+    summary: ClassVar[str] = ("min-variance plus a linear cost of time (each second of flight costs "
+                              "time_weight deg^2 of variance); free duration")
+    citation: ClassVar[str] = ("Harris & Wolpert 1998, Nature 394:780; cost of time: Shadmehr et al. 2010, "
+                               "J. Neurosci. 30:10507")
+    free_time: ClassVar[bool] = True
+    parameters: ClassVar[tuple[Parameter, ...]] = (
+        _NOISE, _FIXATION,
+        Parameter("time_weight", TIME_WEIGHT_DEG2_S, "deg^2/s", "variance_time_weight",
+                  "the variance [deg^2] that one second of flight is worth"),
+    )
+
+    def time_weight(self) -> float:
+        return self.values["time_weight"]
+
+
+@dataclass(frozen=True)
+class MinJerkCost(SaccadeCost):
+    name: ClassVar[str] = "min-jerk"
+    summary: ClassVar[str] = ("angular jerk int |d^2 omega/dt^2|^2 dt (plus a small effort term); fixed "
+                              "duration (2.2 A + 21 ms unless given)")
+    citation: ClassVar[str] = "Flash & Hogan 1985, J. Neurosci. 5:1688"
+    terms_class: ClassVar[type[CostTerms]] = JerkTerms
+    free_time: ClassVar[bool] = False
+    parameters: ClassVar[tuple[Parameter, ...]] = (
+        Parameter("effort_weight", 0.01, "", "effort_weight",
+                  "weight of the effort int sum N^2 dt / 0.1 s [N^2] against the normalised jerk"),
+    )
+
+    def nlp_parameters(self, amplitude: float, duration: float, t_ref: float, noise=None) -> np.ndarray:
+        # normalised by the minimum-jerk value 720 A^2 / T^5 of a point-to-point rotation
+        return np.array([duration ** 5 / (720.0 * amplitude ** 2), self.values["effort_weight"]])
+
+
+COSTS: dict[str, type[SaccadeCost]] = {c.name: c for c in (EffortCost, MinVarianceCost, MinVarianceTimeCost,
+                                                             MinJerkCost)}
+
+
+def get_cost(cost: str | SaccadeCost = DEFAULT_COST, weights: Mapping[str, float] | None = None) -> SaccadeCost:
+    """The cost named ``cost`` (one of :data:`COSTS`) with its parameters ``weights`` validated.
+
+    A :class:`SaccadeCost` is returned as it is when no ``weights`` are given,
+    else with them applied over its values.
+
+    Raises
+    ------
+    InvalidInput
+        An unknown name (the message lists the names), an unknown parameter
+        or a value outside its range (e.g. a negative noise constant).
+    """
+    if isinstance(cost, SaccadeCost):
+        if not weights:
+            return cost
+        return type(cost)(type(cost).validated({**cost.values, **weights}))
+    if not isinstance(cost, str) or cost not in COSTS:
+        raise InvalidInput(f"unknown cost {cost!r}; expected one of {', '.join(COSTS)}")
+    cls = COSTS[cost]
+    return cls(cls.validated(weights))

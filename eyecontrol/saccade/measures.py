@@ -1,0 +1,164 @@
+"""Measures of a saccade's velocity profile and drive pattern, to compare costs.
+
+Velocity profile (the speed ``|omega|``):
+
+- ``n_peaks``: local maxima of the speed at the nodes whose prominence (the
+  height above the higher of the two minima that separate it from a higher
+  peak or the ends) is at least ``PEAK_PROMINENCE`` of the peak speed, so that
+  round-off ripples at rest do not count.
+- ``accel_jump``: the largest change of the mean acceleration between two
+  consecutive control intervals, ``max_k |a_k+1 - a_k|`` with ``a_k =
+  (v(t_k+1) - v(t_k)) / dt`` on the interval grid [rad/s^2], over the
+  interior transitions (all but the first and the last).  For a smooth
+  profile it shrinks like ``dt``; a kink (a jump in the acceleration) keeps it
+  finite however fine the grid.  The first and last transitions are left out
+  because there the plant's fastest modes (inertia over viscosity, 0.3 and
+  0.7 ms, below the grid) turn the acceleration on from zero at the onset and
+  off to zero on arrival within one interval whatever the drive;
+  ``arrival_deceleration`` reports the arrival instead.
+- ``jerk_index``: the same, in units of the peak acceleration per interval,
+  ``accel_jump K / max_k |a_k|``.  For a smooth profile it converges under
+  refinement to ``T max|da/dt| / max|a|`` (``60 / 5.774 = 10.4`` for the
+  minimum-jerk profile); across a kink it grows like ``K``.
+- ``arrival_deceleration``: the mean deceleration over the last interval as a
+  fraction of the peak acceleration: near zero for a gentle landing, of order
+  one for an eye braked to rest at full deceleration.
+
+Drive pattern, from the drives averaged over each control interval (exact:
+the active state is linear over an interval and the split controls constant):
+
+- the *agonist* is the muscle whose holding drive rises most from start to
+  target, the *antagonist* its opposite (lateral-medial, superior-inferior);
+- ``pulse_ratio``: the agonist's largest drive over its holding drive at the
+  target, and ``pulse_peak_fraction`` when it occurs (fraction of ``T``);
+- the *pulse* lasts from the start until the agonist's drive falls below
+  half-way between its peak and its holding drive (``pulse_end_fraction``);
+- ``antagonist_pulse_ratio``: the antagonist's largest drive during the pulse
+  over its holding drive at the start, taken at the end of each interval,
+  where the drive of a falling active state is least (the split controls make
+  the drive linear within an interval, and a silenced muscle's drive reaches
+  zero at the interval's end);
+- ``braking_ratio``: the antagonist's largest mean drive after the peak
+  velocity over its holding drive at the target (above 1: a braking burst);
+- ``zigzag``: the largest step-to-step alternation of any drive (up-down-up
+  or down-up-down over three successive interval means: the smallest of the
+  three changes), as a fraction of the range of all drives in the saccade.
+  A step is a control interval.  Within an interval the drive ``F + P+ - P-``
+  follows the active state's linear change, so where the drive falls while
+  the active state still rises (a pulse decaying towards its step) the
+  sampled drive rises within each interval and drops at its end; that ramp
+  is the active state's change over one interval, the representation of
+  eq. (15) with constant split controls, and shrinks like ``1 / K``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from ..geometry import MUSCLES
+from .result import SaccadeResult
+
+__all__ = ["PEAK_PROMINENCE", "ProfileMeasures", "profile_measures", "count_peaks", "acceleration_jump",
+           "zigzag"]
+
+PEAK_PROMINENCE = 0.01  # of the peak speed
+_OPPOSITE = (2, 3, 0, 1)  # lateral <-> medial, superior <-> inferior
+
+
+@dataclass(frozen=True)
+class ProfileMeasures:
+    """The measures of one saccade (see the module docstring); accelerations in rad/s^2."""
+
+    n_peaks: int
+    accel_jump: float
+    jerk_index: float
+    arrival_deceleration: float
+    agonist: str
+    antagonist: str
+    pulse_ratio: float
+    pulse_peak_fraction: float
+    pulse_end_fraction: float
+    antagonist_pulse_ratio: float
+    braking_ratio: float
+    zigzag: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def count_peaks(speed: np.ndarray, prominence: float = PEAK_PROMINENCE) -> int:
+    """Local maxima of ``speed`` with a prominence of at least ``prominence`` times its maximum."""
+    v = np.asarray(speed, dtype=float)
+    peak = float(np.max(v)) if v.size else 0.0
+    if peak <= 0:
+        return 0
+    padded = np.concatenate([[-np.inf], v, [-np.inf]])  # a maximum at an end counts too
+    found, _ = find_peaks(padded, prominence=prominence * peak)
+    return int(found.size)
+
+
+def acceleration_jump(speed: np.ndarray, dt: float) -> tuple[float, float, float]:
+    """``(accel_jump, jerk_index, arrival_deceleration)`` of speeds sampled every ``dt`` on the interval grid.
+
+    See the module docstring; the first and last of the ``K - 1`` jumps are left out.
+    """
+    a = np.diff(np.asarray(speed, dtype=float)) / dt
+    peak = float(np.max(np.abs(a))) if a.size else 0.0
+    if a.size < 4 or peak == 0:
+        return 0.0, 0.0, 0.0
+    jump = float(np.max(np.abs(np.diff(a))[1:-1]))
+    return jump, jump * a.size / peak, float(abs(a[-1]) / peak)
+
+
+def zigzag(drives: np.ndarray) -> float:
+    """The largest step-to-step alternation of the (n, m) interval drives, relative to their range."""
+    d = np.diff(np.asarray(drives, dtype=float), axis=0)
+    span = float(np.max(drives) - np.min(drives))
+    if d.shape[0] < 3 or span == 0:
+        return 0.0
+    s = np.sign(d)
+    alternating = (s[:-2] * s[1:-1] < 0) & (s[1:-1] * s[2:] < 0)
+    size = np.minimum(np.minimum(np.abs(d[:-2]), np.abs(d[1:-1])), np.abs(d[2:]))
+    return float(np.max(np.where(alternating, size, 0.0)) / span)
+
+
+def _interval_drives(result: SaccadeResult) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 4) mean drive over each control interval and the drive at each interval's end."""
+    M, F = result.substeps, result.active_state
+    net = result.drive[:-1:M] - F[:-1:M]  # P+ - P- of each interval
+    start, end = F[:-1:M], F[M::M]
+    return 0.5 * (start + end) + net, end + net
+
+
+def profile_measures(result: SaccadeResult) -> ProfileMeasures:
+    """The velocity-profile and drive-pattern measures of ``result`` (see the module docstring)."""
+    K, M, T = result.intervals, result.substeps, result.duration_s
+    jump, index, arrival = acceleration_jump(result.speed[::M], T / K)
+    mean, end = _interval_drives(result)
+    F = result.active_state  # at rest (the first and last nodes) the active states are the holding drives
+    ag = int(np.argmax(F[-1] - F[0]))
+    an = _OPPOSITE[ag]
+    hold_ag, hold_an0, hold_an1 = F[-1, ag], F[0, an], F[-1, an]
+    t_mid = (np.arange(K) + 0.5) / K
+    k_peak = int(np.argmax(mean[:, ag]))
+    half = 0.5 * (mean[k_peak, ag] + hold_ag)
+    below = np.flatnonzero(mean[k_peak:, ag] < half)
+    k_end = k_peak + int(below[0]) if below.size else K  # the first interval below half-way ends the pulse
+    after = t_mid >= result.acceleration_fraction
+    return ProfileMeasures(
+        n_peaks=count_peaks(result.speed),
+        accel_jump=jump,
+        jerk_index=index,
+        arrival_deceleration=arrival,
+        agonist=MUSCLES[ag],
+        antagonist=MUSCLES[an],
+        pulse_ratio=float(mean[k_peak, ag] / hold_ag),
+        pulse_peak_fraction=float(t_mid[k_peak]),
+        pulse_end_fraction=float(k_end / K),
+        antagonist_pulse_ratio=float(np.max(end[:max(k_end, 1), an]) / hold_an0),
+        braking_ratio=float(np.max(mean[after, an]) / hold_an1) if np.any(after) else float("nan"),
+        zigzag=zigzag(mean),
+    )
