@@ -104,8 +104,9 @@ RANGES: dict[str, Range] = {
     # the variance [deg^2] a second of flight is worth: 0 leaves the duration to its bound; 1e6 is a
     # 1000 deg SD for a second, beyond any meaning
     "variance_time_weight": Range(0.0, 1e6, "deg^2/s", "cost of time against variance"),
-    # the effort's weight against the normalised jerk: a regulariser, so at most comparable to it
-    "effort_weight": Range(0.0, 1.0, "", "effort weight of the min-jerk cost", lo_open=True),
+    # the effort's weight against the normalised jerk (1 at the minimum-jerk optimum): beyond 100 the
+    # cost is effort with a trace of jerk
+    "effort_weight": Range(0.0, 100.0, "", "effort weight of the min-jerk cost", lo_open=True),
 }
 
 

@@ -134,3 +134,43 @@ BINOCULAR_VERTICAL_RAD = 1e-10
 # Mirror symmetry: the eye-frame solves are bit-identical, the joint solve and the closest approach
 # differ by round-off of O(1) rad angles and O(1) m points.
 BINOCULAR_MIRROR = 1e-12
+
+# --- saccade costs (eyecontrol.saccade.costs, variance, measures)
+# The default effort cost against the answers recorded from main before the cost library (the
+# acceptance: the same answers within 1e-6, in the CLI's units s, deg, deg/s, N, on the same build;
+# observed bit-identical, since the effort's NLP and compiled step code are unchanged).
+EFFORT_UNCHANGED = 1e-6
+# Van Loan's exponential against a trapezoidal rule with 40000 exact one-step propagators over
+# 50 ms: the rule's error is ~(ds lambda_max)^2 / 12 ~ 1e-6 relative for the 0.3 ms mode.
+FIXATION_WEIGHT_REL = 1e-5
+# d s / dT of the differentiated recursion against central differences with dT = 1e-6 T: truncation
+# ~1e-12, round-off ~1e-16 / 1e-6 times the recursion's conditioning (~10).
+NOISE_SLOPE_REL = 1e-6
+# The jerk index of the minimum-jerk profile, T max|da/dt| / max|a| = 60 / (10 / sqrt 3) = 10.39;
+# sampled on K intervals it converges from below (8.0 at K = 50, 9.2 at 100, 10.1 at 400), since the
+# first and last transitions, where its largest jerk is, are left out: within 15 % at K = 100.
+MIN_JERK_INDEX = 60.0 / (10.0 / math.sqrt(3.0))
+MIN_JERK_INDEX_REL = 0.15
+# The acceptance of the min-variance+time cost at its defaults (50 intervals):
+# durations within 10 % of 2.2 A + 21 ms over 5-40 deg;
+COST_DURATION_REL = 0.10
+# the acceleration fraction at least 0.42 at 4-5 deg and at most 0.36 at 35-40 deg (Van Opstal &
+# Van Gisbergen 1987, Vision Res. 27:731: skewness grows with duration; large saccades accelerate
+# for about a third of their duration);
+ACCEL_FRACTION_SMALL_MIN = 0.42
+ACCEL_FRACTION_LARGE_MAX = 0.36
+# the agonist's drive peaks at least 1.5x its holding drive, within the acceleration phase;
+COST_PULSE_RATIO = 1.5
+# no step-to-step zig-zag (over control intervals) above 1 % of the drive range;
+COST_ZIGZAG = 0.01
+# the antagonist silent during the pulse: its drive at most a tenth of its resting (holding) drive;
+ANTAGONIST_SILENT = 0.1
+# no kink: a jump in the acceleration keeps its size under refinement, so the jerk index doubles
+# from 50 to 100 intervals; a smooth profile's converges (observed within 15 %).  The bound sits
+# between the two;
+KINK_INDEX_GROWTH = 1.5
+# refinement 50 -> 100 intervals changes duration, peak velocity and variance by < 1 %.
+COST_REFINEMENT_REL = 0.01
+# min-jerk: the peak velocity within 3 % of the analytic minimum-jerk 1.875 A / T (observed
+# <= 2.5 % at 5-40 deg with the effort term that picks the drives).
+MIN_JERK_PEAK_REL = 0.03

@@ -23,10 +23,13 @@ its parameters validated (against :data:`eyecontrol.limits.RANGES`).
   duration from a constant noise instead).
 - ``min-jerk``: the kinematic classic, ``int |d^2 omega / dt^2|^2 dt``
   (Flash & Hogan, "The coordination of arm movements", J. Neurosci. 5:1688,
-  1985), at the human duration, for comparison.  A small effort term picks,
+  1985), at the human duration, for comparison.  An effort term picks,
   among the drives that move the eye the same way, the least-effort ones
   (the jerk depends on 3 of the 8 controls per interval; without it the
-  optimum is not unique).
+  optimum is not unique).  At its default weight (1, about a fifth of the
+  cost at 20 deg) the peak velocity stays within 2.5 % of the analytic
+  minimum-jerk ``1.875 A / T`` at 5-40 deg and the peak at 0.49-0.50 of the
+  duration; at 0.1 the 40 deg solve fails (IPOPT: Error_In_Step_Computation).
 
 How a cost enters the NLP (the hook into :func:`eyecontrol.saccade.ocp.build_problem`):
 each cost's :class:`CostTerms` give the NLP builder exactly three things,
@@ -97,6 +100,7 @@ class CostTerms:
     n_eyes: int = 1
     kind: ClassVar[str] = ""
     n_global: ClassVar[int] = 0  # leading entries of p that are not per-step parameters
+    resolved: ClassVar[bool] = False  # solved again and again (a fixed point): the build adds a warm-start solver
 
     @property
     def n_theta(self) -> int:
@@ -167,6 +171,7 @@ class VarianceTerms(CostTerms):
 
     kind: ClassVar[str] = "variance"
     n_global: ClassVar[int] = 2
+    resolved: ClassVar[bool] = True
 
     @property
     def n_theta(self) -> int:
@@ -185,9 +190,12 @@ class VarianceTerms(CostTerms):
 class JerkTerms(CostTerms):
     """``a int |jerk|^2 dt + b int sum N^2 dt / T_REF``, ``p = [a, b]``.
 
-    The angular jerk ``d^2 omega / dt^2 = (d omega_dot / dx) dx/dt`` is exact
-    for the plant (the mechanics depend on the state only) and integrated by
-    the trapezoidal rule over each step.
+    Each step contributes its mean angular jerk squared times its length,
+    ``|omega_dot(x1) - omega_dot(x0)|^2 / h`` (``omega_dot`` from the ODE: the
+    mechanics depend on the state only), which converges to ``int |jerk|^2 dt``
+    under refinement.  The exact jerk ``(d omega_dot / dx) dx/dt`` would put
+    third derivatives of the ODE into the step's Hessian, whose generated code
+    is then too large to compile.
     """
 
     kind: ClassVar[str] = "jerk"
@@ -204,16 +212,10 @@ class JerkTerms(CostTerms):
         return ca.MX.ones(1, n), ca.repmat(p, 1, n)
 
     def stage(self, s: StepSymbols) -> ca.SX:
-        def jerk_squared(x: ca.SX) -> ca.SX:
-            xdot = s.rate(x, s.u)
-            out = 0
-            for blk in _eye_slices(self.n_eyes, EYE_NX):
-                omega_dot = xdot[blk][4:7]
-                jerk = ca.jtimes(omega_dot, x, xdot)
-                out += ca.sumsqr(jerk)
-            return out
-
-        jerk = s.h / 2 * (jerk_squared(s.x) + jerk_squared(s.x1))
+        a0, a1 = s.rate(s.x, s.u), s.rate(s.x1, s.u)
+        jerk = 0
+        for blk in _eye_slices(self.n_eyes, EYE_NX):  # the step's mean jerk, squared, times its length
+            jerk += ca.sumsqr(a1[blk][4:7] - a0[blk][4:7]) / s.h
         return s.theta[0] * jerk + s.theta[1] * ca.sum1(s.drive_squares())
 
 
@@ -322,17 +324,22 @@ class EffortCost(SaccadeCost):
 # - NOISE_CONSTANT k [s^0.5]: a drive N carries white noise of intensity (k N)^2, so over a
 #   10 ms window its relative SD is k / sqrt(0.01 s).  It scales the variance by k^2 and does
 #   not move a fixed-duration optimum; with the cost of time it sets the exchange rate.
-#   Chosen so that the motor-noise SD of saccade endpoints is ~4 % of the amplitude: endpoint
-#   SDs are 5-6 % of the amplitude (Kowler & Blaser 1995, Vision Res. 35:1741), and noise in
-#   the motor command explains a little less than half of that variance (van Beers 2007,
-#   J. Neurosci. 27:8757).
+#   Chosen so that the motor-noise SD of saccade endpoints is a few percent of the amplitude:
+#   endpoint SDs are 5-6 % of the amplitude (Kowler & Blaser 1995, Vision Res. 35:1741), and
+#   noise in the motor command explains a little less than half of that variance (van Beers
+#   2007, J. Neurosci. 27:8757).  With k = 0.01 the min-variance+time saccades have endpoint SDs
+#   of 6.4, 4.6, 3.3 and 2.6 % of 5, 10, 20 and 40 deg.
 # - FIXATION_S: the positional variance is averaged over the first 50 ms of fixation, about a
 #   quarter of a typical intersaccadic fixation (200-300 ms).
-# - TIME_WEIGHT [deg^2/s]: fitted to the human main sequence 2.2 A + 21 ms (see the module's
-#   calibration notes in eyecontrol.saccade.variance).
+# - TIME_WEIGHT [deg^2/s]: the exchange rate of the free duration.  At the human durations
+#   2.2 A + 21 ms the variance's marginal saving -dV/dT is 3.9, 6.0, 7.4, 7.9 and 7.6 deg^2/s at
+#   5, 10, 20, 30 and 40 deg (50 ms fixation, k = 0.01), so no one linear cost of time places
+#   every amplitude at its human duration.  8 deg^2/s places 20-40 deg within 4.2 % and makes 5
+#   and 10 deg short (-18 %, -10 %); 5.5 halves the short fall at 5 deg but makes 20-40 deg 10-14 %
+#   long and 40 deg overshoot its target and drift back (two speed peaks); 7 still overshoots.
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.05
-TIME_WEIGHT_DEG2_S = 1.0
+TIME_WEIGHT_DEG2_S = 8.0
 
 _NOISE = Parameter("noise_constant", NOISE_CONSTANT, "s^0.5", "noise_constant",
                    "k: the drive N carries white noise of intensity (k N)^2")
@@ -392,7 +399,7 @@ class MinJerkCost(SaccadeCost):
     terms_class: ClassVar[type[CostTerms]] = JerkTerms
     free_time: ClassVar[bool] = False
     parameters: ClassVar[tuple[Parameter, ...]] = (
-        Parameter("effort_weight", 0.01, "", "effort_weight",
+        Parameter("effort_weight", 1.0, "", "effort_weight",
                   "weight of the effort int sum N^2 dt / 0.1 s [N^2] against the normalised jerk"),
     )
 

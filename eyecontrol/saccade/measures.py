@@ -48,7 +48,9 @@ the active state is linear over an interval and the split controls constant):
   the active state still rises (a pulse decaying towards its step) the
   sampled drive rises within each interval and drops at its end; that ramp
   is the active state's change over one interval, the representation of
-  eq. (15) with constant split controls, and shrinks like ``1 / K``.
+  eq. (15) with constant split controls, and shrinks like ``1 / K``;
+  ``drive_ramp`` reports it: the largest change of a drive within one
+  interval, as a fraction of the same range.
 """
 
 from __future__ import annotations
@@ -84,6 +86,7 @@ class ProfileMeasures:
     antagonist_pulse_ratio: float
     braking_ratio: float
     zigzag: float
+    drive_ramp: float
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -125,19 +128,22 @@ def zigzag(drives: np.ndarray) -> float:
     return float(np.max(np.where(alternating, size, 0.0)) / span)
 
 
-def _interval_drives(result: SaccadeResult) -> tuple[np.ndarray, np.ndarray]:
-    """(K, 4) mean drive over each control interval and the drive at each interval's end."""
+def _interval_drives(result: SaccadeResult) -> tuple[np.ndarray, np.ndarray, float]:
+    """(K, 4) mean drive over each control interval, the drive at each interval's end, and ``drive_ramp``."""
     M, F = result.substeps, result.active_state
     net = result.drive[:-1:M] - F[:-1:M]  # P+ - P- of each interval
     start, end = F[:-1:M], F[M::M]
-    return 0.5 * (start + end) + net, end + net
+    mean = 0.5 * (start + end) + net
+    span = float(np.max(result.drive) - np.min(result.drive))
+    ramp = float(np.max(np.abs(end - start)) / span) if span > 0 else 0.0
+    return mean, end + net, ramp
 
 
 def profile_measures(result: SaccadeResult) -> ProfileMeasures:
     """The velocity-profile and drive-pattern measures of ``result`` (see the module docstring)."""
     K, M, T = result.intervals, result.substeps, result.duration_s
     jump, index, arrival = acceleration_jump(result.speed[::M], T / K)
-    mean, end = _interval_drives(result)
+    mean, end, ramp = _interval_drives(result)
     F = result.active_state  # at rest (the first and last nodes) the active states are the holding drives
     ag = int(np.argmax(F[-1] - F[0]))
     an = _OPPOSITE[ag]
@@ -161,4 +167,5 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
         antagonist_pulse_ratio=float(np.max(end[:max(k_end, 1), an]) / hold_an0),
         braking_ratio=float(np.max(mean[after, an]) / hold_an1) if np.any(after) else float("nan"),
         zigzag=zigzag(mean),
+        drive_ramp=ramp,
     )

@@ -133,6 +133,8 @@ class SaccadeProblem:
     nw, ng : numbers of decision variables and constraints.
     build_time_s : wall-clock seconds spent building (compiling included).
     terms : the cost's NLP terms (:mod:`.costs`); ``p`` has ``terms.n_params(n_steps)`` entries.
+    warm_solver : for a cost solved as a fixed point, the same NLP with IPOPT set to start
+        from a given primal-dual point (:func:`_warm_options`), else None.
     """
 
     plant: Plant
@@ -146,6 +148,7 @@ class SaccadeProblem:
     ng: int
     build_time_s: float
     terms: CostTerms
+    warm_solver: ca.Function | None = None
 
     @property
     def nx(self) -> int:
@@ -235,6 +238,15 @@ def _ipopt_options(verbose: bool, robust: bool = False) -> dict:
         "error_on_fail": False,
         "calc_lam_p": False,  # would differentiate the (compiled) steps through the NLP graph
     }
+
+
+def _warm_options(opts: dict) -> dict:
+    """IPOPT restarted at an optimum of a nearby NLP: its multipliers kept, the barrier started small."""
+    push = 1e-9
+    return {**opts, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+            "ipopt.warm_start_bound_push": push, "ipopt.warm_start_bound_frac": push,
+            "ipopt.warm_start_slack_bound_push": push, "ipopt.warm_start_slack_bound_frac": push,
+            "ipopt.warm_start_mult_bound_push": push}
 
 
 def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
@@ -388,7 +400,9 @@ def _build(params: PlantParams, muscle: str, K: int, M: int, mode: str, compile_
     g = constraints(plain.step)
     opts["hess_lag"] = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
                                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    solver = ca.nlpsol("saccade", "ipopt", {"x": w, "f": cost, "g": g, "p": p}, opts)
+    nlp = {"x": w, "f": cost, "g": g, "p": p}
+    solver = ca.nlpsol("saccade", "ipopt", nlp, opts)
+    warm = ca.nlpsol("saccade_warm", "ipopt", nlp, _warm_options(opts)) if terms.resolved else None
     build = time.perf_counter() - t0
     return SaccadeProblem(plant=plant, intervals=K, substeps=M, mode=mode, solver=solver, steps=fns, compiled=compiled,
-                          nw=nw, ng=int(g.numel()), build_time_s=build, terms=terms)
+                          nw=nw, ng=int(g.numel()), build_time_s=build, terms=terms, warm_solver=warm)

@@ -311,10 +311,11 @@ def solve_saccade(
 
     p, noise = nlp_parameters(guess(T_guess))
 
-    def run(w0: np.ndarray, solver=problem.solver, p_nlp: np.ndarray | None = None) -> tuple[dict, str, dict]:
+    def run(w0: np.ndarray, solver=problem.solver, p_nlp: np.ndarray | None = None,
+            duals: dict | None = None) -> tuple[dict, str, dict]:
         try:
             sol = solver(x0=np.clip(w0, lbx, ubx), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
-                         p=p if p_nlp is None else p_nlp)
+                         p=p if p_nlp is None else p_nlp, **(duals or {}))
         except RuntimeError as exc:
             raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
         stats = solver.stats()
@@ -404,8 +405,9 @@ def _fixed_point(problem: SaccadeProblem, sol: dict, stats: dict, p: np.ndarray,
     Each round computes the weights of the solution; if they differ from
     those it was solved with by at most :data:`FIXED_POINT_TOL`, the solution
     is the fixed point; else the NLP is solved again with the new weights,
-    from the solution (then, should that fail, from the cold guess at its
-    duration).  Returns the last solve, its status, stats, parameters and
+    from the solution and its multipliers (IPOPT warm-started), then, should
+    that fail, from the solution alone, then from the cold guess at its
+    duration.  Returns the last solve, its status, stats, parameters and
     weights, and one record per solve.
     """
     history: list[dict] = []
@@ -421,11 +423,14 @@ def _fixed_point(problem: SaccadeProblem, sol: dict, stats: dict, p: np.ndarray,
         if change <= FIXED_POINT_TOL:
             return sol, status, stats, p, noise, history
         p, noise = p_next, noise_next
-        sol, status, stats = run(w, p_nlp=p)
-        if status not in SUCCESS:
-            spent = int(stats.get("iter_count", 0))
-            sol, status, stats = run(guess(T), p_nlp=p)
-            stats = {**stats, "iter_count": int(stats.get("iter_count", 0)) + spent}
+        duals = {"lam_x0": np.array(sol["lam_x"]), "lam_g0": np.array(sol["lam_g"])}
+        spent = 0
+        for attempt in ((w, problem.warm_solver, duals), (w, problem.solver, None), (guess(T), problem.solver, None)):
+            sol, status, stats = run(attempt[0], attempt[1] or problem.solver, p_nlp=p, duals=attempt[2])
+            if status in SUCCESS:
+                break
+            spent += int(stats.get("iter_count", 0))
+        stats = {**stats, "iter_count": int(stats.get("iter_count", 0)) + spent}
         if status not in SUCCESS:
             return sol, status, stats, p, noise, history
     return sol, "Fixed_Point_Not_Converged", stats, p, noise, history

@@ -1,0 +1,182 @@
+"""The saccade cost library: names, parameters, the noise model's pieces, the profile measures."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import expm
+
+from eyecontrol import InvalidInput
+from eyecontrol.saccade.assembly import StepSymbols
+from eyecontrol.saccade.costs import COSTS, EYE_NU, EYE_NX, JerkTerms, VarianceTerms, get_cost
+from eyecontrol.saccade.measures import acceleration_jump, count_peaks, zigzag
+from eyecontrol.saccade.variance import fixation_weight, noise_weights, orientation_error_matrix
+from tolerances import FIXATION_WEIGHT_REL, KINK_INDEX_GROWTH, MIN_JERK_INDEX, MIN_JERK_INDEX_REL, NOISE_SLOPE_REL
+
+
+def test_cost_names_and_bad_names():
+    assert list(COSTS) == ["effort", "min-variance", "min-variance+time", "min-jerk"]
+    assert get_cost().name == "effort" and get_cost("min-jerk").name == "min-jerk"
+    with pytest.raises(InvalidInput, match="unknown cost 'fast'; expected one of effort, min-variance, "
+                                           r"min-variance\+time, min-jerk"):
+        get_cost("fast")
+
+
+@pytest.mark.parametrize("name, weights, match", [
+    ("min-variance", {"noise_constant": -0.01}, r"noise_constant = -0.01 is outside the supported range \(0, 1\]"),
+    ("min-variance", {"noise_constant": 0.0}, "noise_constant = 0 is outside"),
+    ("min-variance+time", {"fixation_s": -0.05}, r"fixation_s = -0.05 is outside the supported range \[0, 1\] s"),
+    ("min-variance+time", {"time_weight": -1.0}, "time_weight = -1 is outside"),
+    ("min-variance", {"time_weight": 1.0}, "unknown parameter 'time_weight' of the min-variance cost"),
+    ("min-jerk", {"effort_weight": float("nan")}, "effort_weight = nan is outside"),
+    ("effort", {"noise_constant": 0.01}, "unknown cost weight 'noise_constant'"),
+])
+def test_bad_cost_parameters(name, weights, match):
+    with pytest.raises(InvalidInput, match=match):
+        get_cost(name, weights)
+
+
+def test_parameters_override_defaults():
+    c = get_cost("min-variance+time", {"fixation_s": 0.0})
+    assert c.values["fixation_s"] == 0.0 and c.values["noise_constant"] == COSTS["min-variance"]().parameters[0].default
+    assert get_cost(c, {"time_weight": 2.0}).values == {**c.values, "time_weight": 2.0}
+    assert not COSTS["min-variance"].free_time and COSTS["min-variance+time"].free_time
+
+
+def _symbols(n_eyes: int, theta_size: int):
+    nx, nu = EYE_NX * n_eyes, EYE_NU * n_eyes
+    x, x1, u = ca.SX.sym("x", nx), ca.SX.sym("x1", nx), ca.SX.sym("u", nu)
+    h, Ts, theta = ca.SX.sym("h"), ca.SX.sym("Ts"), ca.SX.sym("theta", theta_size)
+    y, v = ca.SX.sym("y", EYE_NX), ca.SX.sym("v", EYE_NU)
+    # a nonlinear stand-in for one eye's ODE, applied to each eye block
+    one = ca.Function("one", [y, v], [ca.vertcat(ca.sin(y[4:8]) * y[0], y[0] * y[1] ** 2 * ca.vertcat(1, 2, 3),
+                                                 y[7:] * v[:4] - v[4:])])
+    rate = ca.Function("rate", [x, u], [ca.vertcat(*[one(x[e * EYE_NX:(e + 1) * EYE_NX],
+                                                        u[e * EYE_NU:(e + 1) * EYE_NU]) for e in range(n_eyes)])])
+    n0, n1 = x[-4:], x1[-4:]
+    if n_eyes == 2:
+        n0, n1 = ca.vertcat(x[7:11], x[18:22]), ca.vertcat(x1[7:11], x1[18:22])
+    return StepSymbols(x, x1, u, h, Ts, n0, n1, rate, theta, 0.1), (x, x1, u, h, Ts, theta)
+
+
+@pytest.mark.parametrize("terms_class", [VarianceTerms, JerkTerms])
+def test_two_stacked_eyes_cost_the_sum_of_their_costs(terms_class):
+    """A stacked-eyes cost is the sum of each eye's (the binocular OCP's objective)."""
+    one, two = terms_class(n_eyes=1), terms_class(n_eyes=2)
+    s2, sym2 = _symbols(2, two.n_theta)
+    f2 = ca.Function("f2", list(sym2), [two.stage(s2)])
+    s1, sym1 = _symbols(1, one.n_theta)
+    f1 = ca.Function("f1", list(sym1), [one.stage(s1)])
+    rng = np.random.default_rng(3)
+    x, x1, u = rng.uniform(0.2, 1.0, (3, 22))
+    h, Ts = 1e-3, 0.6
+    if terms_class is VarianceTerms:  # theta = [s (4 per eye), r (4 per eye), Ts0]
+        s, r = rng.uniform(0.1, 1, 8), rng.uniform(-3, 0, 8)
+        th2 = np.r_[s, r, 0.5]
+        th = [np.r_[s[:4], r[:4], 0.5], np.r_[s[4:], r[4:], 0.5]]
+    else:
+        th2 = np.array([0.7, 0.01])
+        th = [th2, th2]
+    total = float(f2(x, x1, u[:16], h, Ts, th2))
+    parts = [float(f1(x[b], x1[b], u[c], h, Ts, t)) for b, c, t in
+             zip((slice(0, 11), slice(11, 22)), (slice(0, 8), slice(8, 16)), th)]
+    assert total == pytest.approx(sum(parts), rel=1e-13)
+    assert min(parts) > 0
+
+
+def test_fixation_weight_against_quadrature():
+    """Van Loan's exponential against the trapezoidal rule on exp(A s) for a stiff stable matrix."""
+    rng = np.random.default_rng(7)
+    Q_, _ = np.linalg.qr(rng.normal(size=(5, 5)))
+    A = Q_ @ np.diag([-3000.0, -1400.0, -110.0, -17.0, 0.0]) @ Q_.T + 0.3 * rng.normal(size=(5, 5))
+    C = rng.normal(size=(3, 5))
+    period = 0.05
+    s = np.linspace(0.0, period, 40001)
+    vals = np.array([expm(A * t).T @ C.T @ C @ expm(A * t) for t in s[::100]])  # coarse check of scale
+    fine = np.zeros((5, 5))
+    Phi = np.eye(5)
+    step = expm(A * (s[1] - s[0]))
+    prev = C.T @ C
+    for _ in range(len(s) - 1):  # trapezoid with the exact one-step propagator
+        Phi = step @ Phi
+        cur = Phi.T @ C.T @ C @ Phi
+        fine += 0.5 * (prev + cur) * (s[1] - s[0])
+        prev = cur
+    W = fixation_weight(A, C, period)
+    np.testing.assert_allclose(W, fine / period, rtol=FIXATION_WEIGHT_REL, atol=FIXATION_WEIGHT_REL * np.abs(vals).max())
+    np.testing.assert_array_equal(fixation_weight(A, C, 0.0), C.T @ C)
+    np.testing.assert_allclose(fixation_weight(A, C, 1e-9), C.T @ C, rtol=1e-6, atol=1e-6 * np.abs(C.T @ C).max())
+
+
+def test_orientation_error_matrix_is_the_small_rotation():
+    q1 = np.array([math.cos(0.2), 0.0, math.sin(0.2), 0.0])
+    C = orientation_error_matrix(q1, 11)
+    dq = np.zeros(11)
+    dq[:4] = 1e-7 * np.array([-math.sin(0.2), 0.0, math.cos(0.2), 0.0])  # a rotation about h2 by 2e-7 rad
+    np.testing.assert_allclose(C @ dq, [0.0, 2e-7, 0.0], atol=1e-15)
+    dq[:4] = 1e-7 * q1  # a change of |q| is no rotation
+    np.testing.assert_allclose(C @ dq, 0.0, atol=1e-20)
+
+
+def test_noise_weights_slope_matches_finite_differences():
+    """d s / dT from the differentiated recursion against central differences of the weights."""
+    from eyecontrol.saccade import build_problem, saccade_endpoints
+    from eyecontrol.saccade.solve import initial_guess
+
+    problem = build_problem(intervals=20, substeps=5, mode="fixed")  # RK4 steps of 0.43 ms: stable
+    u0, u1 = saccade_endpoints(math.radians(10), math.radians(90))
+    X, U, T = problem.unpack(initial_guess(problem, u0, u1, 0.043))
+    nw = noise_weights(problem.plant, X, U, T, 5, 0.01, 0.05)
+    d = 1e-6 * T
+    hi = noise_weights(problem.plant, X, U, T + d, 5, 0.01, 0.05).weights
+    lo = noise_weights(problem.plant, X, U, T - d, 5, 0.01, 0.05).weights
+    np.testing.assert_allclose(nw.d_weights_dT, (hi - lo) / (2 * d), rtol=NOISE_SLOPE_REL,
+                               atol=NOISE_SLOPE_REL * np.abs(nw.d_weights_dT).max())
+    assert np.all(nw.weights > 0)
+    # early noise is forgotten by the plant: the weights grow towards the end of the saccade
+    assert np.all(nw.weights[-1, [0, 2]] > 2 * nw.weights[0, [0, 2]])
+
+
+def _min_jerk_speed(n: int) -> np.ndarray:
+    tau = np.linspace(0, 1, n + 1)
+    return 30 * tau**2 * (1 - tau) ** 2
+
+
+def test_peaks_counted_with_prominence():
+    t = np.linspace(0, 1, 201)
+    bell = np.sin(np.pi * t) ** 2
+    assert count_peaks(bell) == 1
+    assert count_peaks(bell + 0.3 * np.exp(-((t - 0.8) / 0.05) ** 2)) == 2
+    assert count_peaks(bell + 0.002 * np.sin(60 * np.pi * t) * bell) == 1  # a 0.2 % ripple is no peak
+    assert count_peaks(np.zeros(5)) == 0
+
+
+def test_jerk_index_converges_for_a_smooth_profile_and_grows_across_a_kink():
+    smooth = {n: acceleration_jump(_min_jerk_speed(n), 1.0 / n) for n in (50, 100)}
+    assert smooth[100][1] == pytest.approx(MIN_JERK_INDEX, rel=MIN_JERK_INDEX_REL)
+    assert smooth[50][1] < smooth[100][1] < KINK_INDEX_GROWTH * smooth[50][1] < MIN_JERK_INDEX * KINK_INDEX_GROWTH
+    assert smooth[100][0] < 0.6 * smooth[50][0]  # the largest jump shrinks like dt
+    assert smooth[100][2] < 0.06  # a gentle landing
+    kinked = {}
+    for n in (50, 100):
+        tau = np.linspace(0, 1, n + 1)
+        kinked[n] = acceleration_jump(np.where(tau < 0.4, tau / 0.4, (1 - tau) / 0.6), 1.0 / n)  # a corner at 0.4
+    assert kinked[100][1] > 1.9 * kinked[50][1] > KINK_INDEX_GROWTH * kinked[50][1]  # grows like K
+    assert kinked[100][0] == pytest.approx(kinked[50][0], rel=1e-9) == pytest.approx(1 / 0.4 + 1 / 0.6)
+    assert kinked[100][2] == pytest.approx(1 / 0.6 / (1 / 0.4))  # it lands at full deceleration
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.01, 0.2), st.integers(5, 40))
+def test_zigzag_finds_alternation_and_ignores_monotone_drives(amp, k):
+    n = 60
+    smooth = np.column_stack([np.linspace(1.0, 0.5, n), np.linspace(0.05, 0.3, n)])
+    assert zigzag(smooth) == 0.0
+    saw = smooth.copy()
+    saw[k:k + 4, 0] += amp * np.array([1, -1, 1, -1])
+    z = zigzag(saw)
+    span = saw.max() - saw.min()
+    assert z == pytest.approx((2 * amp - 0.5 / (n - 1)) / span, rel=1e-9)

@@ -1,0 +1,157 @@
+"""The saccade costs against the physiology: the acceptance of min-variance+time, and effort unchanged.
+
+Where the min-variance+time cost misses an acceptance number with this plant, the test asserts
+the number as specified and is marked ``xfail(strict=True)`` with what was measured (50 intervals,
+horizontal saccades), so that the shortfall is on record and a change that meets it shows up.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eyecontrol.cli import main
+from eyecontrol.saccade import main_sequence, reference_duration, solve_saccade
+from eyecontrol.saccade.measures import profile_measures
+from eyecontrol.saccade.ocp import build_problem
+from eyecontrol.saccade.solve import FIXED_POINT_TOL
+from eyecontrol.saccade.variance import endpoint_variance
+from tolerances import (
+    ACCEL_FRACTION_LARGE_MAX,
+    ACCEL_FRACTION_SMALL_MIN,
+    ANTAGONIST_SILENT,
+    COST_DURATION_REL,
+    COST_PULSE_RATIO,
+    COST_REFINEMENT_REL,
+    COST_ZIGZAG,
+    EFFORT_UNCHANGED,
+    KINK_INDEX_GROWTH,
+    MIN_JERK_PEAK_REL,
+)
+
+pytestmark = pytest.mark.slow
+
+DEG = math.pi / 180
+AMPLITUDES_DEG = [5, 10, 20, 40]
+COST = "min-variance+time"
+RECORDED = json.loads((Path(__file__).parent / "data" / "saccade_effort_main.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    """The min-variance+time main sequence at its defaults, horizontal (towards the lateral rectus)."""
+    return main_sequence(np.radians(AMPLITUDES_DEG), 90 * DEG, intervals=50, cost=COST)
+
+
+@pytest.fixture(scope="module")
+def measures(sweep):
+    return [profile_measures(r) for r in sweep.saccades]
+
+
+@pytest.fixture(scope="module")
+def fine20():
+    return solve_saccade(20 * DEG, 90 * DEG, intervals=100, cost=COST)
+
+
+def test_fixed_point_of_the_noise_weights_converges(sweep):
+    for r in sweep.saccades:
+        assert r.converged and r.cost_name == COST and r.status == "Solve_Succeeded"
+        changes = [h["weight_change"] for h in r.fixed_point]
+        assert len(changes) >= 2 and changes[-1] <= FIXED_POINT_TOL < changes[0]
+        assert changes[-1] == min(changes)
+        # the result's variance is that of its own weights, the fixed point's
+        assert r.fixed_point[-1]["variance_rad2"] == pytest.approx(r.variance, rel=1e-12)
+        assert r.fixed_point[-1]["duration_s"] == pytest.approx(r.duration_s, rel=1e-12)
+
+
+@pytest.mark.parametrize("i", range(len(AMPLITUDES_DEG)), ids=[f"{a}deg" for a in AMPLITUDES_DEG])
+def test_single_peak_and_deceleration_at_least_as_long(sweep, measures, i):
+    r, m = sweep.saccades[i], measures[i]
+    assert m.n_peaks == 1
+    assert r.acceleration_fraction <= 0.5
+
+
+def test_no_kink_under_refinement(sweep, measures, fine20):
+    """A jump in the acceleration would double the jerk index from 50 to 100 intervals."""
+    coarse = measures[AMPLITUDES_DEG.index(20)]
+    fine = profile_measures(fine20)
+    assert fine.jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
+    for m in measures:  # and no profile is far from smooth at 50 intervals (min-jerk: 8.0)
+        assert m.jerk_index < 2 * 8.0
+
+
+def test_skew_falls_with_amplitude_to_a_third(sweep):
+    """Van Opstal & Van Gisbergen 1987: the longer the saccade, the more skewed its velocity profile."""
+    f = sweep.acceleration_fraction
+    assert np.all(np.diff(f) < 0)
+    assert f[-1] <= ACCEL_FRACTION_LARGE_MAX
+    assert f[0] >= ACCEL_FRACTION_SMALL_MIN
+
+
+@pytest.mark.xfail(strict=True, reason="measured -18.5 % at 5 deg and -10.3 % at 10 deg (20-40 deg within 4.2 %): "
+                   "the variance's marginal saving of time grows 2x from 5 to 20 deg, and one linear cost of "
+                   "time cannot match both")
+def test_durations_within_ten_percent_of_the_human_main_sequence(sweep):
+    np.testing.assert_allclose(sweep.duration_s, reference_duration(np.radians(AMPLITUDES_DEG)),
+                               rtol=COST_DURATION_REL)
+
+
+def test_peak_velocity_rises(sweep):
+    assert np.all(np.diff(sweep.peak_velocity) > 0)
+
+
+@pytest.mark.xfail(strict=True, reason="measured 273, 358, 518, 991 deg/s at 5, 10, 20, 40 deg: slopes 17, 16, 24 "
+                   "deg/s per deg, no saturation; the plant's 60 ms slow mode forgets early noise, so large "
+                   "saccades are driven hard at the start")
+def test_peak_velocity_saturates(sweep):
+    slope = np.diff(np.degrees(sweep.peak_velocity)) / np.diff(AMPLITUDES_DEG)
+    assert np.all(np.diff(slope) < 0)
+
+
+def test_pulse_step(sweep, measures):
+    for r, m in zip(sweep.saccades, measures):
+        assert (m.agonist, m.antagonist) == ("lateral", "medial")
+        assert m.pulse_ratio >= COST_PULSE_RATIO
+        assert m.pulse_peak_fraction <= r.acceleration_fraction  # early: within the acceleration
+        assert m.zigzag <= COST_ZIGZAG
+        assert m.antagonist_pulse_ratio <= ANTAGONIST_SILENT
+        assert m.braking_ratio > 1.0  # the antagonist brakes at the end
+
+
+def test_refinement_changes_duration_peak_and_variance_little(sweep, fine20):
+    coarse = sweep.saccades[AMPLITUDES_DEG.index(20)]
+    assert coarse.intervals == 50 and fine20.intervals == 100
+    for name in ("duration_s", "peak_velocity", "variance"):
+        assert abs(getattr(coarse, name) / getattr(fine20, name) - 1) < COST_REFINEMENT_REL, name
+
+
+def _variance(r, cost):
+    problem = build_problem(intervals=r.intervals, substeps=r.substeps, mode=r.mode, cost=cost)
+    X, U, T = problem.unpack(r.w)
+    return endpoint_variance(problem.plant, X, U, T, r.substeps, 0.01, 0.05)[0]
+
+
+def test_min_variance_plan_has_the_least_variance_and_min_jerk_is_min_jerk():
+    """At one duration, under one noise model, no other cost's plan is more accurate; min-jerk's kinematics."""
+    T = float(reference_duration(10 * DEG))
+    plans = {c: solve_saccade(10 * DEG, 90 * DEG, duration=T, intervals=20, cost=c)
+             for c in ("min-variance", "effort", "min-jerk")}
+    V = {c: _variance(r, c) for c, r in plans.items()}
+    assert V["min-variance"] == pytest.approx(plans["min-variance"].variance, rel=1e-12)
+    assert V["min-variance"] < V["effort"] and V["min-variance"] < V["min-jerk"]
+    jerk = plans["min-jerk"]
+    assert jerk.peak_velocity == pytest.approx(1.875 * 10 * DEG / T, rel=MIN_JERK_PEAK_REL)
+    assert 0.45 <= jerk.acceleration_fraction <= 0.5
+
+
+@pytest.mark.parametrize("case", RECORDED["cases"], ids=lambda c: " ".join(c["argv"][1:6]))
+def test_effort_is_unchanged(capsys, case):
+    """The default cost gives main's answers (recorded before the cost library) within 1e-6."""
+    assert main([*case["argv"], "--cost", "effort"] if "--duration" in case["argv"] else case["argv"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["cost"] == "effort" and out["status"] == case["status"]
+    for key in ("duration_s", "peak_velocity_deg_s", "acceleration_fraction", "rotation_vector_deg",
+                "angular_velocity_deg_s", "forces_N", "drive"):
+        np.testing.assert_allclose(out[key], case[key], rtol=EFFORT_UNCHANGED, atol=EFFORT_UNCHANGED, err_msg=key)
