@@ -106,7 +106,8 @@ def test_fixation_weight_against_quadrature():
         fine += 0.5 * (prev + cur) * (s[1] - s[0])
         prev = cur
     W = fixation_weight(A, C, period)
-    np.testing.assert_allclose(W, fine / period, rtol=FIXATION_WEIGHT_REL, atol=FIXATION_WEIGHT_REL * np.abs(vals).max())
+    np.testing.assert_allclose(W, fine / period, rtol=FIXATION_WEIGHT_REL,
+                               atol=FIXATION_WEIGHT_REL * np.abs(vals).max())
     np.testing.assert_array_equal(fixation_weight(A, C, 0.0), C.T @ C)
     np.testing.assert_allclose(fixation_weight(A, C, 1e-9), C.T @ C, rtol=1e-6, atol=1e-6 * np.abs(C.T @ C).max())
 

@@ -44,8 +44,8 @@ HUMAN_PEAK_VELOCITY: tuple[tuple[float, float, float], ...] = ((5.0, 213.0, 29.0
 COMPARE_COLUMNS = ("cost", "amplitude_deg", "duration_s", "reference_duration_s", "duration_error",
                    "peak_velocity_deg_s", "acceleration_fraction", "n_peaks", "accel_jump_deg_s2", "jerk_index",
                    "arrival_deceleration", "agonist", "pulse_ratio", "pulse_peak_fraction", "pulse_end_fraction",
-                   "antagonist_pulse_ratio", "braking_ratio", "zigzag", "drive_ramp", "endpoint_sd_deg", "status", "iterations",
-                   "solve_time_s")
+                   "antagonist_pulse_ratio", "braking_ratio", "zigzag", "drive_ramp", "endpoint_sd_deg", "status",
+                   "iterations", "solve_time_s")
 
 
 @dataclass(kw_only=True)
@@ -102,8 +102,8 @@ def _row(name: str, r: SaccadeResult, params: PlantParams | None, noise_constant
         "arrival_deceleration": m.arrival_deceleration, "agonist": m.agonist, "pulse_ratio": m.pulse_ratio,
         "pulse_peak_fraction": m.pulse_peak_fraction, "pulse_end_fraction": m.pulse_end_fraction,
         "antagonist_pulse_ratio": m.antagonist_pulse_ratio, "braking_ratio": m.braking_ratio,
-        "zigzag": m.zigzag, "drive_ramp": m.drive_ramp, "endpoint_sd_deg": math.degrees(math.sqrt(V)), "status": r.status,
-        "iterations": r.iterations, "solve_time_s": r.solve_time_s,
+        "zigzag": m.zigzag, "drive_ramp": m.drive_ramp, "endpoint_sd_deg": math.degrees(math.sqrt(V)),
+        "status": r.status, "iterations": r.iterations, "solve_time_s": r.solve_time_s,
     })
 
 

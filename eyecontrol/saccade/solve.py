@@ -407,8 +407,9 @@ def _fixed_point(problem: SaccadeProblem, sol: dict, stats: dict, p: np.ndarray,
     is the fixed point; else the NLP is solved again with the new weights,
     from the solution and its multipliers (IPOPT warm-started), then, should
     that fail, from the solution alone, then from the cold guess at its
-    duration.  Returns the last solve, its status, stats, parameters and
-    weights, and one record per solve.
+    duration.  Returns the last solve, its status, stats and parameters, the
+    weights of its trajectory (at the fixed point) or those it was solved with
+    (otherwise), and one record per solve (its variance under its own weights).
     """
     history: list[dict] = []
     status = "Solve_Succeeded"
@@ -418,10 +419,11 @@ def _fixed_point(problem: SaccadeProblem, sol: dict, stats: dict, p: np.ndarray,
         p_next, noise_next = nlp_parameters(w)
         change = _weight_change(noise_next, noise)
         history.append({"duration_s": T, "ipopt_iterations": int(stats.get("iter_count", 0)),
-                        "variance_rad2": noise.variance(drive_squares(X, U, problem.substeps, T / problem.n_steps)),
+                        "variance_rad2": noise_next.variance(drive_squares(X, U, problem.substeps,
+                                                                           T / problem.n_steps)),
                         "weight_change": change})
-        if change <= FIXED_POINT_TOL:
-            return sol, status, stats, p, noise, history
+        if change <= FIXED_POINT_TOL:  # the plan's own weights: its variance is theirs
+            return sol, status, stats, p, noise_next, history
         p, noise = p_next, noise_next
         duals = {"lam_x0": np.array(sol["lam_x"]), "lam_g0": np.array(sol["lam_g"])}
         spent = 0

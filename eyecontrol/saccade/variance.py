@@ -51,13 +51,15 @@ second-order accurate.  ``ds_ij / dT`` (the same recursion differentiated in
 the step length) lets the NLP trade variance against time correctly.
 
 Fixed point.  The weights depend on the trajectory (weakly: through the
-linearisation of the geometry along the path) and on the duration.  The solver (:mod:`eyecontrol.saccade.solve`) iterates
-solve -> weights -> solve until the weights from a solution are those it was
-solved with; with the duration dependence built into the NLP this fixed
-point is stationary for ``V`` in the duration, and its weights are exactly
-the squared sensitivities of its own trajectory.  The neglected derivatives
-of the weights in the states are those of the geometry of the linearised
-plant along the path.
+linearisation of the geometry along the path) and on the duration.  The
+solver (:mod:`eyecontrol.saccade.solve`) iterates solve -> weights -> solve,
+later solves warm-started, until the weights computed from a solution differ
+from those it was solved with by at most ``FIXED_POINT_TOL`` (1e-4,
+relative): 3-7 solves at 5-40 deg, the changes falling from ~0.1 to ~1e-3 to
+below 1e-4.  At the fixed point the weights are the squared sensitivities of
+its own trajectory, and, with their duration slopes in the NLP, it is
+stationary for ``V`` in the duration; what it neglects is the derivative of
+the weights in the states, that of the plant's linearisation along the path.
 """
 
 from __future__ import annotations
@@ -131,7 +133,7 @@ def _linearisation(params: PlantParams, muscle: str) -> tuple[ca.Function, ca.Fu
 
 
 def orientation_error_matrix(q_target: np.ndarray, nx: int) -> np.ndarray:
-    """``C`` (3 x nx): the rotation vector ``2 vec(q_target^* dq)`` of a small change ``dq`` of the state's quaternion."""
+    """``C`` (3 x nx): the rotation vector ``2 vec(q_target^* dq)`` of a small change ``dq`` of the quaternion."""
     conj = np.asarray(q_target, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
     C = np.zeros((3, nx))
     C[:, :4] = 2.0 * np.array([quat_multiply(conj, e)[1:] for e in np.eye(4)]).T
