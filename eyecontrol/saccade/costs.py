@@ -263,7 +263,8 @@ class SaccadeCost:
 
         ``amplitude`` [rad] and ``duration`` [s] are the saccade's (the
         duration fixed, or the guess in free time); ``noise`` the current
-        :class:`eyecontrol.saccade.variance.NoiseWeights` of a fixed-point cost.
+        :class:`eyecontrol.saccade.variance.NoiseWeights` of a fixed-point cost
+        (for stacked eyes, each eye's weights side by side: ``(S, 4 n_eyes)``).
         """
         raise NotImplementedError
 

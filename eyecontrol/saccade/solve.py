@@ -241,7 +241,8 @@ def solve_saccade(
     verbose : IPOPT's log on stdout.
     cost : a name of :data:`eyecontrol.saccade.costs.COSTS` (default ``effort``) or a cost.
         A variance cost is solved as a fixed point: its noise weights come from the
-        initial guess, then from each solution, which is solved again, warm-started,
+        initial guess (should that NLP fail, from the guess's weights evened out over
+        the saccade), then from each solution, which is solved again, warm-started,
         until its weights change by less than :data:`FIXED_POINT_TOL`;
         ``fixed_point`` records the iterations.
 
@@ -357,6 +358,14 @@ def solve_saccade(
                                compile_steps=compile_steps, verbose=bool(verbose), robust=True, cost=the_cost)
         sol, status, stats = run(guess(T_guess), steady.solver)
     extra_iterations = iterations  # of the attempts before the last, whose count the result carries
+    if the_cost.fixed_point and status not in SUCCESS:
+        # the guess's noise weights evened out over the saccade: an effort-like NLP, to start the fixed point from
+        extra_iterations += int(stats.get("iter_count", 0))
+        even = noise.evened()
+        p_even = the_cost.nlp_parameters(amplitude, T_guess, T_REF_S, even)
+        sol, status, stats = run(guess(T_guess), p_nlp=p_even)
+        if status in SUCCESS:
+            p, noise = p_even, even
     history: list[dict] = []
     if the_cost.fixed_point and status in SUCCESS:
         sol, status, stats, p, noise, history = _fixed_point(problem, sol, stats, p, noise, nlp_parameters, run,

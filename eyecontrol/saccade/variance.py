@@ -95,6 +95,11 @@ class NoiseWeights:
     d_weights_dT: np.ndarray
     duration_s: float
 
+    def evened(self) -> "NoiseWeights":
+        """Each drive's weight averaged over the saccade and independent of the duration (a homotopy's start)."""
+        mean = np.broadcast_to(self.weights.mean(axis=0), self.weights.shape).copy()
+        return NoiseWeights(weights=mean, d_weights_dT=np.zeros_like(mean), duration_s=self.duration_s)
+
     def variance(self, squares: np.ndarray) -> float:
         """``V = sum s_ij int N_ij^2 dt`` [rad^2] for the per-step ``int N^2 dt`` [N^2 s] (:func:`drive_squares`)."""
         return float(np.sum(self.weights * squares))
