@@ -58,7 +58,14 @@ MOCO_SOLVER = "moco-casadi"
 # The width [N] of the activation/deactivation switch in the Moco study.  The plant's 0.05 N
 # (ACTIVATION_BLEND_N, which the exported model keeps) ended both 50-interval solves in IPOPT's
 # Error_In_Step_Computation after ~500 iterations; eyecontrol's OCP has an exact switch (its split
-# controls), so either width is an approximation of the same eq. (15).
+# controls), so either width is an approximation of the same eq. (15).  The wider blend is a cheaper
+# plant: at the fixed 65 ms Moco's cost lies 5 % below the OCP's mesh-converged optimum (0.403
+# against 0.424 at 400 intervals).  With 0.05 N on the 50-interval solve, started from the 0.5 N
+# 10-interval solution, Moco's IPOPT ran 3000 iterations (47 min) without converging: fixed time at
+# cost 0.436, free time at 82.6 ms and still moving (2026-12-24).  OpenSim 4.6 evaluates every
+# DeGrooteFregly2016Muscle of a process with the activation_dynamics_smoothing of the first one it
+# evaluated (measured: a second model's property is set but not used), so a solve with another
+# blend needs a worker process of its own; each Moco solve here is one.
 MOCO_ACTIVATION_BLEND_N = 0.5
 # Mesh continuation: Moco first solves on this many intervals from its default guess, then on the
 # requested mesh from that solution.  From the default guess on 50 intervals its IPOPT (finite
