@@ -166,6 +166,8 @@ RANGES: dict[str, Range] = {
     "discount_rate": Range(0.0, 1000.0, "1/s", "hyperbolic discount rate of reward"),
     # the motor cost beside the variance: 0 is the pure variance; at 100 deg^2 per N^2 the cost is effort
     "variance_effort_weight": Range(0.0, 100.0, "deg^2/N^2", "effort weight of the variance costs"),
+    # the motor cost on the active forces beside the variance (min-variance+time): the same scale
+    "variance_force_weight": Range(0.0, 100.0, "deg^2/N^2", "force weight of the min-variance+time cost"),
 }
 
 

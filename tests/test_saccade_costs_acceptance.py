@@ -87,9 +87,6 @@ def test_skew_from_above_042_to_below_036(sweep):
     assert f[0] >= ACCEL_FRACTION_SMALL_MIN
 
 
-@pytest.mark.xfail(strict=True, reason="measured acceleration fractions 0.424, 0.359, 0.316, 0.324 at 5, 10, 20, "
-                   "40 deg: the motor cost that makes the peak velocity saturate makes the 40 deg profile "
-                   "more symmetric again")
 def test_skew_falls_monotonically_with_amplitude(sweep):
     """Van Opstal & Van Gisbergen 1987: the longer the saccade, the more skewed its velocity profile."""
     assert np.all(np.diff(sweep.acceleration_fraction) < 0)
@@ -109,10 +106,6 @@ def test_peak_velocity_saturates(sweep):
     assert np.all(np.diff(slope) < 0)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the agonist peaks at 3.0, 2.1, 1.6, 1.38x its holding drive at "
-                   "0.01, 0.07, 0.29, 0.47 of the duration at 5, 10, 20, 40 deg (peak velocity at 0.42, 0.36, "
-                   "0.32, 0.32): the motor cost spreads a large saccade's drive into a ramp that peaks after "
-                   "the velocity")
 def test_pulse_of_one_and_a_half_times_the_holding_drive_early(sweep, measures):
     for r, m in zip(sweep.saccades, measures):
         assert m.pulse_ratio >= COST_PULSE_RATIO

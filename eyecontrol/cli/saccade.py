@@ -18,7 +18,8 @@ MUSCLE_CHOICES = ("linear", "hill")
 # command-line flag -> the cost parameter it sets (eyecontrol.saccade.costs)
 COST_FLAGS = {"noise_constant": "--noise-constant", "fixation_s": "--fixation-period",
               "time_weight": "--time-weight", "time_exponent": "--time-exponent",
-              "discount_rate": "--discount-rate", "effort_weight": "--effort-weight"}
+              "discount_rate": "--discount-rate", "effort_weight": "--effort-weight",
+              "force_weight": "--force-weight"}
 
 
 def add_saccade_options(p: argparse.ArgumentParser) -> None:
@@ -49,6 +50,9 @@ def add_cost_options(p: argparse.ArgumentParser) -> None:
     add_number(p, "--effort-weight", limit="variance_effort_weight", default=None, metavar="MU",
                help="min-variance+time: the motor cost beside the variance [deg^2 per N^2 0.1 s]; min-jerk: the "
                "effort against the normalised jerk (its own range: above 0)")
+    add_number(p, "--force-weight", limit="variance_force_weight", default=None, metavar="MU_F",
+               help="min-variance+time: the motor cost on the muscles' active forces F, mu_F int sum F^2 dt, beside "
+               "the variance [deg^2 per N^2 0.1 s]")
 
 
 def cost_from_args(args: argparse.Namespace):

@@ -18,7 +18,10 @@ its parameters validated (against :data:`eyecontrol.limits.RANGES`).
 - ``min-variance+time``: the same variance plus, as in Shadmehr, Orban de
   Xivry, Xu-Wilson & Shih, "Temporal discounting of reward and the cost of
   time in motor control", J. Neurosci. 30:10507, 2010, a motor cost
-  ``mu int sum N^2 dt`` (no time weight) and a cost of time
+  ``mu_F int sum F^2 dt + mu int sum N^2 dt`` (no time weight) on the
+  muscles' active forces ``F`` (eq. 15; the squared muscle forces of static
+  optimisation, Pedotti, Krishnan & Stark, Math. Biosci. 38:57, 1978) and,
+  as Shadmehr et al., on the drives ``N``, and a cost of time
   ``lambda T_REF (T / T_REF)^e / (1 + beta T)``, with free duration: ``e = 1``
   and ``beta > 0`` is their hyperbolic discount of a reward, ``beta = 0`` a
   power of the duration; by default ``e = 1.5``, ``beta = 0``, a cost of time
@@ -218,6 +221,29 @@ class VarianceTerms(CostTerms):
 
 
 @dataclass(frozen=True)
+class VarianceTimeTerms(VarianceTerms):
+    """:class:`VarianceTerms` plus a motor cost on the muscles' active forces, ``mu_F sum_i int F_i^2 dt``.
+
+    ``theta = [s (4), r (4), Ts0, mu, mu_F]`` per step, ``mu_F`` in the units of ``mu`` (per N^2 of
+    active force).  The active state ``F`` (eq. 15, the states ``x[7:11]``) is linear in time over a
+    step (the split controls are constant), so ``int_step F^2 dt`` is exact by Simpson's rule, as for
+    the drives.
+    """
+
+    kind: ClassVar[str] = "variance_time"
+
+    @property
+    def n_theta(self) -> int:
+        return 11
+
+    def stage(self, s: StepSymbols) -> ca.SX:
+        w = s.theta[:4] * ca.exp(s.theta[4:8] * (s.Ts - s.theta[8])) + s.theta[9]
+        f0, f1 = s.x[7:11], s.x1[7:11]  # the active states at the step's ends
+        forces = s.h / (3 * s.t_ref) * ca.sum1(f0 * f0 + f0 * f1 + f1 * f1)
+        return ca.dot(w, s.drive_squares()) + s.theta[10] * forces
+
+
+@dataclass(frozen=True)
 class JerkTerms(CostTerms):
     """``a int |jerk|^2 dt + b int sum N^2 dt / T_REF``, ``p = [a, b]``.
 
@@ -355,50 +381,74 @@ class EffortCost(SaccadeCost):
 #   endpoint SDs are 5-6 % of the amplitude (Kowler & Blaser 1995, Vision Res. 35:1741), and
 #   noise in the motor command explains a little less than half of that variance (van Beers
 #   2007, J. Neurosci. 27:8757).  With k = 0.01 the min-variance+time saccades have endpoint SDs
-#   of 5.3, 4.0, 3.2 and 2.8 % of 5, 10, 20 and 40 deg.
-# - FIXATION_S: the positional variance is averaged over the first 50 ms of fixation, about a
-#   quarter of a typical intersaccadic fixation (200-300 ms).
-# - The rest of min-variance+time is Shadmehr et al. 2010's cost: beside the variance, a motor cost
-#   mu int sum N^2 dt and a cost of time.  With the variance alone and a linear cost of time the
-#   durations cannot follow 2.2 A + 21 ms: the variance's marginal saving -dV/dT at the human
-#   durations is 3.9, 6.0, 7.4, 7.9 and 7.6 deg^2/s at 5, 10, 20, 30 and 40 deg (measured, 50 ms
-#   fixation, k = 0.01), so 8 deg^2/s leaves 5 and 10 deg 18 % and 10 % short; and, the plant
-#   forgetting early noise (its 60 ms slow mode), large saccades are driven hard at the start
-#   (40 deg: 991 deg/s, peak at 12 % of the duration, no saturation of the peak velocity).
-# - EFFORT_WEIGHT mu [deg^2 per N^2 0.1 s]: the motor cost spreads the drive over the saccade; the
-#   peak velocity saturates (214, 294, 409, 551 deg/s at 5, 10, 20, 40 deg) and the 40 deg peak comes
-#   at 32 % of the duration.  At 0.6 the 40 deg peak velocity is 610 deg/s, at 1.5 the 40 deg profile
-#   is nearly symmetric (peak at 39 %).
+#   (over the 10 ms window) of 6.5, 4.9, 3.9 and 3.4 % of 5, 10, 20 and 40 deg.
+# - FIXATION_S: min-variance averages the positional variance over the first 50 ms of fixation,
+#   about a quarter of a typical intersaccadic fixation (200-300 ms).  VARIANCE_TIME_FIXATION_S:
+#   min-variance+time over the first 10 ms, the landing's variance (van Beers 2008, PLoS ONE
+#   3:e2070, finds saccades minimise the endpoint variance).  A longer window weighs the plant's
+#   60 ms slow drift after the landing, which the late drive controls and the early drive hardly
+#   does, and makes small saccades too symmetric: with the motor cost below the 5 deg acceleration
+#   fraction is 0.40-0.418 for every window of 15-50 ms tried, 0.42-0.44 with 10 ms.
+# - The rest of min-variance+time follows Shadmehr et al. 2010's cost: beside the variance, a motor
+#   cost and a cost of time.  With the variance alone and a linear cost of time the durations
+#   cannot follow 2.2 A + 21 ms: the variance's marginal saving -dV/dT at the human durations is
+#   3.9, 6.0, 7.4, 7.9 and 7.6 deg^2/s at 5, 10, 20, 30 and 40 deg (measured, 50 ms fixation,
+#   k = 0.01), so 8 deg^2/s leaves 5 and 10 deg 18 % and 10 % short; and, the plant forgetting
+#   early noise (its 60 ms slow mode), large saccades are driven hard at the start (40 deg:
+#   991 deg/s, peak at 12 % of the duration, no saturation of the peak velocity).
+# - FORCE_WEIGHT mu_F and EFFORT_WEIGHT mu [deg^2 per N^2 0.1 s]: the motor cost
+#   mu_F int sum F^2 dt + mu int sum N^2 dt, on the muscles' active forces F (eq. 15; Pedotti,
+#   Krishnan & Stark 1978, Math. Biosci. 38:57, static optimisation's squared muscle forces) and on
+#   the drives N (Shadmehr et al.).  The force lags the drive by the activation time constant, so
+#   the F^2 term saturates the peak velocity by holding the force down without spreading the
+#   drive's early pulse; the N^2 term, small, smooths the landing.  Measured at the defaults (50
+#   intervals, horizontal, 5/10/20/40 deg): acceleration fractions 0.429, 0.320, 0.244, 0.221;
+#   peak velocities 211, 284, 397, 519 deg/s (slopes 14.6, 11.3, 6.1 deg/s per deg); the agonist's
+#   pulse 3.3, 2.6, 2.0, 1.56 times its holding drive, in the first interval; jerk-index growth
+#   50 -> 100 intervals 1.30, 1.11, 1.48 at 5, 20, 40 deg (the bound is 1.5); refinement moves
+#   the 20 deg peak velocity by 0.91 % and the 40 deg one by 1.3 %.  The motor cost on N^2 alone
+#   (mu = 1.2, 50 ms window, the earlier default) spread the 40 deg drive into a late ramp (1.38x
+#   at 47 % of the duration) and made the 40 deg profile more symmetric than the 20 deg one
+#   (0.424, 0.359, 0.316, 0.324).  Against the 10 ms window the F^2 and N^2 terms pull opposite
+#   ways at 40 deg: a larger mu_F smooths its landing (jerk-index growth 2.10, 1.67, 1.49, 1.45 at
+#   mu_F = 0.4, 1, 1.5, 2, mu = 0.2) but makes its profile turn over (acceleration fraction 0.40 at
+#   2); a larger mu spreads its pulse (1.48x at mu = 0.3, mu_F = 0.4).  With a 30-50 ms window the
+#   40 deg landing is smooth (1.16-1.33) but the 5 deg acceleration fraction is 0.40-0.41.
 # - TIME_WEIGHT lambda [deg^2/s] and TIME_EXPONENT e: the cost of time lambda T_REF (T / T_REF)^e,
 #   which grows faster than linearly over short durations (e = 1.5).  A departure: Berret & Jean
 #   2016 (J. Neurosci. 36:1056) inferred a concave cost of time from saccades (sigmoidal, convex at
-#   first, from reaching); this plant's 60 ms slow mode needs the convex one.  With e = 1 one lambda
-#   cannot make 5 deg long enough and 40 deg short enough at once (mu = 1.5: 5 deg -9 %, 20 deg
-#   +11 %).  lambda = 6.9 with e = 1.5 places 5-40 deg within 10 % of 2.2 A + 21 ms (fitted to it,
-#   one constant for every amplitude).
+#   first, from reaching); this plant's 60 ms slow mode needs the convex one.  lambda = 8.0 with
+#   e = 1.5 places 5-40 deg at -0.9, +9.2, +7.3, -8.6 % of 2.2 A + 21 ms (fitted to it, one
+#   constant for every amplitude).  The durations move the landings: a shorter 5 deg saccade kinks
+#   (jerk-index growth 1.35 at lambda 8.5, -2.4 %; 1.81 at lambda 9, e 1.3, -6.0 %), a longer
+#   40 deg one a little more (1.49 at -5.4 %, 1.47 at -11.1 %); lambda 8.5 puts 40 deg at -9.9 %, lambda 8.7 with e = 1.4 gives -4.2, +6.3,
+#   +5.8, -8.9 % with a 5 deg growth of 1.40.
 # - DISCOUNT_RATE beta [1/s]: Shadmehr et al.'s hyperbolic discount of the reward lambda / beta,
 #   lambda T / (1 + beta T).  Its marginal cost falls with the duration, which lengthens long saccades
-#   more than short ones: at beta = 1.5 1/s (lambda 7.2) 10 deg comes out 10.7 % long while 40 deg
-#   is 4.9 % short, so the default is 0 (no discount over a saccade's 30-110 ms).
-# - Tried and not adopted (2026-12-24, 50 intervals, 5/10/20/40 deg): the motor cost on the active
-#   forces, mu int sum F^2 dt (Pedotti et al. 1978's static-optimisation criterion), with a 10 ms
-#   window, lambda 8, e 1.3, meets the monotone skew (.435/.311/.215/.167) and the pulse (3.6-2.0x,
-#   at 1 % of the duration), but brakes abruptly at the landing (jerk index growth 50 -> 100
-#   intervals 1.83 and 2.08 at 5 and 40 deg; the default 1.12 and 1.11) and skews 40 deg to 0.17 against
-#   about a third in humans; with N^2 and a 10 ms window the pulse and skew pass only for
-#   mu = 0.3-0.4, where the peak velocity barely saturates (40 deg: 690-724 deg/s); a drive
-#   ceiling (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
+#   more than short ones: with the earlier motor cost (N^2, mu 1.2, 50 ms window), at beta = 1.5 1/s
+#   (lambda 7.2) 10 deg came out 10.7 % long while 40 deg was 4.9 % short, so the default is 0 (no
+#   discount over a saccade's 30-110 ms).
+# - Tried and not adopted (2026-12-24, 50 intervals, 5/10/20/40 deg): F^2 alone (mu 1.2, 10 ms
+#   window, lambda 8, e 1.3) meets the monotone skew and the pulse but brakes abruptly at the
+#   landing (jerk-index growth 1.83 and 2.08 at 5 and 40 deg); with N^2 alone and a 10 ms window
+#   the pulse and skew pass only for mu = 0.3-0.4, where the peak velocity barely saturates (40 deg:
+#   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
+#   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
 NOISE_CONSTANT = 0.01
-FIXATION_S = 0.05
-TIME_WEIGHT_DEG2_S = 6.9
+FIXATION_S = 0.05  # min-variance's (and compare-costs' common noise model's)
+VARIANCE_TIME_FIXATION_S = 0.01  # min-variance+time's
+TIME_WEIGHT_DEG2_S = 8.0
 DISCOUNT_RATE_1_S = 0.0
 TIME_EXPONENT = 1.5
-EFFORT_WEIGHT = 1.2
+EFFORT_WEIGHT = 0.2
+FORCE_WEIGHT = 1.5
 
 _NOISE = Parameter("noise_constant", NOISE_CONSTANT, "s^0.5", "noise_constant",
                    "k: the drive N carries white noise of intensity (k N)^2")
 _FIXATION = Parameter("fixation_s", FIXATION_S, "s", "fixation_period",
                       "length of the post-saccadic period whose mean positional variance is minimised")
+_FIXATION_TIME = Parameter("fixation_s", VARIANCE_TIME_FIXATION_S, "s", "fixation_period",
+                           "length of the post-saccadic period whose mean positional variance is minimised")
 
 
 @dataclass(frozen=True)
@@ -421,6 +471,8 @@ class MinVarianceCost(SaccadeCost):
         ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
         mu = np.full((s.shape[0], 1), v.get("effort_weight", 0.0))
         theta = np.hstack([s, r, ts0, mu])  # (S, 10): column-major (10 x S) when ravelled
+        if self.terms().n_theta == 11:  # min-variance+time: the force's weight mu_F
+            theta = np.hstack([theta, np.full((s.shape[0], 1), v.get("force_weight", 0.0))])
         lam = v.get("time_weight", 0.0) * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
         return np.concatenate([[lam, v.get("discount_rate", 0.0) * t_ref, v.get("time_exponent", 1.0)],
                                theta.ravel()])
@@ -429,15 +481,18 @@ class MinVarianceCost(SaccadeCost):
 @dataclass(frozen=True)
 class MinVarianceTimeCost(MinVarianceCost):
     name: ClassVar[str] = "min-variance+time"
-    summary: ClassVar[str] = ("min-variance plus a motor cost mu int sum N^2 dt and a cost of time "
-                              "lambda T^e / (1 + beta T) (Shadmehr et al. 2010); free duration")
+    summary: ClassVar[str] = ("min-variance plus a motor cost mu_F int sum F^2 dt + mu int sum N^2 dt on the "
+                              "muscles' active forces and drives and a cost of time lambda T^e / (1 + beta T) "
+                              "(Shadmehr et al. 2010); free duration")
     citation: ClassVar[str] = ("Harris & Wolpert 1998, Nature 394:780; motor cost and cost of time: Shadmehr et al. "
-                               "2010, J. Neurosci. 30:10507; the convex power of time is fitted to the human main "
+                               "2010, J. Neurosci. 30:10507, the force term as in Pedotti et al. 1978, Math. "
+                               "Biosci. 38:57; the convex power of time is fitted to the human main "
                                "sequence, unlike the concave cost of time Berret & Jean 2016 (J. Neurosci. "
                                "36:1056) inferred from saccades")
+    terms_class: ClassVar[type[CostTerms]] = VarianceTimeTerms
     free_time: ClassVar[bool] = True
     parameters: ClassVar[tuple[Parameter, ...]] = (
-        _NOISE, _FIXATION,
+        _NOISE, _FIXATION_TIME,
         Parameter("time_weight", TIME_WEIGHT_DEG2_S, "deg^2/s", "variance_time_weight",
                   "lambda: the scale of the cost of time lambda T_REF (T / T_REF)^e / (1 + beta T), in deg^2 of "
                   "variance (with e = 1, beta = 0: the variance that a second of flight is worth)"),
@@ -447,6 +502,9 @@ class MinVarianceTimeCost(MinVarianceCost):
                   "e of lambda T_REF (T / T_REF)^e / (1 + beta T), T_REF = 0.1 s"),
         Parameter("effort_weight", EFFORT_WEIGHT, "deg^2/N^2", "variance_effort_weight",
                   "mu: the motor cost mu int sum N^2 dt / 0.1 s beside the variance [deg^2]"),
+        Parameter("force_weight", FORCE_WEIGHT, "deg^2/N^2", "variance_force_weight",
+                  "mu_F: the motor cost mu_F int sum F^2 dt / 0.1 s on the muscles' active forces F beside "
+                  "the variance [deg^2]"),
     )
 
 
