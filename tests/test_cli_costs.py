@@ -39,7 +39,7 @@ def test_saccade_json_gains_the_cost(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["cost"] == "min-variance" and out["mode"] == "fixed" and out["converged"] is True
     assert out["duration_s"] == pytest.approx(0.043, rel=1e-12)  # the human duration, fixed
-    assert out["weights"] == {"noise_constant": 0.01, "fixation_s": 0.05}
+    assert out["weights"] == {"noise_constant": 0.01, "fixation_s": 0.01}
     assert 0 < out["endpoint_sd_deg"] < 1 and out["variance_deg2"] == pytest.approx(out["endpoint_sd_deg"] ** 2)
     assert out["fixed_point"][-1]["weight_change"] <= 1e-4 < out["fixed_point"][0]["weight_change"]
     assert main(["saccade", "--amplitude", "10", "--intervals", "20", "--json"]) == 0

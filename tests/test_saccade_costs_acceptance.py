@@ -14,6 +14,7 @@ import pytest
 
 from eyecontrol.cli import main
 from eyecontrol.saccade import main_sequence, reference_duration, solve_saccade
+from eyecontrol.saccade.costs import FIXATION_S, NOISE_CONSTANT
 from eyecontrol.saccade.measures import profile_measures
 from eyecontrol.saccade.ocp import build_problem
 from eyecontrol.saccade.solve import FIXED_POINT_TOL
@@ -35,6 +36,7 @@ pytestmark = pytest.mark.slow
 
 DEG = math.pi / 180
 AMPLITUDES_DEG = [5, 10, 20, 40]
+REFINED_DEG = [5, 20, 40]
 COST = "min-variance+time"
 RECORDED = json.loads((Path(__file__).parent / "data" / "saccade_effort_main.json").read_text())
 
@@ -51,8 +53,9 @@ def measures(sweep):
 
 
 @pytest.fixture(scope="module")
-def fine20():
-    return solve_saccade(20 * DEG, 90 * DEG, intervals=100, cost=COST)
+def fine():
+    """The same saccades on 100 intervals, at the smallest, a middle and the largest amplitude."""
+    return {a: solve_saccade(a * DEG, 90 * DEG, intervals=100, cost=COST) for a in REFINED_DEG}
 
 
 def test_fixed_point_of_the_noise_weights_converges(sweep):
@@ -73,11 +76,11 @@ def test_single_peak_and_deceleration_at_least_as_long(sweep, measures, i):
     assert r.acceleration_fraction <= 0.5
 
 
-def test_no_kink_under_refinement(sweep, measures, fine20):
+@pytest.mark.parametrize("amplitude", REFINED_DEG, ids=[f"{a}deg" for a in REFINED_DEG])
+def test_no_kink_under_refinement(sweep, measures, fine, amplitude):
     """A jump in the acceleration would double the jerk index from 50 to 100 intervals."""
-    coarse = measures[AMPLITUDES_DEG.index(20)]
-    fine = profile_measures(fine20)
-    assert fine.jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
+    coarse = measures[AMPLITUDES_DEG.index(amplitude)]
+    assert profile_measures(fine[amplitude]).jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
 
 
 def test_skew_from_above_042_to_below_036(sweep):
@@ -121,17 +124,24 @@ def test_step_with_a_silent_antagonist_that_brakes(sweep, measures):
         assert m.braking_ratio > 1.0  # the antagonist brakes at the end
 
 
-def test_refinement_changes_duration_peak_and_variance_little(sweep, fine20):
-    coarse = sweep.saccades[AMPLITUDES_DEG.index(20)]
-    assert coarse.intervals == 50 and fine20.intervals == 100
-    for name in ("duration_s", "peak_velocity", "variance"):
-        assert abs(getattr(coarse, name) / getattr(fine20, name) - 1) < COST_REFINEMENT_REL, name
+_PULSE_IN_FIRST_INTERVAL = pytest.mark.xfail(
+    strict=True, reason="measured 1.32 % (duration 0.15 %, variance 0.11 %; 5 deg: 0.27, 0.42, 0.70 %); the 40 deg "
+    "agonist pulse fills only the first of the 50 intervals (2.0 ms)")
+
+
+@pytest.mark.parametrize("amplitude, name", [
+    pytest.param(a, n, marks=_PULSE_IN_FIRST_INTERVAL if (a, n) == (40, "peak_velocity") else (), id=f"{a}deg-{n}")
+    for a in REFINED_DEG for n in ("duration_s", "peak_velocity", "variance")])
+def test_refinement_changes_duration_peak_and_variance_little(sweep, fine, amplitude, name):
+    coarse = sweep.saccades[AMPLITUDES_DEG.index(amplitude)]
+    assert coarse.intervals == 50 and fine[amplitude].intervals == 100
+    assert abs(getattr(coarse, name) / getattr(fine[amplitude], name) - 1) < COST_REFINEMENT_REL
 
 
 def _variance(r, cost):
     problem = build_problem(intervals=r.intervals, substeps=r.substeps, mode=r.mode, cost=cost)
     X, U, T = problem.unpack(r.w)
-    return endpoint_variance(problem.plant, X, U, T, r.substeps, 0.01, 0.05)[0]
+    return endpoint_variance(problem.plant, X, U, T, r.substeps, NOISE_CONSTANT, FIXATION_S)[0]
 
 
 def test_min_variance_plan_has_the_least_variance_and_min_jerk_is_min_jerk():

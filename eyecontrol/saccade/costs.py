@@ -382,13 +382,13 @@ class EffortCost(SaccadeCost):
 #   noise in the motor command explains a little less than half of that variance (van Beers
 #   2007, J. Neurosci. 27:8757).  With k = 0.01 the min-variance+time saccades have endpoint SDs
 #   (over the 10 ms window) of 6.5, 4.9, 3.9 and 3.4 % of 5, 10, 20 and 40 deg.
-# - FIXATION_S: min-variance averages the positional variance over the first 50 ms of fixation,
-#   about a quarter of a typical intersaccadic fixation (200-300 ms).  VARIANCE_TIME_FIXATION_S:
-#   min-variance+time over the first 10 ms, the landing's variance (van Beers 2008, PLoS ONE
-#   3:e2070, finds saccades minimise the endpoint variance).  A longer window weighs the plant's
-#   60 ms slow drift after the landing, which the late drive controls and the early drive hardly
-#   does, and makes small saccades too symmetric: with the motor cost below the 5 deg acceleration
-#   fraction is 0.40-0.418 for every window of 15-50 ms tried, 0.42-0.44 with 10 ms.
+# - FIXATION_S: both variance costs average the positional variance over the first 10 ms of
+#   fixation, the landing's variance (van Beers 2008, PLoS ONE 3:e2070, finds saccades minimise the
+#   endpoint variance); until 2026-12-24 it was 50 ms, about a quarter of a typical intersaccadic
+#   fixation (200-300 ms).  A longer window weighs the plant's 60 ms slow drift after the landing,
+#   which the late drive controls and the early drive hardly does, and makes small saccades too
+#   symmetric: with the motor cost below, the 5 deg acceleration fraction is 0.40-0.418 for every
+#   window of 15-50 ms tried, 0.42-0.44 with 10 ms.
 # - The rest of min-variance+time follows Shadmehr et al. 2010's cost: beside the variance, a motor
 #   cost and a cost of time.  With the variance alone and a linear cost of time the durations
 #   cannot follow 2.2 A + 21 ms: the variance's marginal saving -dV/dT at the human durations is
@@ -435,8 +435,7 @@ class EffortCost(SaccadeCost):
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
 NOISE_CONSTANT = 0.01
-FIXATION_S = 0.05  # min-variance's (and compare-costs' common noise model's)
-VARIANCE_TIME_FIXATION_S = 0.01  # min-variance+time's
+FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
 DISCOUNT_RATE_1_S = 0.0
 TIME_EXPONENT = 1.5
@@ -447,8 +446,6 @@ _NOISE = Parameter("noise_constant", NOISE_CONSTANT, "s^0.5", "noise_constant",
                    "k: the drive N carries white noise of intensity (k N)^2")
 _FIXATION = Parameter("fixation_s", FIXATION_S, "s", "fixation_period",
                       "length of the post-saccadic period whose mean positional variance is minimised")
-_FIXATION_TIME = Parameter("fixation_s", VARIANCE_TIME_FIXATION_S, "s", "fixation_period",
-                           "length of the post-saccadic period whose mean positional variance is minimised")
 
 
 @dataclass(frozen=True)
@@ -492,7 +489,7 @@ class MinVarianceTimeCost(MinVarianceCost):
     terms_class: ClassVar[type[CostTerms]] = VarianceTimeTerms
     free_time: ClassVar[bool] = True
     parameters: ClassVar[tuple[Parameter, ...]] = (
-        _NOISE, _FIXATION_TIME,
+        _NOISE, _FIXATION,
         Parameter("time_weight", TIME_WEIGHT_DEG2_S, "deg^2/s", "variance_time_weight",
                   "lambda: the scale of the cost of time lambda T_REF (T / T_REF)^e / (1 + beta T), in deg^2 of "
                   "variance (with e = 1, beta = 0: the variance that a second of flight is worth)"),
