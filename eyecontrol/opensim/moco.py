@@ -26,7 +26,9 @@ limited-memory Hessian (its defaults), first on ``MOCO_COARSE_INTERVALS``
 intervals, whose solution is the guess on ``intervals`` (mesh continuation);
 eyecontrol uses lifted RK4 multiple
 shooting with exact derivatives and Hessian.  The two discretisations differ,
-so their optima agree to the discretisation error, not to round-off.
+and so do the activation switches: the study's wider blend is a slightly cheaper
+plant (``MOCO_ACTIVATION_BLEND_N``), so the optima agree to that and to the
+discretisation error, not to round-off.
 """
 
 from __future__ import annotations
