@@ -434,6 +434,11 @@ class EffortCost(SaccadeCost):
 #   the pulse and skew pass only for mu = 0.3-0.4, where the peak velocity barely saturates (40 deg:
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
+# - The 40 deg refinement (peak velocity 518.9, 512.1, 509.3 deg/s at 50, 100, 200 intervals: first
+#   order, 1.32 % from 50 to 100): the optimum is a near-impulse of drive at onset that fills the first
+#   interval on every mesh (pulse 1.56, 1.62, 1.65x holding).  A small cost on the force's rate,
+#   nu int sum (N - F)^2 dt, beside the defaults lowers that pulse without spreading it: at nu = 0.05
+#   the 40 deg pulse is 1.499x with the change still 1.31 %; at nu = 1, 1.35x, late, and 1.28 %.
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
