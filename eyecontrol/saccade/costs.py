@@ -190,47 +190,27 @@ class EffortTerms(CostTerms):
 
 @dataclass(frozen=True)
 class VarianceTerms(CostTerms):
-    """Noise-weighted squared drives and an effort, ``sum_i (s_i exp(r_i (Ts - Ts0)) + mu) int N_i^2 dt``,
-    plus the cost of time ``lambda Ts^e / (1 + b Ts)``.
+    """Noise-weighted squared drives and a motor cost on the drives and the active forces,
+    ``sum_i (s_i exp(r_i (Ts - Ts0)) + mu) int N_i^2 dt + mu_F sum_i int F_i^2 dt``, plus the cost of
+    time ``lambda Ts^e / (1 + b Ts)``.
 
     ``p = [lambda, b, e, theta_0, theta_1, ...]`` with, per step, ``theta =
-    [s (4), r (4), Ts0, mu]``: the noise weights of the drives at the duration
+    [s (4), r (4), Ts0, mu, mu_F]``: the noise weights of the drives at the duration
     ``Ts0`` and their logarithmic slopes in the duration
     (:func:`eyecontrol.saccade.variance.noise_weights`), in units of
-    ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``, and the effort's
-    weight ``mu`` in the same units.  The exponential keeps every weight
-    positive while matching the weight and its derivative in the duration at
-    ``Ts0``, so a fixed point of the weights is stationary in the duration for
-    the variance itself.  ``b = 0`` is a power of the duration (linear for ``e = 1``).
+    ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``, and the motor cost's
+    weights ``mu`` and ``mu_F`` in the same units (``min-variance`` has both 0).
+    The exponential keeps every weight positive while matching the weight and
+    its derivative in the duration at ``Ts0``, so a fixed point of the weights is
+    stationary in the duration for the variance itself.  ``b = 0`` is a power of
+    the duration (linear for ``e = 1``).  The active state ``F`` (eq. 15, the
+    states ``x[7:11]``) is linear in time over a step (the split controls are
+    constant), so ``int_step F^2 dt`` is exact by Simpson's rule, as for the drives.
     """
 
     kind: ClassVar[str] = "variance"
     n_global: ClassVar[int] = 3
     resolved: ClassVar[bool] = True
-
-    @property
-    def n_theta(self) -> int:
-        return 10
-
-    def stage(self, s: StepSymbols) -> ca.SX:
-        w = s.theta[:4] * ca.exp(s.theta[4:8] * (s.Ts - s.theta[8])) + s.theta[9]
-        return ca.dot(w, s.drive_squares())
-
-    def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
-        return _discounted_time_cost(Ts, p[0], p[1], p[2])
-
-
-@dataclass(frozen=True)
-class VarianceTimeTerms(VarianceTerms):
-    """:class:`VarianceTerms` plus a motor cost on the muscles' active forces, ``mu_F sum_i int F_i^2 dt``.
-
-    ``theta = [s (4), r (4), Ts0, mu, mu_F]`` per step, ``mu_F`` in the units of ``mu`` (per N^2 of
-    active force).  The active state ``F`` (eq. 15, the states ``x[7:11]``) is linear in time over a
-    step (the split controls are constant), so ``int_step F^2 dt`` is exact by Simpson's rule, as for
-    the drives.
-    """
-
-    kind: ClassVar[str] = "variance_time"
 
     @property
     def n_theta(self) -> int:
@@ -241,6 +221,9 @@ class VarianceTimeTerms(VarianceTerms):
         f0, f1 = s.x[7:11], s.x1[7:11]  # the active states at the step's ends
         forces = s.h / (3 * s.t_ref) * ca.sum1(f0 * f0 + f0 * f1 + f1 * f1)
         return ca.dot(w, s.drive_squares()) + s.theta[10] * forces
+
+    def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
+        return _discounted_time_cost(Ts, p[0], p[1], p[2])
 
 
 @dataclass(frozen=True)
@@ -471,10 +454,8 @@ class MinVarianceCost(SaccadeCost):
         s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, 4)
         r = noise.d_weights_dT / np.maximum(noise.weights, np.finfo(float).tiny) * t_ref
         ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
-        mu = np.full((s.shape[0], 1), v.get("effort_weight", 0.0))
-        theta = np.hstack([s, r, ts0, mu])  # (S, 10): column-major (10 x S) when ravelled
-        if self.terms().n_theta == 11:  # min-variance+time: the force's weight mu_F
-            theta = np.hstack([theta, np.full((s.shape[0], 1), v.get("force_weight", 0.0))])
+        mu = np.full((s.shape[0], 2), [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)])
+        theta = np.hstack([s, r, ts0, mu])  # (S, 11): column-major (11 x S) when ravelled
         lam = v.get("time_weight", 0.0) * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
         return np.concatenate([[lam, v.get("discount_rate", 0.0) * t_ref, v.get("time_exponent", 1.0)],
                                theta.ravel()])
@@ -491,7 +472,6 @@ class MinVarianceTimeCost(MinVarianceCost):
                                "Biosci. 38:57; the convex power of time is fitted to the human main "
                                "sequence, unlike the concave cost of time Berret & Jean 2016 (J. Neurosci. "
                                "36:1056) inferred from saccades")
-    terms_class: ClassVar[type[CostTerms]] = VarianceTimeTerms
     free_time: ClassVar[bool] = True
     parameters: ClassVar[tuple[Parameter, ...]] = (
         _NOISE, _FIXATION,
