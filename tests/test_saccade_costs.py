@@ -179,6 +179,8 @@ def test_cost_of_time_and_its_curvature(rate, exponent):
 @pytest.mark.parametrize("weights, match", [
     ({"discount_rate": -1.0}, r"discount_rate = -1 is outside the supported range \[0, 1000\] 1/s"),
     ({"effort_weight": -0.1}, "effort_weight = -0.1 is outside"),
+    ({"force_weight": -0.1}, "force_weight = -0.1 is outside"),
+    ({"force_weight": float("inf")}, "force_weight = inf is outside"),
     ({"time_exponent": 0.0}, "time_exponent = 0 is outside"),
 ])
 def test_bad_time_and_motor_cost_parameters(weights, match):
@@ -199,3 +201,13 @@ def test_a_binocular_saccade_takes_a_variance_cost():
     # the eyes move by different angles, and so differ in their variance; the record holds their sum
     assert 0 < left.variance < right.variance
     assert left.fixed_point[-1]["variance_rad2"] == pytest.approx(left.variance + right.variance, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_force_term_holds_the_peak_velocity_down():
+    """mu_F int sum F^2 dt penalises the agonist's force, hence its speed: the peak velocity falls as mu_F grows."""
+    from eyecontrol.saccade import solve_saccade
+
+    peaks = [solve_saccade(math.radians(20), math.radians(90), intervals=30, cost="min-variance+time",
+                           weights={"force_weight": mu_f}).peak_velocity for mu_f in (0.0, 1.5, 3.0)]
+    assert peaks[0] > peaks[1] > peaks[2]
