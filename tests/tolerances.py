@@ -373,3 +373,7 @@ HESS_CONTINUITY_RATIO = 1.1
 # Hess chart numbers recorded to 6 decimals [deg] before the fixing eye's stability was checked, for the
 # points that stay solved: the rounding (5e-7 deg) dominates the rootfinder's ~1e-12 deg.
 HESS_RECORDED_DEG = 1e-6
+# The Moco study's plant with the plant's own 0.05 N activation blend reduces to eq. (15): at 100 intervals
+# its fixed-time effort (piecewise-constant drives) against the OCP's (piecewise-linear drives, the exact
+# switch) differs by the two transcriptions' mesh errors (observed 0.28 %; each moves ~0.2 % to 400 intervals).
+BLENDED_REDUCES_REL = 5e-3

@@ -1,5 +1,11 @@
 """Straightforward formulations that the benchmarks measure the project against.
 
+:func:`blended_plant_saccade` is the plant of the OpenSim Moco peer
+(:mod:`eyecontrol.opensim.moco`) solved with exact derivatives: the same
+reference the Moco rows are judged against, but on the study's own plant, whose
+activation blends ``tau_act`` and ``tau_deact`` (DeGroote et al. 2016) where
+eq. (15) switches them.
+
 :func:`opti_saccade` is the saccade of :func:`eyecontrol.saccade.solve_saccade`,
 at a fixed duration or with free time, written the plain way with :class:`casadi.Opti`: MX
 symbols, multiple shooting unrolled in Python (``M`` substeps inside each
@@ -26,10 +32,11 @@ from ..plant import build_plant
 from ..saccade.holding import holding_state
 from ..saccade.integrator import etdrk4_step, rk4_step
 from ..saccade.ocp import N_MAX, NU, T_REF_S, _ipopt_options, _scale, _split_dynamics, _viscous_linear
+from ..saccade.result import peak_of
 from ..saccade.solve import (DEFAULT_WEIGHTS, free_duration_bounds, guess_trajectory, reference_duration,
                              saccade_endpoints)
 
-__all__ = ["opti_saccade"]
+__all__ = ["opti_saccade", "blended_plant_saccade"]
 
 
 def opti_saccade(amplitude: float, direction: float, duration: float | None, intervals: int, substeps: int,
@@ -119,3 +126,93 @@ def opti_saccade(amplitude: float, direction: float, duration: float | None, int
             "duration_s": float(sol.value(T)),
             "status": str(stats.get("return_status")), "iterations": int(stats.get("iter_count", 0)),
             "cost": float(sol.value(cost)), "build_time_s": build, "solve_time_s": solve}
+
+
+def blended_plant_saccade(amplitude: float, direction: float, duration: float | None, intervals: int, *,
+                          blend: float, f_max: float, time_weight: float = 0.0, substeps: int = 2,
+                          params: PlantParams | None = None) -> dict:
+    """The saccade on the Moco study's plant, with exact derivatives (a plain :class:`casadi.Opti` transcription).
+
+    The plant is :func:`eyecontrol.plant.build_plant`'s mechanics with the
+    DeGrooteFregly2016Muscle activation of the ``degroote`` export
+    (:mod:`eyecontrol.opensim.model`): with ``a = F / f_max`` and
+    ``f = (1 + tanh((N - F) / blend)) / 2``,
+    ``dF/dt = (N - F) (f / (2 tau_act (0.5 + 1.5 a)) + (1 - f) (0.5 + 1.5 a) / (tau_deact / 2))``,
+    which is eq. (15) as ``blend`` and ``F / f_max`` go to 0.  The drive ``N``
+    is the control, constant over each of ``intervals`` intervals, integrated
+    by ``substeps`` classical RK4 steps.  ``blend`` [N] and ``f_max`` [N] are the
+    study's (``MOCO_ACTIVATION_BLEND_N``, ``DEGROOTE_MAX_FORCE_N``).  The cost is the Moco peer's:
+    ``int sum N^2 dt / T_REF + time_weight T / T_REF``; the end conditions,
+    drive bounds and free-time bounds are the OCP's.
+
+    Returns a dict with ``duration_s``, ``peak_velocity`` [rad/s], ``cost``,
+    ``status``, ``iterations`` and ``solve_time_s``.
+
+    Raises
+    ------
+    NotConverged
+        IPOPT did not solve it.
+    """
+    params = params or PlantParams.paper()
+    lin = params.linear
+    K, M = int(intervals), int(substeps)
+    plant = build_plant(params, "linear")
+    scale = _scale(plant.nx)
+    u0, u1 = saccade_endpoints(amplitude, direction)
+    _, F0 = holding_state(plant, u0)
+    _, F1 = holding_state(plant, u1)
+    x, N = ca.SX.sym("x", plant.nx), ca.SX.sym("N", 4)
+    F = x[7:]
+    z = 0.5 + 1.5 * F / f_max
+    f = 0.5 + 0.5 * ca.tanh((N - F) / blend)
+    Fdot = (N - F) * (f / (2 * lin.tau_act * z) + (1 - f) * z / (0.5 * lin.tau_deact))
+    rate = ca.Function("blended_rate", [x, N], [ca.vertcat(plant.ode(x, F)[:7], Fdot)])
+    _, split_drive = _split_dynamics(plant)
+
+    opti = ca.Opti()
+    Xs = opti.variable(plant.nx, K + 1)
+    X = Xs * ca.repmat(ca.DM(scale), 1, K + 1)
+    U = opti.variable(4, K)
+    if duration is None:
+        Ts = opti.variable()
+        T, T_guess = T_REF_S * Ts, float(reference_duration(amplitude))
+        lo, hi = free_duration_bounds(amplitude)
+        opti.subject_to(opti.bounded(lo / T_REF_S, Ts, hi / T_REF_S))
+        opti.set_initial(Ts, T_guess / T_REF_S)
+    else:
+        T = T_guess = duration
+    h = T / (K * M)
+    cost = time_weight * T / T_REF_S
+    for k in range(K):
+        xk = X[:, k]
+        for _ in range(M):
+            xk = rk4_step(rate, xk, U[:, k], h)
+        cost += T / K / T_REF_S * ca.sumsqr(U[:, k])
+        opti.subject_to(X[:, k + 1] == xk)
+    opti.minimize(cost)
+    opti.subject_to(X[:, 0] == np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0]))
+    opti.subject_to(X[1:4, K] == rotvec_to_quat(u1)[1:])
+    opti.subject_to(X[4:7, K] == 0)
+    opti.subject_to(X[7:, K] == F1)
+    opti.subject_to(opti.bounded(0, U, N_MAX))
+    Xg, Ug = guess_trajectory(plant, K, M, u0, u1, T_guess)  # the OCP's guess, its drives as the controls
+    opti.set_initial(Xs, (Xg[::M] / scale).T)
+    opti.set_initial(U, np.array([np.asarray(split_drive(Xg[k * M], Ug[k])).ravel() for k in range(K)]).T)
+    plugin = {k.removeprefix("ipopt."): v for k, v in _ipopt_options(False, robust=True).items()
+              if k.startswith("ipopt.")}
+    plugin["acceptable_iter"] = 0
+    opti.solver("ipopt", {"print_time": False}, plugin)
+    t0 = time.perf_counter()
+    try:
+        sol = opti.solve()
+    except RuntimeError as exc:
+        raise NotConverged(f"the blended-plant reference failed: {opti.stats().get('return_status')}",
+                           status=str(opti.stats().get("return_status"))) from exc
+    solve = time.perf_counter() - t0
+    Xv = np.array(sol.value(X)).T
+    T_opt = float(sol.value(T))
+    _, peak = peak_of(np.linspace(0.0, T_opt, K + 1), np.linalg.norm(Xv[:, 4:7], axis=1))
+    stats = opti.stats()
+    return {"duration_s": T_opt, "peak_velocity": peak, "cost": float(sol.value(cost)),
+            "status": str(stats.get("return_status")), "iterations": int(stats.get("iter_count", 0)),
+            "solve_time_s": solve}

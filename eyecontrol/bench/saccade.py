@@ -90,7 +90,7 @@ from ..params import PlantParams
 from ..saccade import solve_binocular_saccade, solve_saccade
 from ..saccade.sweep import SaccadeSweep, saccade_task
 from ..sweep import run_sweep
-from .baselines import opti_saccade
+from .baselines import blended_plant_saccade, opti_saccade
 from .core import BenchRow, Ratio, Suite, summarize, time_call, time_call_cpu
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG", "FIRST_ATTEMPT_MAX_IT", "SOLVE_GOAL_S"]
@@ -115,6 +115,9 @@ MOCO_CASES = (
 )
 MOCO_TIMEOUT_S = 3600.0
 MOCO_AGREE_REL = 0.01  # duration and peak velocity within 1 %: two transcriptions of one problem
+# the study's own plant with exact derivatives (blended_plant_saccade): its optimum moves < 0.05 % from 200 to
+# 400 intervals in duration, peak velocity and cost (2026-12-24)
+BLENDED_INTERVALS = 200
 
 
 def _boundaries(res) -> np.ndarray:
@@ -467,6 +470,32 @@ def _sweep(suite: Suite, quick: bool) -> None:
                                float(100 * np.nanmax(err)), "%"))
 
 
+def _blended(suite: Suite, case: str, duration: float | None, weights: dict, moco) -> None:
+    """The Moco study's own plant (its blended activation) with exact derivatives: a row, and Moco against it."""
+    from ..opensim.model import DEGROOTE_MAX_FORCE_N
+    from ..opensim.moco import MOCO_ACTIVATION_BLEND_N
+
+    try:
+        ref = blended_plant_saccade(AMPLITUDE, DIRECTION, duration, BLENDED_INTERVALS, blend=MOCO_ACTIVATION_BLEND_N,
+                                    f_max=DEGROOTE_MAX_FORCE_N, time_weight=weights["time_weight"])
+    except EyeControlError as exc:
+        suite.notes.append(f"{case}: the blended-plant reference failed: {exc}")
+        return
+    t = ref["solve_time_s"]
+    suite.rows.append(BenchRow("saccade", case, "blended-plant", f"the Moco study's plant (activation blend "
+                               f"{MOCO_ACTIVATION_BLEND_N:g} N), Opti, exact derivatives, {BLENDED_INTERVALS} "
+                               f"intervals, {ref['iterations']} it; max_error: Moco against it in % (duration, "
+                               "peak velocity)", 1, t, t, t, 0.0, 1,
+                               100 * max(abs(moco.peak_velocity / ref["peak_velocity"] - 1),
+                                         abs(moco.duration_s / ref["duration_s"] - 1)), "%"))
+    suite.notes.append(
+        f"{case}: on the study's own plant (blended activation, exact derivatives, {BLENDED_INTERVALS} intervals) "
+        f"the optimum lies at {1e3 * ref['duration_s']:.2f} ms, {math.degrees(ref['peak_velocity']):.1f} deg/s, "
+        f"cost {ref['cost']:.5f}; Moco against it: duration {100 * (moco.duration_s / ref['duration_s'] - 1):+.2f} "
+        f"%, peak velocity {100 * (moco.peak_velocity / ref['peak_velocity'] - 1):+.2f} %, cost "
+        f"{100 * (moco.cost / ref['cost'] - 1):+.2f} %")
+
+
 def _moco(suite: Suite) -> None:
     """The Moco peer: one row per side and mode, a ratio, and the comparison in the notes."""
     from ..opensim.moco import MOCO_COARSE_INTERVALS, moco_saccade
@@ -513,3 +542,4 @@ def _moco(suite: Suite) -> None:
             f"{moco.cost:.5f} vs {ours.cost:.5f}, IPOPT iterations {moco.iterations} vs {ours.iterations}, "
             f"solve {moco.solve_time_s:.1f} s vs {med:.2f} s (Moco vs eyecontrol); "
             + ", ".join(f"{k} {100 * v:+.2f} %" for k, v in rel.items()))
+        _blended(suite, case, duration, weights, moco)
