@@ -54,7 +54,11 @@ Solvers (``--solver``) and their rows:
   that the OCP needs about 190 iterations.  Each Moco solve takes minutes, so it
   is timed once.  ``max_error`` of a ``moco`` row is the larger relative
   difference [%] in duration (free time) and peak velocity; ``found`` is 1 when
-  both solves converged and it is within ``MOCO_AGREE_REL``.
+  both solves converged and it is within ``MOCO_AGREE_REL``.  A ``blended-plant``
+  row solves the same case on the study's own plant (its activation blends the
+  two time constants where eq. (15) switches them) with exact derivatives
+  (:func:`.baselines.blended_plant_saccade`, ``BLENDED_INTERVALS``); its
+  ``max_error`` is Moco's larger relative difference [%] from that optimum.
 
 For the ``ocp``, ``rk4``, ``opti``, ``process`` and ``binocular`` rows ``max_error``
 is the largest deviation [deg] of the orientation at the interval boundaries from
