@@ -39,6 +39,37 @@ from ..saccade.solve import (DEFAULT_WEIGHTS, free_duration_bounds, guess_trajec
 __all__ = ["opti_saccade", "blended_plant_saccade"]
 
 
+def _ends(params: PlantParams, amplitude: float, direction: float) -> tuple:
+    """The linear plant, the OCP's state scale, and the start and target with their least-effort active states."""
+    plant = build_plant(params, "linear")
+    ends = [(u, holding_state(plant, u)[1]) for u in saccade_endpoints(amplitude, direction)]
+    return plant, _scale(plant.nx), ends[0], ends[1]
+
+
+def _duration(opti: ca.Opti, amplitude: float, duration: float | None) -> tuple:
+    """``(T, guess)``: the fixed duration, or a variable ``T_REF Ts`` within the OCP's free-time bounds."""
+    if duration is not None:
+        return duration, duration
+    Ts = opti.variable()  # T / T_REF, as in the OCP
+    guess = float(reference_duration(amplitude))
+    lo, hi = free_duration_bounds(amplitude)
+    opti.subject_to(opti.bounded(lo / T_REF_S, Ts, hi / T_REF_S))
+    opti.set_initial(Ts, guess / T_REF_S)
+    return T_REF_S * Ts, guess
+
+
+def _solve(opti: ca.Opti, plugin: dict, what: str) -> tuple:
+    """``(solution, seconds)`` of IPOPT with ``plugin`` options; a failure is :class:`NotConverged`."""
+    opti.solver("ipopt", {"print_time": False}, plugin)
+    t0 = time.perf_counter()
+    try:
+        sol = opti.solve()
+    except RuntimeError as exc:
+        status = str(opti.stats().get("return_status"))
+        raise NotConverged(f"{what} failed: {status}", status=status) from exc
+    return sol, time.perf_counter() - t0
+
+
 def opti_saccade(amplitude: float, direction: float, duration: float | None, intervals: int, substeps: int,
                  params: PlantParams | None = None, integrator: str = "rk4") -> dict:
     """Solve the saccade with a plain Opti formulation: at ``duration`` [s], or with free time (``None``).
@@ -53,11 +84,7 @@ def opti_saccade(amplitude: float, direction: float, duration: float | None, int
     params = params or PlantParams.paper()
     t0 = time.perf_counter()
     K, M = int(intervals), int(substeps)
-    plant = build_plant(params, "linear")
-    scale = _scale(plant.nx)
-    u0, u1 = saccade_endpoints(amplitude, direction)
-    _, F0 = holding_state(plant, u0)
-    _, F1 = holding_state(plant, u1)
+    plant, scale, (u0, F0), (u1, F1) = _ends(params, amplitude, direction)
     rate, drive = _split_dynamics(plant)
     linear = _viscous_linear(plant, rate) if integrator == "etd4" else None
     x0 = np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0])
@@ -67,14 +94,7 @@ def opti_saccade(amplitude: float, direction: float, duration: float | None, int
     Xs = opti.variable(plant.nx, K + 1)
     X = Xs * ca.repmat(ca.DM(scale), 1, K + 1)  # the same scaling as the OCP (omega / 10)
     U = opti.variable(NU, K)  # the split controls (P+, P-) of eq. (15), as in the OCP
-    if duration is None:
-        Ts = opti.variable()  # T / T_REF, as in the OCP
-        T, T_guess = T_REF_S * Ts, float(reference_duration(amplitude))
-        lo, hi = free_duration_bounds(amplitude)
-        opti.subject_to(opti.bounded(lo / T_REF_S, Ts, hi / T_REF_S))
-        opti.set_initial(Ts, T_guess / T_REF_S)
-    else:
-        T = T_guess = duration
+    T, T_guess = _duration(opti, amplitude, duration)
     h = T / (K * M)
     c = DEFAULT_WEIGHTS["late_growth"]
     wk = np.exp(c * (np.arange(K) + 0.5) / K)
@@ -111,15 +131,8 @@ def opti_saccade(amplitude: float, direction: float, duration: float | None, int
         opts["ipopt.mu_strategy"] = "monotone"
     plugin = {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}
     plugin["acceptable_iter"] = 0  # converge to tol, as the reference does
-    opti.solver("ipopt", {"print_time": False}, plugin)
     build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    try:
-        sol = opti.solve()
-    except RuntimeError as exc:
-        raise NotConverged(f"the Opti baseline failed: {opti.stats().get('return_status')}",
-                           status=str(opti.stats().get("return_status"))) from exc
-    solve = time.perf_counter() - t0
+    sol, solve = _solve(opti, plugin, "the Opti baseline")
     Xv = np.array(sol.value(X)).T
     stats = opti.stats()
     return {"rotation_vector": quat_to_rotvec(Xv[:, :4] / np.linalg.norm(Xv[:, :4], axis=1, keepdims=True)),
@@ -156,11 +169,7 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
     params = params or PlantParams.paper()
     lin = params.linear
     K, M = int(intervals), int(substeps)
-    plant = build_plant(params, "linear")
-    scale = _scale(plant.nx)
-    u0, u1 = saccade_endpoints(amplitude, direction)
-    _, F0 = holding_state(plant, u0)
-    _, F1 = holding_state(plant, u1)
+    plant, scale, (u0, F0), (u1, F1) = _ends(params, amplitude, direction)
     x, N = ca.SX.sym("x", plant.nx), ca.SX.sym("N", 4)
     F = x[7:]
     z = 0.5 + 1.5 * F / f_max
@@ -173,14 +182,7 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
     Xs = opti.variable(plant.nx, K + 1)
     X = Xs * ca.repmat(ca.DM(scale), 1, K + 1)
     U = opti.variable(4, K)
-    if duration is None:
-        Ts = opti.variable()
-        T, T_guess = T_REF_S * Ts, float(reference_duration(amplitude))
-        lo, hi = free_duration_bounds(amplitude)
-        opti.subject_to(opti.bounded(lo / T_REF_S, Ts, hi / T_REF_S))
-        opti.set_initial(Ts, T_guess / T_REF_S)
-    else:
-        T = T_guess = duration
+    T, T_guess = _duration(opti, amplitude, duration)
     h = T / (K * M)
     cost = time_weight * T / T_REF_S
     for k in range(K):
@@ -201,14 +203,7 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
     plugin = {k.removeprefix("ipopt."): v for k, v in _ipopt_options(False, robust=True).items()
               if k.startswith("ipopt.")}
     plugin["acceptable_iter"] = 0
-    opti.solver("ipopt", {"print_time": False}, plugin)
-    t0 = time.perf_counter()
-    try:
-        sol = opti.solve()
-    except RuntimeError as exc:
-        raise NotConverged(f"the blended-plant reference failed: {opti.stats().get('return_status')}",
-                           status=str(opti.stats().get("return_status"))) from exc
-    solve = time.perf_counter() - t0
+    sol, solve = _solve(opti, plugin, "the blended-plant reference")
     Xv = np.array(sol.value(X)).T
     T_opt = float(sol.value(T))
     _, peak = peak_of(np.linspace(0.0, T_opt, K + 1), np.linalg.norm(Xv[:, 4:7], axis=1))
