@@ -34,3 +34,13 @@ def test_the_studys_blend_is_a_cheaper_plant_with_a_shorter_free_time_optimum():
     free = blended_plant_saccade(20 * DEG, 90 * DEG, None, 100, time_weight=0.24, **kw)
     ocp = solve_saccade(20 * DEG, 90 * DEG, intervals=100, weights={"late_growth": 0.0, "time_weight": 0.24})
     assert free["status"] == "Solve_Succeeded" and free["duration_s"] < ocp.duration_s
+
+
+def test_a_reference_that_misses_when_re_integrated_is_not_converged(monkeypatch):
+    """The re-integration is checked independently of IPOPT: below its observed miss, the solve is refused."""
+    from eyecontrol import NotConverged
+    from eyecontrol.bench import baselines
+
+    monkeypatch.setattr(baselines, "BLENDED_RESIDUAL", 1e-12)
+    with pytest.raises(NotConverged, match="misses the target by .* when re-integrated"):
+        blended_plant_saccade(20 * DEG, 90 * DEG, 0.065, 30, blend=MOCO_ACTIVATION_BLEND_N, f_max=DEGROOTE_MAX_FORCE_N)

@@ -36,7 +36,11 @@ from ..saccade.result import peak_of
 from ..saccade.solve import (DEFAULT_WEIGHTS, free_duration_bounds, guess_trajectory, reference_duration,
                              saccade_endpoints)
 
-__all__ = ["opti_saccade", "blended_plant_saccade"]
+__all__ = ["opti_saccade", "blended_plant_saccade", "BLENDED_RESIDUAL"]
+
+# The re-integrated end of the blended-plant reference: quaternion components, and the speed times T_REF
+# [rad]; observed 2e-8 to 7e-8 at 100-200 intervals (IPOPT's defects, summed over the sweep).
+BLENDED_RESIDUAL = 1e-6
 
 
 def _ends(params: PlantParams, amplitude: float, direction: float) -> tuple:
@@ -159,12 +163,14 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
     drive bounds and free-time bounds are the OCP's.
 
     Returns a dict with ``duration_s``, ``peak_velocity`` [rad/s], ``cost``,
-    ``status``, ``iterations`` and ``solve_time_s``.
+    ``status``, ``iterations``, ``solve_time_s`` and ``residual``: the end's
+    miss when the drives are re-integrated from the start in one sweep.
 
     Raises
     ------
     NotConverged
-        IPOPT did not solve it.
+        IPOPT did not solve it, or the re-integrated end misses the target by more
+        than ``BLENDED_RESIDUAL``.
     """
     params = params or PlantParams.paper()
     lin = params.linear
@@ -192,8 +198,9 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
         cost += T / K / T_REF_S * ca.sumsqr(U[:, k])
         opti.subject_to(X[:, k + 1] == xk)
     opti.minimize(cost)
-    opti.subject_to(X[:, 0] == np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0]))
-    opti.subject_to(X[1:4, K] == rotvec_to_quat(u1)[1:])
+    x0, q1 = np.concatenate([rotvec_to_quat(u0), np.zeros(3), F0]), rotvec_to_quat(u1)
+    opti.subject_to(X[:, 0] == x0)
+    opti.subject_to(X[1:4, K] == q1[1:])
     opti.subject_to(X[4:7, K] == 0)
     opti.subject_to(X[7:, K] == F1)
     opti.subject_to(opti.bounded(0, U, N_MAX))
@@ -204,10 +211,19 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
               if k.startswith("ipopt.")}
     plugin["acceptable_iter"] = 0
     sol, solve = _solve(opti, plugin, "the blended-plant reference")
-    Xv = np.array(sol.value(X)).T
-    T_opt = float(sol.value(T))
+    Xv, Uv, T_opt = np.array(sol.value(X)).T, np.atleast_2d(sol.value(U)), float(sol.value(T))
+    # independent of IPOPT's own check: the drives re-integrated from the start in one sweep land on the target
+    xk, h_opt = x0, T_opt / (K * M)
+    for k in range(K):
+        for _ in range(M):
+            xk = rk4_step(rate, xk, Uv[:, k], h_opt)
+    xk = np.asarray(xk).ravel()
+    residual = max(float(np.max(np.abs(xk[1:4] - q1[1:]))), float(np.max(np.abs(xk[4:7]))) * T_REF_S)
+    if residual > BLENDED_RESIDUAL:
+        raise NotConverged(f"the blended-plant reference misses the target by {residual:.2g} when re-integrated",
+                           status="residual")
     _, peak = peak_of(np.linspace(0.0, T_opt, K + 1), np.linalg.norm(Xv[:, 4:7], axis=1))
     stats = opti.stats()
     return {"duration_s": T_opt, "peak_velocity": peak, "cost": float(sol.value(cost)),
             "status": str(stats.get("return_status")), "iterations": int(stats.get("iter_count", 0)),
-            "solve_time_s": solve}
+            "solve_time_s": solve, "residual": residual}
