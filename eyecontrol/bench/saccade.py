@@ -486,18 +486,17 @@ def _blended(suite: Suite, case: str, duration: float | None, weights: dict, moc
         suite.notes.append(f"{case}: the blended-plant reference failed: {exc}")
         return
     t = ref["solve_time_s"]
+    rel = {k: 100 * (getattr(moco, k) / ref[k] - 1) for k in ("duration_s", "peak_velocity", "cost")}
     suite.rows.append(BenchRow("saccade", case, "blended-plant", f"the Moco study's plant (activation blend "
                                f"{MOCO_ACTIVATION_BLEND_N:g} N), Opti, exact derivatives, {BLENDED_INTERVALS} "
                                f"intervals, {ref['iterations']} it; max_error: Moco against it in % (duration, "
                                "peak velocity)", 1, t, t, t, 0.0, 1,
-                               100 * max(abs(moco.peak_velocity / ref["peak_velocity"] - 1),
-                                         abs(moco.duration_s / ref["duration_s"] - 1)), "%"))
+                               max(abs(rel["peak_velocity"]), abs(rel["duration_s"])), "%"))
     suite.notes.append(
         f"{case}: on the study's own plant (blended activation, exact derivatives, {BLENDED_INTERVALS} intervals) "
         f"the optimum lies at {1e3 * ref['duration_s']:.2f} ms, {math.degrees(ref['peak_velocity']):.1f} deg/s, "
-        f"cost {ref['cost']:.5f}; Moco against it: duration {100 * (moco.duration_s / ref['duration_s'] - 1):+.2f} "
-        f"%, peak velocity {100 * (moco.peak_velocity / ref['peak_velocity'] - 1):+.2f} %, cost "
-        f"{100 * (moco.cost / ref['cost'] - 1):+.2f} %")
+        f"cost {ref['cost']:.5f}; Moco against it: duration {rel['duration_s']:+.2f} %, peak velocity "
+        f"{rel['peak_velocity']:+.2f} %, cost {rel['cost']:+.2f} %")
 
 
 def _moco(suite: Suite) -> None:

@@ -63,9 +63,10 @@ MOCO_SOLVER = "moco-casadi"
 # controls), so either width is an approximation of the same eq. (15).  The wider blend is a cheaper
 # plant: at the fixed 65 ms Moco's cost lies 5 % below the OCP's mesh-converged optimum (0.403
 # against 0.424 at 400 intervals), and 0.3 % above the blended plant's own (0.4019, a plain
-# transcription at 400 intervals); with free time the blend moves the optimum from 71.25 to 69.71 ms.  With 0.05 N on the 50-interval solve, started from the 0.5 N
-# 10-interval solution, Moco's IPOPT ran 3000 iterations (47 min) without converging: fixed time at
-# cost 0.436, free time at 82.6 ms and still moving (2026-12-24).  OpenSim 4.6 evaluates every
+# transcription at 400 intervals); with free time the blend moves the optimum from 71.25 to
+# 69.71 ms.  With 0.05 N on the 50-interval solve, started from the 0.5 N 10-interval solution,
+# Moco's IPOPT ran 3000 iterations (47 min) without converging: fixed time at cost 0.436, free time
+# at 82.6 ms and still moving (2026-12-24).  OpenSim 4.6 evaluates every
 # DeGrooteFregly2016Muscle of a process with the activation_dynamics_smoothing of the first one it
 # evaluated (measured: a second model's property is set but not used), so a solve with another
 # blend needs a worker process of its own; each Moco solve here is one.
