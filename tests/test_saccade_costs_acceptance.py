@@ -124,13 +124,14 @@ def test_step_with_a_silent_antagonist_that_brakes(sweep, measures):
         assert m.braking_ratio > 1.0  # the antagonist brakes at the end
 
 
-_PULSE_IN_FIRST_INTERVAL = pytest.mark.xfail(
-    strict=True, reason="measured 1.32 % (duration 0.15 %, variance 0.11 %; 5 deg: 0.27, 0.42, 0.70 %); the 40 deg "
-    "agonist pulse fills only the first of the 50 intervals (2.0 ms)")
+_DRIVE_RAMP = pytest.mark.xfail(
+    strict=True, reason="measured 1.32 % (duration 0.15 %, variance 0.11 %; 5 deg: 0.27, 0.42, 0.70 %): with "
+    "constant split controls the drive follows the active state within an interval, a sawtooth of 19 % of the "
+    "drive range at 40 deg on 50 intervals (11 % on 100) where the pulse decays; first order in 1 / K")
 
 
 @pytest.mark.parametrize("amplitude, name", [
-    pytest.param(a, n, marks=_PULSE_IN_FIRST_INTERVAL if (a, n) == (40, "peak_velocity") else (), id=f"{a}deg-{n}")
+    pytest.param(a, n, marks=_DRIVE_RAMP if (a, n) == (40, "peak_velocity") else (), id=f"{a}deg-{n}")
     for a in REFINED_DEG for n in ("duration_s", "peak_velocity", "variance")])
 def test_refinement_changes_duration_peak_and_variance_little(sweep, fine, amplitude, name):
     coarse = sweep.saccades[AMPLITUDES_DEG.index(amplitude)]

@@ -418,10 +418,19 @@ class EffortCost(SaccadeCost):
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
 # - The 40 deg refinement (peak velocity 518.9, 512.1, 509.3 deg/s at 50, 100, 200 intervals: first
-#   order, 1.32 % from 50 to 100): the optimum is a near-impulse of drive at onset that fills the first
-#   interval on every mesh (pulse 1.56, 1.62, 1.65x holding).  A small cost on the force's rate,
-#   nu int sum (N - F)^2 dt, beside the defaults lowers that pulse without spreading it: at nu = 0.05
-#   the 40 deg pulse is 1.499x with the change still 1.31 %; at nu = 1, 1.35x, late, and 1.28 %.
+#   order, 1.32 % from 50 to 100) is the transcription's, not the cost's: with constant split controls
+#   the drive F + P+ - P- follows the active state's change within an interval, so where the optimal
+#   drive falls while F still rises (the pulse decaying towards its step) it is a sawtooth, rising within
+#   each interval and dropping at its end.  That ramp (measures.drive_ramp) is 0.193, 0.111, 0.054 of the
+#   drive range at 40 deg on 50, 100, 200 intervals (20 deg: 0.137, 0.074, 0.037; 5 deg: 0.064, 0.032,
+#   0.015), and the peak velocity's change follows it (40, 20, 5 deg: 1.32, 0.91, 0.43 % from 50 to 100):
+#   the 50-interval profile lies above the finer ones through the whole acceleration.  Raising mu spreads
+#   the pulse but makes it worse (mu = 0.3, 0.4, 0.6: 1.37, 1.43, 1.52 %; pulse 1.44, 1.36, 1.36x); mu_F =
+#   1.0, mu = 0.4 gives 1.17 % with a 1.37x pulse.  A small cost on the force's rate, nu int sum (N - F)^2
+#   dt, lowers the pulse without spreading it: at nu = 0.05 the 40 deg pulse is 1.499x with the change
+#   still 1.31 %; at nu = 1, 1.35x, late, and 1.28 %.  A drive that converges faster needs another
+#   transcription of eq. (15), one whose drive may fall within an interval while F rises; the OCP is
+#   shared by every cost, and changing it would change the effort cost's answers (2026-12-24).
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
