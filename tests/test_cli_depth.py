@@ -222,33 +222,52 @@ def _running(pid):
         return False
 
 
+# The victim is a worker seen running (state R) after the first rows are in, but it may be between two
+# cases when it dies (each takes about 0.1 s): then no case is lost, the pool runs the unfinished ones again,
+# and the sweep succeeds, which is right too.  Each run checks whichever happened; one in KILL_ATTEMPTS must
+# lose a case in flight (under load, one run in four did not).
+KILL_ATTEMPTS = 4
+
+
+def _kill_a_running_worker(proc, partial, deadline):
+    """SIGKILL (as the OOM killer would) a pool worker of ``proc`` once two rows are in; its pid, or None."""
+    while time.monotonic() < deadline and proc.poll() is None:
+        if partial.exists() and len(partial.read_text().splitlines()) >= 3:
+            busy = [w for w in _pool_workers(proc.pid) if _running(w)]
+            if busy:
+                os.kill(busy[0], signal.SIGKILL)
+                return busy[0]
+        time.sleep(0.02)
+    return None
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="finds the pool's workers through /proc")
 def test_a_worker_that_dies_leaves_a_worker_died_row_and_exit_3(tmp_path):
-    table = tmp_path / "d.csv"
-    proc = _run("depth-sequence", "--amplitudes", "5", "--vergence-changes", "0", "2", "4", "6",
-                "--intervals", "10", "--no-progress", "--workers", "2", "--csv", str(table), "--json")
-    partial, deadline, killed = tmp_path / "d.csv.partial", time.monotonic() + 300, None
-    try:
-        while killed is None and time.monotonic() < deadline and proc.poll() is None:
-            # once a row is in, the workers are past their start-up and on the next saccades
-            if partial.exists() and len(partial.read_text().splitlines()) >= 3:
-                busy = [w for w in _pool_workers(proc.pid) if _running(w)]
-                if busy:
-                    killed = busy[0]
-                    os.kill(killed, signal.SIGKILL)  # as the OOM killer would
-            time.sleep(0.02)
-        stdout, stderr = proc.communicate(timeout=600)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert killed is not None, stderr
-    assert proc.returncode == 3, stderr
-    rows = _rows(table)  # the sweep went on: every case has its row
-    statuses = [r["status"] for r in rows]
-    assert len(rows) == 4 and "worker_died" in statuses
-    assert statuses.count("Solve_Succeeded") == 3, statuses
-    died = next(r for r in rows if r["status"] == "worker_died")
-    assert died["duration_s"] == "nan"
-    out = json.loads(stdout)
-    assert out["failed"] == 1 and out["status"] == "failed" and "1 worker_died" in stderr
+    outcomes = []
+    for attempt in range(KILL_ATTEMPTS):
+        table = tmp_path / f"d{attempt}.csv"
+        proc = _run("depth-sequence", "--amplitudes", "5", "--vergence-changes", "0", "2", "4", "6",
+                    "--intervals", "10", "--no-progress", "--workers", "2", "--csv", str(table), "--json")
+        try:
+            killed = _kill_a_running_worker(proc, tmp_path / f"d{attempt}.csv.partial", time.monotonic() + 300)
+            stdout, stderr = proc.communicate(timeout=600)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert killed is not None, stderr
+        rows = _rows(table)  # the sweep went on: every case has its row
+        statuses = [r["status"] for r in rows]
+        assert len(rows) == 4, statuses
+        outcomes.append(proc.returncode)
+        if proc.returncode == 0:  # it died between cases: nothing lost, every case solved
+            assert statuses == ["Solve_Succeeded"] * 4 and json.loads(stdout)["failed"] == 0
+            continue
+        assert proc.returncode == 3, stderr
+        assert "worker_died" in statuses and statuses.count("Solve_Succeeded") == 3, statuses
+        died = next(r for r in rows if r["status"] == "worker_died")
+        assert died["duration_s"] == "nan"
+        out = json.loads(stdout)
+        assert out["failed"] == 1 and out["status"] == "failed" and "1 worker_died" in stderr
+        break
+    assert outcomes[-1] == 3, f"no kill in {KILL_ATTEMPTS} runs hit a case in flight (exit codes {outcomes})"
