@@ -225,7 +225,7 @@ def _running(pid):
 # The victim is a worker seen running (state R) after the first rows are in, but it may be between two
 # cases when it dies (each takes about 0.1 s): then no case is lost, the pool runs the unfinished ones again,
 # and the sweep succeeds, which is right too.  Each run checks whichever happened; one in KILL_ATTEMPTS must
-# lose a case in flight (under load, one run in four did not).
+# lose a case in flight (a single run did not in 2 of 63 under a load of busy loops).
 KILL_ATTEMPTS = 4
 
 

@@ -145,7 +145,8 @@ def moco_saccade(amplitude: float, direction: float = 0.0, *, duration: float | 
         then ends in Error_In_Step_Computation), and a ``constr_viol_tol`` of 1e-8 slows it further;
         the defects come out near 1e-11 all the same.  On 100 intervals 1e-4 stops near the coarse
         solve's guess (5 % above the optimum at fixed time); with the goals weighted 100 times (a
-        100 times tighter stop on the gradient) it ends in Error_In_Step_Computation (``benchmarks/README.md``, the Moco peer).
+        100 times tighter stop on the gradient) it ends in Error_In_Step_Computation
+        (``benchmarks/README.md``, the Moco peer).
     parallel : Moco's ``parallel`` setting: 0 one thread (default, as eyecontrol), 1 every core, n > 1 n jobs.
     coarse_intervals : the coarse mesh of the mesh continuation (``MOCO_COARSE_INTERVALS``); ``None``, or
         as many intervals as ``intervals`` or more, solves on ``intervals`` from Moco's default guess alone.

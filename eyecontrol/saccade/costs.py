@@ -404,8 +404,8 @@ class EffortCost(SaccadeCost):
 #   e = 1.5 places 5-40 deg at -0.9, +9.2, +7.3, -8.6 % of 2.2 A + 21 ms (fitted to it, one
 #   constant for every amplitude).  The durations move the landings: a shorter 5 deg saccade kinks
 #   (jerk-index growth 1.35 at lambda 8.5, -2.4 %; 1.81 at lambda 9, e 1.3, -6.0 %), a longer
-#   40 deg one a little more (1.49 at -5.4 %, 1.47 at -11.1 %); lambda 8.5 puts 40 deg at -9.9 %, lambda 8.7 with e = 1.4 gives -4.2, +6.3,
-#   +5.8, -8.9 % with a 5 deg growth of 1.40.
+#   40 deg one a little more (1.49 at -5.4 %, 1.47 at -11.1 %); lambda 8.5 puts 40 deg at -9.9 %,
+#   lambda 8.7 with e = 1.4 gives -4.2, +6.3, +5.8, -8.9 % with a 5 deg growth of 1.40.
 # - DISCOUNT_RATE beta [1/s]: Shadmehr et al.'s hyperbolic discount of the reward lambda / beta,
 #   lambda T / (1 + beta T).  Its marginal cost falls with the duration, which lengthens long saccades
 #   more than short ones: with the earlier motor cost (N^2, mu 1.2, 50 ms window), at beta = 1.5 1/s
