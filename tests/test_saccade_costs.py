@@ -12,6 +12,7 @@ from scipy.linalg import expm
 from eyecontrol import InvalidInput
 from eyecontrol.saccade.costs import COSTS, get_cost
 from eyecontrol.saccade.measures import acceleration_jump, count_peaks, zigzag
+from eyecontrol.saccade.mesh import MESHES, step_fractions
 from eyecontrol.saccade.variance import fixation_weight, noise_weights, orientation_error_matrix
 from tolerances import (FIXATION_WEIGHT_REL, KINK_INDEX_GROWTH, MIN_JERK_INDEX, MIN_JERK_INDEX_REL, NOISE_SLOPE_REL,
                         TIME_COST_FD_ABS, TIME_COST_FD_REL, TIME_COST_REL)
@@ -95,19 +96,20 @@ def test_orientation_error_matrix_is_the_small_rotation():
     np.testing.assert_allclose(C @ dq, 0.0, atol=1e-20)
 
 
-def test_noise_weights_slope_matches_finite_differences():
+@pytest.mark.parametrize("mesh", MESHES)
+def test_noise_weights_slope_matches_finite_differences(mesh):
     """d s / dT from the differentiated recursion against central differences of the weights."""
     from eyecontrol.saccade import build_problem, saccade_endpoints
     from eyecontrol.saccade.solve import guess_trajectory
 
     problem = build_problem(intervals=20, substeps=5, mode="fixed")  # RK4 steps of 0.43 ms: stable
     u0, u1 = saccade_endpoints(math.radians(10), math.radians(90))
-    X, U = guess_trajectory(problem.plant, 20, 5, u0, u1, 0.043)
-    T = 0.043
-    nw = noise_weights(problem.plant, X, U, T, 5, 0.01, 0.05)
+    X, U = guess_trajectory(problem.plant, 20, 5, u0, u1, 0.043, mesh)
+    T, fractions = 0.043, step_fractions(mesh, 20, 5)
+    nw = noise_weights(problem.plant, X, U, T, 5, 0.01, 0.05, fractions=fractions)
     d = 1e-6 * T
-    hi = noise_weights(problem.plant, X, U, T + d, 5, 0.01, 0.05).weights
-    lo = noise_weights(problem.plant, X, U, T - d, 5, 0.01, 0.05).weights
+    hi = noise_weights(problem.plant, X, U, T + d, 5, 0.01, 0.05, fractions=fractions).weights
+    lo = noise_weights(problem.plant, X, U, T - d, 5, 0.01, 0.05, fractions=fractions).weights
     np.testing.assert_allclose(nw.d_weights_dT, (hi - lo) / (2 * d), rtol=NOISE_SLOPE_REL,
                                atol=NOISE_SLOPE_REL * np.abs(nw.d_weights_dT).max())
     assert np.all(nw.weights > 0)

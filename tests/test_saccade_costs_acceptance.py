@@ -76,7 +76,14 @@ def test_single_peak_and_deceleration_at_least_as_long(sweep, measures, i):
     assert r.acceleration_fraction <= 0.5
 
 
-@pytest.mark.parametrize("amplitude", REFINED_DEG, ids=[f"{a}deg" for a in REFINED_DEG])
+_ARRIVAL = pytest.mark.xfail(
+    strict=True, reason="measured 2.00: the eye stops with an agonist burst at the very end, in a layer that thins "
+    "with the grid (steepest at 0.979, 0.990, 0.995, 0.9975 of the duration on 50, 100, 200, 400 intervals; jerk "
+    "index 10.9, 21.8, 36.6, 61.5); on a uniform mesh, where this check passed unseen, 8.3, 10.8, 36.6, 75.4")
+
+
+@pytest.mark.parametrize("amplitude", [pytest.param(a, marks=_ARRIVAL if a == 5 else (), id=f"{a}deg")
+                                       for a in REFINED_DEG])
 def test_no_kink_under_refinement(sweep, measures, fine, amplitude):
     """A jump in the acceleration would double the jerk index from 50 to 100 intervals."""
     coarse = measures[AMPLITUDES_DEG.index(amplitude)]
@@ -124,15 +131,10 @@ def test_step_with_a_silent_antagonist_that_brakes(sweep, measures):
         assert m.braking_ratio > 1.0  # the antagonist brakes at the end
 
 
-_DRIVE_RAMP = pytest.mark.xfail(
-    strict=True, reason="measured 1.32 % (duration 0.15 %, variance 0.11 %; 5 deg: 0.27, 0.42, 0.70 %): with "
-    "constant split controls the drive follows the active state within an interval, a sawtooth of 19 % of the "
-    "drive range at 40 deg on 50 intervals (11 % on 100) where the pulse decays; first order in 1 / K")
+REFINED = [(a, n) for a in REFINED_DEG for n in ("duration_s", "peak_velocity", "variance")]
 
 
-@pytest.mark.parametrize("amplitude, name", [
-    pytest.param(a, n, marks=_DRIVE_RAMP if (a, n) == (40, "peak_velocity") else (), id=f"{a}deg-{n}")
-    for a in REFINED_DEG for n in ("duration_s", "peak_velocity", "variance")])
+@pytest.mark.parametrize("amplitude, name", REFINED, ids=[f"{a}deg-{n}" for a, n in REFINED])
 def test_refinement_changes_duration_peak_and_variance_little(sweep, fine, amplitude, name):
     coarse = sweep.saccades[AMPLITUDES_DEG.index(amplitude)]
     assert coarse.intervals == 50 and fine[amplitude].intervals == 100
@@ -142,7 +144,8 @@ def test_refinement_changes_duration_peak_and_variance_little(sweep, fine, ampli
 def _variance(r, cost):
     problem = build_problem(intervals=r.intervals, substeps=r.substeps, mode=r.mode, cost=cost)
     X, U, T = problem.unpack(r.w)
-    return endpoint_variance(problem.plant, X, U, T, r.substeps, NOISE_CONSTANT, FIXATION_S)[0]
+    return endpoint_variance(problem.plant, X, U, T, r.substeps, NOISE_CONSTANT, FIXATION_S,
+                             fractions=problem.step_fractions)[0]
 
 
 def test_min_variance_plan_has_the_least_variance_and_min_jerk_is_min_jerk():

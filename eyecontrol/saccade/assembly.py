@@ -158,7 +158,7 @@ def _mapped(f: ca.Function, n: int, threads: int) -> ca.Function:
     return f.map(n, "serial") if threads <= 1 else f.map(n, "thread", int(threads))
 
 
-def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float,
+def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float | ca.DM,
                       n_steps: int, substeps: int, nw: int, tie_durations: bool,
                       linear: tuple[np.ndarray, np.ndarray, np.ndarray], threads: int = 1) -> ca.MX:
     """The sparse Jacobian ``dg/dw`` as an MX expression.
@@ -193,7 +193,7 @@ def jacobian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c
     return ca.MX(sp, values[order.tolist()])
 
 
-def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float, lam: ca.MX,
+def hessian_function(fns: StepFunctions, Xs: ca.MX, Uexp: ca.MX, Texp: ca.MX, c: float | ca.DM, lam: ca.MX,
                      sigma: ca.MX, extra_tt: ca.MX, n_steps: int, substeps: int, nw: int,
                      threads: int = 1, theta: ca.MX | None = None) -> ca.MX:
     """The upper triangle of the Lagrangian's Hessian (nw x nw) as an MX expression.

@@ -113,7 +113,8 @@ def _row(name: str, r: SaccadeResult, params: PlantParams | None, noise_constant
     m = profile_measures(r)
     problem = build_problem(params, r.muscle, r.intervals, r.substeps, mode=r.mode, cost=name)
     X, U, T = problem.unpack(r.w)
-    V, _ = endpoint_variance(problem.plant, X, U, T, r.substeps, noise_constant, fixation_s)
+    V, _ = endpoint_variance(problem.plant, X, U, T, r.substeps, noise_constant, fixation_s,
+                             fractions=problem.step_fractions)
     ref = float(reference_duration(r.amplitude))
     return to_jsonable({
         "cost": name, "amplitude_deg": math.degrees(r.amplitude), "duration_s": r.duration_s,

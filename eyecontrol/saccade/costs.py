@@ -112,6 +112,7 @@ class CostTerms:
     kind: ClassVar[str] = ""
     n_global: ClassVar[int] = 0  # leading entries of p that are not per-step parameters
     resolved: ClassVar[bool] = False  # solved again and again (a fixed point): the build adds a warm-start solver
+    mesh: ClassVar[str] = "uniform"  # where the control intervals lie in the duration (:mod:`.mesh`)
 
     @property
     def n_theta(self) -> int:
@@ -211,6 +212,7 @@ class VarianceTerms(CostTerms):
     kind: ClassVar[str] = "variance"
     n_global: ClassVar[int] = 3
     resolved: ClassVar[bool] = True
+    mesh: ClassVar[str] = "landing"
 
     @property
     def n_theta(self) -> int:
@@ -417,20 +419,19 @@ class EffortCost(SaccadeCost):
 #   the pulse and skew pass only for mu = 0.3-0.4, where the peak velocity barely saturates (40 deg:
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
-# - The 40 deg refinement (peak velocity 518.9, 512.1, 509.3 deg/s at 50, 100, 200 intervals: first
-#   order, 1.32 % from 50 to 100) is the transcription's, not the cost's: with constant split controls
-#   the drive F + P+ - P- follows the active state's change within an interval, so where the optimal
-#   drive falls while F still rises (the pulse decaying towards its step) it is a sawtooth, rising within
-#   each interval and dropping at its end.  That ramp (measures.drive_ramp) is 0.193, 0.111, 0.054 of the
-#   drive range at 40 deg on 50, 100, 200 intervals (20 deg: 0.137, 0.074, 0.037; 5 deg: 0.064, 0.032,
-#   0.015), and the peak velocity's change follows it (40, 20, 5 deg: 1.32, 0.91, 0.43 % from 50 to 100):
-#   the 50-interval profile lies above the finer ones through the whole acceleration.  Raising mu spreads
-#   the pulse but makes it worse (mu = 0.3, 0.4, 0.6: 1.37, 1.43, 1.52 %; pulse 1.44, 1.36, 1.36x); mu_F =
-#   1.0, mu = 0.4 gives 1.17 % with a 1.37x pulse.  A small cost on the force's rate, nu int sum (N - F)^2
-#   dt, lowers the pulse without spreading it: at nu = 0.05 the 40 deg pulse is 1.499x with the change
-#   still 1.31 %; at nu = 1, 1.35x, late, and 1.28 %.  A drive that converges faster needs another
-#   transcription of eq. (15), one whose drive may fall within an interval while F rises; the OCP is
-#   shared by every cost, and changing it would change the effort cost's answers (2026-12-24).
+# - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
+#   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
+#   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
+#   last ~5 % of the duration, then the eye stops within ~4 ms (eyecontrol.saccade.mesh).  Tying
+#   the controls pairwise in the last 4 % of a 100-interval solve reproduces the 50-interval peak
+#   (518.7); tying them anywhere else moves it by at most 0.05 %.  The constant split controls'
+#   sawtooth (the drive follows F within an interval: 0.19 of the drive range at 40 deg, 50
+#   intervals) is not it: a zero-order hold on the drive (split controls that decay with tau_act and
+#   tau_deact, so that N is constant and F is eq. (15)'s exact response) has no sawtooth and moves the
+#   peak by 1.41 %.  Nor is the fixation window (1.09 % at 30 ms, 1.10 % at 50 ms) or mu (1.37-1.52 %
+#   at mu = 0.3-0.6).  The variance costs therefore use the landing mesh, a quarter of the intervals in
+#   the last tenth of the duration: 50 -> 100 intervals then moves the 40 deg peak velocity by
+#   0.53 %, 20 deg by 0.21 %, 5 deg by 0.17 % (2026-12-24).
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0

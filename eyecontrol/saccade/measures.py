@@ -105,8 +105,9 @@ def count_peaks(speed: np.ndarray, prominence: float = PEAK_PROMINENCE) -> int:
     return int(found.size)
 
 
-def acceleration_jump(speed: np.ndarray, dt: float) -> tuple[float, float, float]:
-    """``(accel_jump, jerk_index, arrival_deceleration)`` of speeds sampled every ``dt`` on the interval grid.
+def acceleration_jump(speed: np.ndarray, dt: float | np.ndarray) -> tuple[float, float, float]:
+    """``(accel_jump, jerk_index, arrival_deceleration)`` of speeds sampled on the interval grid, ``dt``
+    apart (one spacing, or one per interval).
 
     See the module docstring; the first and last of the ``K - 1`` jumps are left out.
     """
@@ -152,13 +153,14 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
     if not isinstance(result, SaccadeResult):
         raise InvalidInput(f"result must be a SaccadeResult, got {type(result).__name__}")
     K, M, T = result.intervals, result.substeps, result.duration_s
-    jump, index, arrival = acceleration_jump(result.speed[::M], T / K)
+    edges = result.t[::M] / T  # the intervals' ends over the duration (the mesh, eyecontrol.saccade.mesh)
+    jump, index, arrival = acceleration_jump(result.speed[::M], np.diff(result.t[::M]))
     mean, end, ramp = _interval_drives(result)
     F = result.active_state  # at rest (the first and last nodes) the active states are the holding drives
     ag = int(np.argmax(F[-1] - F[0]))
     an = _OPPOSITE[ag]
     hold_ag, hold_an0, hold_an1 = F[-1, ag], F[0, an], F[-1, an]
-    t_mid = (np.arange(K) + 0.5) / K
+    t_mid = 0.5 * (edges[:-1] + edges[1:])
     k_peak = int(np.argmax(mean[:, ag]))
     half = 0.5 * (mean[k_peak, ag] + hold_ag)
     below = np.flatnonzero(mean[k_peak:, ag] < half)
@@ -173,7 +175,7 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
         antagonist=MUSCLES[an],
         pulse_ratio=float(mean[k_peak, ag] / hold_ag),
         pulse_peak_fraction=float(t_mid[k_peak]),
-        pulse_end_fraction=float(k_end / K),
+        pulse_end_fraction=float(edges[k_end]),
         antagonist_pulse_ratio=float(np.max(end[:max(k_end, 1), an]) / hold_an0),
         braking_ratio=float(np.max(mean[after, an]) / hold_an1) if np.any(after) else float("nan"),
         zigzag=zigzag(mean),

@@ -29,10 +29,11 @@ of De Groote et al., "Evaluation of direct collocation optimal control
 problem formulations for solving the muscle redundancy problem", Ann.
 Biomed. Eng. 44 (2016), in its exact split form.
 
-The saccade's time ``[0, T]`` is cut into ``K`` intervals; on each the
-controls are constant and the state is carried by ``M`` substeps of length
-``h = T / (K M)``, time-scaled by ``T``, which is a decision variable with
-free final time.  Each substep is an exponential RK4 step that integrates
+The saccade's time ``[0, T]`` is cut into ``K`` intervals, equal or (the
+variance costs') finer at the landing (:mod:`.mesh`); on each the controls
+are constant and the state is carried by ``M`` equal substeps, of length
+``h = T / (K M)`` on the uniform mesh, time-scaled by ``T``, which is a
+decision variable with free final time.  Each substep is an exponential RK4 step that integrates
 the plant's 0.3 ms viscous mode exactly (:mod:`.integrator`), so one
 substep per interval is enough at 100 intervals (classical RK4, still
 available, needs two or three, and its NLP converges less steadily).  The
@@ -99,6 +100,7 @@ from ..validation import check_choice, check_params
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 from .costs import CostTerms, SaccadeCost, get_cost
 from .holding import holding_state
+from .mesh import interval_fractions, node_fractions, step_fractions
 from .integrator import viscous_rates
 
 __all__ = [
@@ -147,9 +149,13 @@ NU = 8  # controls per interval: P+ and P- of the four muscles [N]
 
 
 def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1],
-                     integrator: str = "etd4") -> int:
-    """Substeps per interval so that no substep exceeds ``MAX_STEP_S[integrator]`` at ``max_duration``."""
-    return max(1, math.ceil(max_duration / (intervals * MAX_STEP_S[integrator]) - 1e-9))
+                     integrator: str = "etd4", mesh: str = "uniform") -> int:
+    """Substeps per interval so that no substep exceeds ``MAX_STEP_S[integrator]`` at ``max_duration``
+    (in the mesh's longest interval, :mod:`.mesh`)."""
+    if mesh == "uniform":
+        return max(1, math.ceil(max_duration / (intervals * MAX_STEP_S[integrator]) - 1e-9))
+    longest = float(np.max(interval_fractions(mesh, intervals))) * max_duration
+    return max(1, math.ceil(longest / MAX_STEP_S[integrator] - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -206,6 +212,20 @@ class SaccadeProblem:
     @property
     def n_steps(self) -> int:
         return self.intervals * self.substeps
+
+    @property
+    def mesh(self) -> str:
+        """Where the intervals lie in the duration (:mod:`.mesh`): the cost's choice."""
+        return self.terms.mesh
+
+    @property
+    def step_fractions(self) -> np.ndarray:
+        """(K M,) each integration step's fraction of the duration."""
+        return step_fractions(self.mesh, self.intervals, self.substeps)
+
+    def node_times(self, T: float) -> np.ndarray:
+        """(K M + 1,) the node times [s] of a saccade of duration ``T``."""
+        return T * node_fractions(self.mesh, self.intervals, self.substeps)
 
     @property
     def state_scale(self) -> np.ndarray:
@@ -481,9 +501,10 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     check_choice("mode", mode, ("free", "fixed"))
     check_choice("integrator", integrator, INTEGRATORS)
     n_threads = check_int("threads", threads)
-    M = default_substeps(K, integrator=integrator) if substeps is None else check_int("substeps", substeps)
-    check_int("shooting_steps", K * M, f"intervals x substeps = {K} x {M}")
     terms = get_cost(cost).terms()
+    M = (default_substeps(K, integrator=integrator, mesh=terms.mesh) if substeps is None
+         else check_int("substeps", substeps))
+    check_int("shooting_steps", K * M, f"intervals x substeps = {K} x {M}")
     return _problem(eyes, muscle, K, M, mode, bool(compile_steps), bool(verbose), bool(robust), bool(quick),
                     bool(persist) and terms.kind == "effort", integrator, n_threads, terms)
 
@@ -557,7 +578,8 @@ def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions,
     S = K * M
     nX = nx * (S + 1)
     nw = nX + NU * K + K
-    c = T_REF_S / S
+    # each step's length over the scaled duration: one number on a uniform mesh (as in every earlier build)
+    c = T_REF_S / S if terms.mesh == "uniform" else ca.DM(T_REF_S * step_fractions(terms.mesh, K, M)).T
     Xs = ca.reshape(w[:nX], nx, S + 1)
     U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K

@@ -65,6 +65,7 @@ from ..plant import Plant
 from ..validation import check_angle, check_choice, check_finite, check_params, float_array
 from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
 from .holding import HOLDING_MODELS, holding_state, least_effort_state
+from .mesh import interval_fractions, node_fractions
 from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX, NU,
                   T_REF_S, SaccadeProblem, build_problem, default_substeps)
 from .result import SaccadeResult, peak_of
@@ -186,7 +187,7 @@ def _min_jerk(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
 
-def _omega_from_quats(q: np.ndarray, dt: float) -> np.ndarray:
+def _omega_from_quats(q: np.ndarray, dt: float | np.ndarray) -> np.ndarray:
     """Head-frame angular velocity ``2 (dq/dt) q^*`` from quaternion samples (central differences)."""
     dq = np.gradient(q, dt, axis=0)
     conj = q * np.array([1.0, -1.0, -1.0, -1.0])
@@ -194,7 +195,7 @@ def _omega_from_quats(q: np.ndarray, dt: float) -> np.ndarray:
 
 
 def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray, u1: np.ndarray,
-                     T: float) -> tuple[np.ndarray, np.ndarray]:
+                     T: float, mesh: str = "uniform") -> tuple[np.ndarray, np.ndarray]:
     """A minimum-jerk path in Listing's plane with the drives that move the plant along it.
 
     Inverse dynamics: the torque ``J domega/dt + B omega + K u`` (eq. 10) is
@@ -205,28 +206,30 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
 
     Returns
     -------
-    X, U : node states (K M + 1, 11) and split controls (K, 8).
+    X, U : node states (K M + 1, 11) at the nodes of ``mesh`` (:mod:`.mesh`) and split controls (K, 8).
     """
     S, prm = intervals * substeps, plant.params
-    dt = T / S
-    tau = np.linspace(0.0, 1.0, S + 1)
+    tau = node_fractions(mesh, intervals, substeps)
+    dt = T / S if mesh == "uniform" else T * tau  # a spacing, or the node times, for np.gradient
     u = u0 + np.outer(_min_jerk(tau), u1 - u0)
     q = rotvec_to_quat(u)
     omega = _omega_from_quats(q, dt)
     torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
     _, F = least_effort_state(plant, u, omega, torque)
     X = np.concatenate([q, omega, F], axis=1)
-    return X, _controls(plant, F, dt, substeps, intervals)
+    lengths = substeps * dt if mesh == "uniform" else T * interval_fractions(mesh, intervals)[:, None]
+    return X, _controls(plant, F, lengths, substeps, intervals)
 
 
-def _controls(plant: Plant, F: np.ndarray, dt: float, M: int, K: int) -> np.ndarray:
-    """Split controls (K, 8) whose ``dF/dt`` follows the active states ``F`` (S + 1, 4) on average.
+def _controls(plant: Plant, F: np.ndarray, lengths: float | np.ndarray, M: int, K: int) -> np.ndarray:
+    """Split controls (K, 8) whose ``dF/dt`` follows the active states ``F`` (S + 1, 4) on average,
+    over intervals of ``lengths`` [s] (one, or (K, 1)).
 
     ``P+ = tau_act max(dF/dt, 0)``, ``P- = tau_deact max(-dF/dt, 0)`` (eq. 15),
     kept inside the path constraints ``P- <= F``, ``F + P+ <= N_max``.
     """
     mp = plant.params.linear if plant.muscle == "linear" else plant.params.hill
-    F_dot = (F[M::M] - F[:-1:M]) / (M * dt)  # (K, 4): mean rate over each interval
+    F_dot = (F[M::M] - F[:-1:M]) / lengths  # (K, 4): mean rate over each interval
     lo = np.minimum(F[:-1:M], F[M::M])
     hi = np.maximum(F[:-1:M], F[M::M])
     up = np.clip(mp.tau_act * np.maximum(F_dot, 0.0), 0.0, np.maximum(N_MAX - hi, 0.0))
@@ -378,7 +381,7 @@ def solve_eyes(
     intervals = check_int("intervals", intervals)
     check_choice("integrator", integrator, INTEGRATORS)
     if substeps is None:
-        substeps = default_substeps(intervals, T_bounds[1], integrator)
+        substeps = default_substeps(intervals, T_bounds[1], integrator, the_cost.terms().mesh)
     params = tuple(e[0] for e in eyes)
     guarded = guarded and duration is None
     problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
@@ -407,7 +410,7 @@ def solve_eyes(
 
     @lru_cache(maxsize=None)
     def guess(T: float) -> np.ndarray:
-        parts = [guess_trajectory(plant, problem.intervals, problem.substeps, e[0], e[1], T)
+        parts = [guess_trajectory(plant, problem.intervals, problem.substeps, e[0], e[1], T, problem.mesh)
                  for plant, e in zip(problem.plants, ends)]
         return problem.pack(np.hstack([X for X, _ in parts]), np.hstack([U for _, U in parts]), T)
 
@@ -417,7 +420,8 @@ def solve_eyes(
         if the_cost.fixed_point and noise is None:
             v = the_cost.values
             noise = [noise_weights(view.plant, *view.unpack(w_e), problem.substeps, v["noise_constant"],
-                                   v["fixation_s"]) for view, w_e in problem.eye_vectors(w)]
+                                   v["fixation_s"], fractions=problem.step_fractions)
+                     for view, w_e in problem.eye_vectors(w)]
         per_eye = [the_cost.nlp_parameters(amplitude, T_guess, T_REF_S, n)
                    for n in (noise or [None] * len(problem.plants))]
         return problem.terms.join_params(per_eye), noise
@@ -570,7 +574,7 @@ def solve_eyes(
 def _variance(view: SaccadeProblem, noise, w: np.ndarray) -> float:
     """One eye's fixation-period variance [rad^2] of its decision vector ``w`` under the noise weights ``noise``."""
     X, U, T = view.unpack(w)
-    return noise.variance(drive_squares(X, U, view.substeps, T / view.n_steps))
+    return noise.variance(drive_squares(X, U, view.substeps, T * view.step_fractions))
 
 
 def _weight_change(new: list, old: list) -> float:
@@ -636,7 +640,8 @@ def continuity_defect(problem: SaccadeProblem, w: np.ndarray) -> float:
     Xs = w[:nX].reshape(S + 1, nx)
     U = w[nX:nX + NU * K].reshape(K, NU)
     k = np.repeat(np.arange(K), M)
-    nxt = np.array(problem.steps.step.map(S)(Xs[:-1].T, U[k].T, w[-K:][k][None], T_REF_S / S))
+    c = T_REF_S / S if problem.mesh == "uniform" else T_REF_S * problem.step_fractions[None]
+    nxt = np.array(problem.steps.step.map(S)(Xs[:-1].T, U[k].T, w[-K:][k][None], c))
     return float(np.max(np.abs(nxt - Xs[1:].T))) if np.all(np.isfinite(nxt)) else math.nan
 
 
@@ -646,7 +651,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
     w = np.array(sol["x"]).ravel()
     X, U, T = problem.unpack(w)
     K, S = problem.intervals, problem.n_steps
-    t = np.linspace(0.0, T, S + 1)
+    t = problem.node_times(T)
     quat = X[:, :4] / np.linalg.norm(X[:, :4], axis=1, keepdims=True)
     rv = quat_to_rotvec(quat)
     omega = X[:, 4:7]

@@ -73,7 +73,7 @@ def substeps_for(settings: SaccadeSweep, amplitude_deg: float, cost: SaccadeCost
     human = float(reference_duration(math.radians(amplitude_deg)))
     free = cost is None or cost.free_time
     longest = min(FREE_DURATION_BOUNDS_S[1], FREE_DURATION_SPAN * human) if free else human
-    return default_substeps(settings.intervals, longest)
+    return default_substeps(settings.intervals, longest, mesh=cost.terms().mesh if cost is not None else "uniform")
 
 
 def case_group(settings: SaccadeSweep, case: Mapping[str, Any]) -> tuple[str, int]:

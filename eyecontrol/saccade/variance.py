@@ -72,6 +72,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..errors import InvalidInput
 from ..geometry import quat_multiply
 from ..params import PlantParams
 from ..plant import Plant, build_plant
@@ -177,16 +178,17 @@ def fixation_weight(A_rest: np.ndarray, C: np.ndarray, period: float) -> np.ndar
     return 0.5 * (W + W.T)
 
 
-def drive_squares(X: np.ndarray, U: np.ndarray, substeps: int, h: float) -> np.ndarray:
-    """(S, 4) ``int_step N_i^2 dt`` [N^2 s]: the drive ``F + P+ - P-`` is linear in time over a step."""
+def drive_squares(X: np.ndarray, U: np.ndarray, substeps: int, h: float | np.ndarray) -> np.ndarray:
+    """(S, 4) ``int_step N_i^2 dt`` [N^2 s] for steps of length ``h`` [s] (one, or (S,)): the drive
+    ``F + P+ - P-`` is linear in time over a step."""
     P = np.repeat(np.asarray(U, dtype=float), substeps, axis=0)
     n0 = X[:-1, -4:] + P[:, :4] - P[:, 4:]
     n1 = X[1:, -4:] + P[:, :4] - P[:, 4:]
-    return h / 3.0 * (n0 * n0 + n0 * n1 + n1 * n1)
+    return np.reshape(h, (-1, 1)) / 3.0 * (n0 * n0 + n0 * n1 + n1 * n1)
 
 
 def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps: int, noise_constant: float,
-                  fixation_period: float) -> NoiseWeights:
+                  fixation_period: float, *, fractions: np.ndarray) -> NoiseWeights:
     """The noise weights ``s_ij`` and ``ds_ij / dT`` of a trajectory (see the module docstring).
 
     Parameters
@@ -195,14 +197,19 @@ def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps
     X : (S + 1, nx) node states (unscaled); U : (K, 8) split controls; T : duration [s].
     substeps : lifted integration steps per control interval (``S = K substeps``).
     noise_constant : ``k`` [s^0.5]; fixation_period : ``T_fix`` [s].
+    fractions : (S,) each step's fraction of ``T``, the plan's mesh
+        (:attr:`eyecontrol.saccade.ocp.SaccadeProblem.step_fractions`).
     """
     X = np.asarray(X, dtype=float)
     S, nx = X.shape[0] - 1, X.shape[1]
-    step, rate_jac, tau_act = _linearisation(plant.params, plant.muscle, max(1, math.ceil(T / S / RK4_STEP_S)))
+    delta = _fractions(fractions, S)
+    step, rate_jac, tau_act = _linearisation(plant.params, plant.muscle,
+                                             max(1, math.ceil(T * float(np.max(delta)) / RK4_STEP_S)))
     P = np.repeat(np.asarray(U, dtype=float), substeps, axis=0)
-    A, dA = step.map(S)(X[:-1].T, P.T, T / S, X[:-1, -4:].T)
+    A, dA = step.map(S)(X[:-1].T, P.T, T * delta[None], X[:-1, -4:].T)
     A = np.array(A).reshape(nx, S, nx).transpose(1, 0, 2)
-    dA = np.array(dA).reshape(nx, S, nx).transpose(1, 0, 2) / S  # d/dT = d/dh dh/dT, h = T / S
+    # d/dT = d/dh dh/dT, h = T delta
+    dA = np.array(dA).reshape(nx, S, nx).transpose(1, 0, 2) * delta[:, None, None]
     q1 = X[-1, :4] / np.linalg.norm(X[-1, :4])
     A_rest = np.array(rate_jac(X[-1]))
     Pn = fixation_weight(A_rest, orientation_error_matrix(q1, nx), fixation_period)
@@ -221,7 +228,19 @@ def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps
 
 
 def endpoint_variance(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps: int,
-                      noise_constant: float, fixation_period: float) -> tuple[float, NoiseWeights]:
-    """The fixation-period variance ``V`` [rad^2] of a trajectory, and its noise weights."""
-    nw = noise_weights(plant, X, U, T, substeps, noise_constant, fixation_period)
-    return nw.variance(drive_squares(np.asarray(X, dtype=float), U, substeps, T / (np.shape(X)[0] - 1))), nw
+                      noise_constant: float, fixation_period: float, *,
+                      fractions: np.ndarray) -> tuple[float, NoiseWeights]:
+    """The fixation-period variance ``V`` [rad^2] of a trajectory on the mesh ``fractions``
+    (:func:`noise_weights`), and its noise weights."""
+    nw = noise_weights(plant, X, U, T, substeps, noise_constant, fixation_period, fractions=fractions)
+    return nw.variance(drive_squares(np.asarray(X, dtype=float), U, substeps, T * _fractions(fractions, nw.weights.shape[0]))), nw
+
+
+def _fractions(fractions: np.ndarray, n_steps: int) -> np.ndarray:
+    """The step fractions, checked: ``n_steps`` positive numbers that sum to 1."""
+    delta = np.asarray(fractions, dtype=float).ravel()
+    if delta.shape != (n_steps,) or not np.all(np.isfinite(delta)) or np.any(delta <= 0) \
+            or abs(float(delta.sum()) - 1.0) > 1e-9:
+        raise InvalidInput(f"fractions must be {n_steps} positive step fractions of the duration that sum to 1, "
+                           f"got shape {delta.shape}")
+    return delta
