@@ -387,12 +387,13 @@ class EffortCost(SaccadeCost):
 #   the drives N (Shadmehr et al.).  The force lags the drive by the activation time constant, so
 #   the F^2 term saturates the peak velocity by holding the force down without spreading the
 #   drive's early pulse; the N^2 term, small, smooths the landing.  Measured at the defaults (50
-#   intervals, horizontal, 5/10/20/40 deg): acceleration fractions 0.429, 0.320, 0.244, 0.221;
-#   peak velocities 211, 284, 397, 519 deg/s (slopes 14.6, 11.3, 6.1 deg/s per deg); the agonist's
-#   pulse 3.3, 2.6, 2.0, 1.56 times its holding drive, in the first interval; jerk-index growth
-#   50 -> 100 intervals 1.30, 1.11, 1.48 at 5, 20, 40 deg (the bound is 1.5); refinement moves
-#   the 20 deg peak velocity by 0.91 % and the 40 deg one by 1.3 %.  The motor cost on N^2 alone
-#   (mu = 1.2, 50 ms window, the earlier default) spread the 40 deg drive into a late ramp (1.38x
+#   intervals on the landing mesh, horizontal, 5/10/20/40 deg): acceleration fractions 0.434, 0.324,
+#   0.247, 0.219; peak velocities 210, 282, 393, 512 deg/s (slopes 14.3, 11.1, 6.0 deg/s per deg); the
+#   agonist's pulse 3.28, 2.55, 1.99, 1.51 times its holding drive, in the first interval; jerk-index
+#   growth 50 -> 100 intervals 2.00, 1.17, 1.02 at 5, 20, 40 deg (the bound is 1.5; below, the
+#   landing); refinement moves the 20 deg peak velocity by 0.21 % and the 40 deg one by 0.53 %.
+#   The numbers that follow, up to the refinement, were measured on the uniform mesh.  The motor
+#   cost on N^2 alone (mu = 1.2, 50 ms window, the earlier default) spread the 40 deg drive into a late ramp (1.38x
 #   at 47 % of the duration) and made the 40 deg profile more symmetric than the 20 deg one
 #   (0.424, 0.359, 0.316, 0.324).  Against the 10 ms window the F^2 and N^2 terms pull opposite
 #   ways at 40 deg: a larger mu_F smooths its landing (jerk-index growth 2.10, 1.67, 1.49, 1.45 at
@@ -403,11 +404,12 @@ class EffortCost(SaccadeCost):
 #   which grows faster than linearly over short durations (e = 1.5).  A departure: Berret & Jean
 #   2016 (J. Neurosci. 36:1056) inferred a concave cost of time from saccades (sigmoidal, convex at
 #   first, from reaching); this plant's 60 ms slow mode needs the convex one.  lambda = 8.0 with
-#   e = 1.5 places 5-40 deg at -0.9, +9.2, +7.3, -8.6 % of 2.2 A + 21 ms (fitted to it, one
-#   constant for every amplitude).  The durations move the landings: a shorter 5 deg saccade kinks
-#   (jerk-index growth 1.35 at lambda 8.5, -2.4 %; 1.81 at lambda 9, e 1.3, -6.0 %), a longer
-#   40 deg one a little more (1.49 at -5.4 %, 1.47 at -11.1 %); lambda 8.5 puts 40 deg at -9.9 %,
-#   lambda 8.7 with e = 1.4 gives -4.2, +6.3, +5.8, -8.9 % with a 5 deg growth of 1.40.
+#   e = 1.5 places 5-40 deg at -1.3, +8.9, +7.0, -8.7 % of 2.2 A + 21 ms on the landing mesh (-0.9,
+#   +9.2, +7.3, -8.6 % on the uniform one it was fitted on; one constant for every amplitude).
+#   The durations move the landings: a shorter 5 deg saccade kinks (jerk-index growth 1.35 at
+#   lambda 8.5, -2.4 %; 1.81 at lambda 9, e 1.3, -6.0 %), a longer 40 deg one a little more (1.49
+#   at -5.4 %, 1.47 at -11.1 %); lambda 8.5 puts 40 deg at -9.9 %, lambda 8.7 with e = 1.4 gives
+#   -4.2, +6.3, +5.8, -8.9 % with a 5 deg growth of 1.40.
 # - DISCOUNT_RATE beta [1/s]: Shadmehr et al.'s hyperbolic discount of the reward lambda / beta,
 #   lambda T / (1 + beta T).  Its marginal cost falls with the duration, which lengthens long saccades
 #   more than short ones: with the earlier motor cost (N^2, mu 1.2, 50 ms window), at beta = 1.5 1/s
@@ -431,7 +433,13 @@ class EffortCost(SaccadeCost):
 #   peak by 1.41 %.  Nor is the fixation window (1.09 % at 30 ms, 1.10 % at 50 ms) or mu (1.37-1.52 %
 #   at mu = 0.3-0.6).  The variance costs therefore use the landing mesh, a quarter of the intervals in
 #   the last tenth of the duration: 50 -> 100 intervals then moves the 40 deg peak velocity by
-#   0.53 %, 20 deg by 0.21 %, 5 deg by 0.17 % (2026-12-24).
+#   0.53 %, 20 deg by 0.21 %, 5 deg by 0.17 % (2026-12-24).  What the finer landing shows: the eye
+#   stops with a last agonist burst in a layer that thins with the grid, at every amplitude and on
+#   either mesh, so the jerk index grows under refinement (5, 20, 40 deg on 50, 100, 200, 400 uniform
+#   intervals: 8.3, 10.8, 36.6, 75.4; 29.4, 32.6, 36.0, 112.6; 37.4, 55.3, 54.1, 99.4; the final
+#   agonist drive at 20 deg 0.55, 0.59, 0.91, 1.16 N).  The kink check from 50 to 100 intervals
+#   passed on the uniform mesh because neither grid sees that layer; on the landing mesh it fails at
+#   5 deg (growth 2.00), and the same layer is there with a 50 ms window (5 deg: 7.9, 23.0, 38.7, 75.9).
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0

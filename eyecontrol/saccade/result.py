@@ -55,6 +55,8 @@ class SaccadeResult(SolveResult):
         ``variance_rad2``, ``ipopt_iterations`` and ``weight_change`` (the relative change
         of the noise weights computed from that solve; the last is below the tolerance).
     muscle, intervals, substeps, mode : the problem solved ("free" or "fixed" time).
+    mesh : where the intervals lie in the duration (:mod:`eyecontrol.saccade.mesh`): "uniform", or
+        "landing" (the variance costs'), whose node times ``t`` are finer at the end.
     attempts : IPOPT runs until this result (1: the first attempt solved it; more
         when the solve fell back to its later attempts, :func:`.solve.solve_eyes`).
     lam_g, lam_x, w : IPOPT's solution and multipliers (for warm starts).
@@ -100,6 +102,7 @@ class SaccadeResult(SolveResult):
     cost_name: str = "effort"
     variance: float = float("nan")
     fixed_point: list[dict[str, float]] = field(default_factory=list)
+    mesh: str = "uniform"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields, without the raw NLP vectors."""
@@ -133,6 +136,7 @@ class SaccadeResult(SolveResult):
             "muscle": self.muscle,
             "mode": self.mode,
             "intervals": self.intervals,
+            "mesh": self.mesh,
             "weights": self.weights,
             "start_rotation_vector_deg": deg(self.start_rotation_vector),
             "target_rotation_vector_deg": deg(self.target_rotation_vector),

@@ -697,6 +697,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
         intervals=K,
         substeps=problem.substeps,
         mode=mode,
+        mesh=problem.mesh,
         w=w,
         lam_x=np.array(sol["lam_x"]).ravel(),
         lam_g=np.array(sol["lam_g"]).ravel(),

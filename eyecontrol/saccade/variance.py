@@ -233,7 +233,8 @@ def endpoint_variance(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, subs
     """The fixation-period variance ``V`` [rad^2] of a trajectory on the mesh ``fractions``
     (:func:`noise_weights`), and its noise weights."""
     nw = noise_weights(plant, X, U, T, substeps, noise_constant, fixation_period, fractions=fractions)
-    return nw.variance(drive_squares(np.asarray(X, dtype=float), U, substeps, T * _fractions(fractions, nw.weights.shape[0]))), nw
+    h = T * _fractions(fractions, nw.weights.shape[0])
+    return nw.variance(drive_squares(np.asarray(X, dtype=float), U, substeps, h)), nw
 
 
 def _fractions(fractions: np.ndarray, n_steps: int) -> np.ndarray:
