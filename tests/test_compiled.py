@@ -90,8 +90,11 @@ def _compiles(env) -> int:
 
 
 def _probe(env, **extra):
+    # Ctrl-C's default action: a shell's background job (pytest run with &) starts with SIGINT
+    # ignored, and its children would inherit that and never see the SIGINT a test sends.
     return subprocess.Popen([sys.executable, "-c", _PROBE], env={**env, **extra}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _check_answer(proc, compiled=True) -> str:
