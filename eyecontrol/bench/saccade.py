@@ -7,9 +7,10 @@ Solvers (``--solver``) and their rows:
   once outside the timing, its build time in ``build_s``.
   ``20deg_free_K100``: the default command's saccade (free time, direction
   0, 100 intervals), serial (``ocp``) and with the step derivatives on two
-  threads (``ocp-2threads``).  ``20deg_K*``: at the fixed human duration
-  (65 ms, direction 90 deg), cold and warm-started from the 18 deg optimum
-  (``ocp-warm``, as the main-sequence sweep does);
+  threads (``ocp-2threads``), and warm-started from the 18 deg optimum
+  (``ocp-warm``, as the main-sequence sweep does: in free time the warm start
+  sets the first attempt's duration).  ``20deg_K*``: at the fixed human
+  duration (65 ms, direction 90 deg), where a warm start changes nothing;
 - ``rk4``: the same free saccade with classical RK4 (two substeps per
   interval), the integrator before the exponential one;
 - ``opti``: :func:`eyecontrol.bench.baselines.opti_saccade` at the fixed
@@ -109,6 +110,7 @@ FIRST_ATTEMPT_MAX_IT = 40  # the iteration table's goal: every case on its first
 AGREE_DEG = 0.01  # the project's landing tolerance; two IPOPT solves at tol 1e-6 agree to ~2e-3 deg
 SOLVE_GOAL_S = 0.15  # the 20 deg solve's goal, median [s]
 PROCESS_GOAL_S = 1.0  # the warm command's goal [s]
+WARM_FROM_DEG = 18.0  # the ocp-warm row starts from this amplitude's optimum
 SWEEP_PROCESS_GOAL_S = 3.0  # the 6-amplitude main sequence as a whole process [s]
 AMPLITUDE, DIRECTION, DURATION = math.radians(20.0), math.radians(90.0), 0.065
 MOCO_INTERVALS = 50
@@ -168,6 +170,11 @@ def _free(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
     variants = []
     if "ocp" in chosen:
         variants += [("ocp", {}, ""), ("ocp-2threads", {"threads": 2}, ", step derivatives on 2 threads")]
+        try:  # free time is where a warm start acts: it sets the first attempt's duration
+            near = solve_saccade(math.radians(WARM_FROM_DEG), 0.0, intervals=K)
+            variants.append(("ocp-warm", {"warm_start": near}, f", warm from {WARM_FROM_DEG:g} deg"))
+        except EyeControlError as exc:
+            suite.notes.append(f"{case}: the {WARM_FROM_DEG:g} deg saccade for the warm start failed: {exc}")
     if "rk4" in chosen:
         variants.append(("ocp-rk4", {"integrator": "rk4"}, ", classical RK4"))
     for name, kw, what in variants:
@@ -194,6 +201,9 @@ def _free(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
         suite.ratios.append(Ratio.between(f"rk4 / exponential RK4, {case}", rows["ocp-rk4"], rows["ocp"]))
     if "ocp" in rows and "ocp-2threads" in rows:
         suite.ratios.append(Ratio.between(f"serial / 2 threads, {case}", rows["ocp"], rows["ocp-2threads"]))
+    if "ocp" in rows and "ocp-warm" in rows:
+        suite.ratios.append(Ratio.between(f"ocp cold / warm, {case}", rows["ocp"], rows["ocp-warm"],
+                                          slow_label="ocp", fast_label="ocp-warm"))
 
 
 def _fixed(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
@@ -208,31 +218,14 @@ def _fixed(suite: Suite, chosen: list[str], quick: bool, budget: float) -> None:
             suite.notes.append(f"{case}: the reference OCP solve failed: {exc}")
             continue
         ref_u = _boundaries(ref)
-        ocp_row = warm_row = None
-        if "ocp" in chosen:
+        ocp_row = None
+        if "ocp" in chosen:  # no warm row: with a fixed duration a warm start changes nothing (solve_saccade)
             times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, **kw), budget_s=budget, warmup=0)
             err = _error(_boundaries(res), ref_u)
             med, p95, total = summarize(times)
-            ocp_row = BenchRow("saccade", case, "ocp", f"cold, K={K} M={res.substeps}, {res.iterations} it", 1,
-                               med, p95, total, ref.build_time_s, int(res.converged and err <= AGREE_DEG), err,
-                               "deg")
+            ocp_row = BenchRow("saccade", case, "ocp", f"K={K} M={res.substeps}, {res.iterations} it", 1, med, p95,
+                               total, ref.build_time_s, int(res.converged and err <= AGREE_DEG), err, "deg")
             suite.rows.append(ocp_row)
-            try:
-                near = solve_saccade(math.radians(18.0), DIRECTION, **kw)
-            except EyeControlError as exc:
-                suite.notes.append(f"{case}: the 18 deg saccade for the warm start failed: {exc}")
-                near = None
-            if near is not None:
-                times, res = time_call(lambda: solve_saccade(AMPLITUDE, DIRECTION, warm_start=near, **kw),
-                                       budget_s=budget, warmup=0)
-                err = _error(_boundaries(res), ref_u)
-                med, p95, total = summarize(times)
-                warm_row = BenchRow("saccade", case, "ocp-warm", f"from 18 deg, {res.iterations} it", 1,
-                                    med, p95, total, 0.0, int(res.converged and err <= AGREE_DEG), err, "deg")
-                suite.rows.append(warm_row)
-        if ocp_row and warm_row:
-            suite.ratios.append(Ratio.between(f"ocp cold / warm, K={K}", ocp_row, warm_row,
-                                              slow_label="ocp", fast_label="ocp-warm"))
         if "opti" in chosen and (quick or K == 100):
             try:
                 ref_rk4 = solve_saccade(AMPLITUDE, DIRECTION, integrator="rk4", **kw)
