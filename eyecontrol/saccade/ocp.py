@@ -33,10 +33,11 @@ The saccade's time ``[0, T]`` is cut into ``K`` intervals, equal or (the
 variance costs') finer at the landing (:mod:`.mesh`); on each the controls
 are constant and the state is carried by ``M`` equal substeps, of length
 ``h = T / (K M)`` on the uniform mesh, time-scaled by ``T``, which is a
-decision variable with free final time.  Each substep is an exponential RK4 step that integrates
-the plant's 0.3 ms viscous mode exactly (:mod:`.integrator`), so one
-substep per interval is enough at 100 intervals (classical RK4, still
-available, needs two or three, and its NLP converges less steadily).  The
+decision variable with free final time.  Each substep is an exponential
+RK4 step that integrates the plant's 0.3 ms viscous mode exactly
+(:mod:`.integrator`), so one substep per interval is enough at 100 intervals
+(classical RK4, still available, needs two or three, and its NLP converges
+less steadily).  The
 substeps are *lifted*: the state at every substep is a shooting node of the
 NLP, so each constraint is one step, ``g_j = phi(x_j, N_k(j), T) - x_{j+1}``.  That keeps the
 derivative Functions small: one step's Jacobian and Lagrangian Hessian are
@@ -100,8 +101,8 @@ from ..validation import check_choice, check_params
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 from .costs import CostTerms, SaccadeCost, get_cost
 from .holding import holding_state
-from .mesh import interval_fractions, node_fractions, step_fractions
 from .integrator import viscous_rates
+from .mesh import interval_fractions, node_fractions, step_fractions
 
 __all__ = [
     "SaccadeProblem",
