@@ -440,6 +440,10 @@ class EffortCost(SaccadeCost):
 #   agonist drive at 20 deg 0.55, 0.59, 0.91, 1.16 N).  The kink check from 50 to 100 intervals
 #   passed on the uniform mesh because neither grid sees that layer; on the landing mesh it fails at
 #   5 deg (growth 2.00), and the same layer is there with a 50 ms window (5 deg: 7.9, 23.0, 38.7, 75.9).
+#   Why the burst: the noise weights peak at about 0.8 T and fall to a third of that by T (20 deg, 100
+#   intervals: the lateral rectus' 0.99 at 0.80 T, 0.58 at 0.95 T, 0.33 at T), since noise just before
+#   the landing has only the fixation window left to move the eye; so the plan puts the drive that the
+#   landing needs into its last instants, where noise is cheapest.
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
