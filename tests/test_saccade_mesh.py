@@ -13,6 +13,7 @@ from eyecontrol.saccade.mesh import (LANDING_SHARE, LANDING_SPAN, MESHES, interv
                                      step_fractions)
 from eyecontrol.saccade.ocp import MAX_STEP_S, build_problem, default_substeps
 from eyecontrol.saccade.variance import endpoint_variance
+from tolerances import MESH_NODE_RTOL, MESH_SUM_ATOL
 
 INTERVALS = st.integers(min_value=5, max_value=1000)
 
@@ -22,10 +23,10 @@ INTERVALS = st.integers(min_value=5, max_value=1000)
 def test_fractions_are_positive_and_sum_to_one(K, M, mesh):
     f = step_fractions(mesh, K, M)
     assert f.shape == (K * M,) and np.all(f > 0)
-    np.testing.assert_allclose(f.sum(), 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f.sum(), 1.0, rtol=0, atol=MESH_SUM_ATOL)
     t = node_fractions(mesh, K, M)
     assert t[0] == 0.0 and t[-1] == 1.0 and np.all(np.diff(t) > 0)
-    np.testing.assert_allclose(np.diff(t), f, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(np.diff(t), f, rtol=MESH_NODE_RTOL, atol=MESH_SUM_ATOL)
 
 
 @settings(max_examples=60, deadline=None)
@@ -34,7 +35,7 @@ def test_the_landing_gets_its_share_of_the_intervals(K):
     f = interval_fractions("landing", K)
     n_end = int(np.sum(np.isclose(f, f[-1])))
     assert abs(n_end - LANDING_SHARE * K) <= 0.5 + 1e-9 or n_end == 1
-    np.testing.assert_allclose(f[-n_end:].sum(), LANDING_SPAN, rtol=1e-12)
+    np.testing.assert_allclose(f[-n_end:].sum(), LANDING_SPAN, rtol=0, atol=MESH_SUM_ATOL)
     assert f[-1] < f[0]  # finer at the end
 
 
@@ -43,7 +44,7 @@ def test_the_landing_gets_its_share_of_the_intervals(K):
        integrator=st.sampled_from(list(MAX_STEP_S)))
 def test_default_substeps_keep_every_step_within_its_limit(K, T, mesh, integrator):
     M = default_substeps(K, T, integrator, mesh)
-    assert T * np.max(step_fractions(mesh, K, M)) <= MAX_STEP_S[integrator] * (1 + 1e-9)
+    assert T * np.max(step_fractions(mesh, K, M)) <= MAX_STEP_S[integrator] * (1 + MESH_NODE_RTOL)
     if M > 1:  # and no more than needed
         assert T * np.max(step_fractions(mesh, K, M - 1)) > MAX_STEP_S[integrator]
 
@@ -57,7 +58,7 @@ def test_a_variance_saccade_lies_on_the_landing_mesh_and_its_variance_needs_the_
     r = solve_saccade(math.radians(10), math.radians(90), intervals=20, cost="min-variance")
     problem = build_problem(intervals=r.intervals, substeps=r.substeps, mode=r.mode, cost="min-variance")
     assert r.mesh == problem.mesh == "landing" and r.summary()["mesh"] == "landing"
-    np.testing.assert_allclose(r.t, r.duration_s * node_fractions("landing", 20, r.substeps), rtol=1e-15)
+    np.testing.assert_array_equal(r.t, r.duration_s * node_fractions("landing", 20, r.substeps))
     X, U, T = problem.unpack(r.w)
     V, _ = endpoint_variance(problem.plant, X, U, T, r.substeps, 0.01, 0.01, fractions=problem.step_fractions)
     assert V == pytest.approx(r.variance, rel=1e-12)  # the result's variance is the one on its own mesh

@@ -377,3 +377,7 @@ HESS_RECORDED_DEG = 1e-6
 # its fixed-time effort (piecewise-constant drives) against the OCP's (piecewise-linear drives, the exact
 # switch) differs by the two transcriptions' mesh errors (observed 0.28 %; each moves ~0.2 % to 400 intervals).
 BLENDED_REDUCES_REL = 5e-3
+# The saccade meshes' fractions: sums and differences of up to 4000 doubles near 1e-3 (observed
+# ~1e-15); the node times against the fractions they are summed from, relative (cumsum round-off).
+MESH_SUM_ATOL = 1e-12
+MESH_NODE_RTOL = 1e-9
