@@ -443,7 +443,10 @@ class EffortCost(SaccadeCost):
 #   Why the burst: the noise weights peak at about 0.8 T and fall to a third of that by T (20 deg, 100
 #   intervals: the lateral rectus' 0.99 at 0.80 T, 0.58 at 0.95 T, 0.33 at T), since noise just before
 #   the landing has only the fixation window left to move the eye; so the plan puts the drive that the
-#   landing needs into its last instants, where noise is cheapest.
+#   landing needs into its last instants, where noise is cheapest.  Freeing the final active states by
+#   +-0.01 N (a scratch test) removes the burst, but the eye then lands with 70-80 % of its peak
+#   deceleration and the index still grows (5 deg: 9.8, 11.0, 28.2, 57.6), at 400 intervals most at the
+#   onset: with this plant's 0.3 ms mechanics a jump in the drive is a jump in the acceleration.
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
