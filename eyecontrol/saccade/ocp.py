@@ -108,6 +108,7 @@ __all__ = [
     "SaccadeProblem",
     "build_problem",
     "default_substeps",
+    "step_scale",
     "T_REF_S",
     "OMEGA_REF",
     "MAX_STEP_S",
@@ -337,6 +338,14 @@ class SaccadeProblem:
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
         ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
         return lbg, ubg
+
+
+def step_scale(mesh: str, intervals: int, substeps: int) -> float | ca.DM:
+    """The step Functions' ``c``, each step's length over the scaled duration ``Ts``: one number on the
+    uniform mesh (as in every earlier build), else one per step (1 x K M)."""
+    if mesh == "uniform":
+        return T_REF_S / (intervals * substeps)
+    return ca.DM(T_REF_S * step_fractions(mesh, intervals, substeps)).T
 
 
 def _scale(nx: int) -> np.ndarray:
@@ -579,8 +588,7 @@ def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions,
     S = K * M
     nX = nx * (S + 1)
     nw = nX + NU * K + K
-    # each step's length over the scaled duration: one number on a uniform mesh (as in every earlier build)
-    c = T_REF_S / S if terms.mesh == "uniform" else ca.DM(T_REF_S * step_fractions(terms.mesh, K, M)).T
+    c = step_scale(terms.mesh, K, M)
     Xs = ca.reshape(w[:nX], nx, S + 1)
     U = ca.reshape(w[nX:nX + NU * K], NU, K)
     Ts = w[nw - K:].T  # 1 x K

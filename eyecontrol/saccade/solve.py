@@ -67,7 +67,7 @@ from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
 from .holding import HOLDING_MODELS, holding_state, least_effort_state
 from .mesh import interval_fractions, node_fractions
 from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX, NU,
-                  T_REF_S, SaccadeProblem, build_problem, default_substeps)
+                  T_REF_S, SaccadeProblem, build_problem, default_substeps, step_scale)
 from .result import SaccadeResult, peak_of
 from .variance import drive_squares, noise_weights
 
@@ -640,7 +640,7 @@ def continuity_defect(problem: SaccadeProblem, w: np.ndarray) -> float:
     Xs = w[:nX].reshape(S + 1, nx)
     U = w[nX:nX + NU * K].reshape(K, NU)
     k = np.repeat(np.arange(K), M)
-    c = T_REF_S / S if problem.mesh == "uniform" else T_REF_S * problem.step_fractions[None]
+    c = step_scale(problem.mesh, K, M)
     nxt = np.array(problem.steps.step.map(S)(Xs[:-1].T, U[k].T, w[-K:][k][None], c))
     return float(np.max(np.abs(nxt - Xs[1:].T))) if np.all(np.isfinite(nxt)) else math.nan
 

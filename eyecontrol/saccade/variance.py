@@ -233,7 +233,7 @@ def endpoint_variance(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, subs
     """The fixation-period variance ``V`` [rad^2] of a trajectory on the mesh ``fractions``
     (:func:`noise_weights`), and its noise weights."""
     nw = noise_weights(plant, X, U, T, substeps, noise_constant, fixation_period, fractions=fractions)
-    h = T * _fractions(fractions, nw.weights.shape[0])
+    h = T * np.asarray(fractions, dtype=float).ravel()  # checked by noise_weights
     return nw.variance(drive_squares(np.asarray(X, dtype=float), U, substeps, h)), nw
 
 
