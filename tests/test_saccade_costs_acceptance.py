@@ -29,6 +29,9 @@ from tolerances import (
     COST_ZIGZAG,
     EFFORT_UNCHANGED,
     KINK_INDEX_GROWTH,
+    LANDING_SPEED_REFINEMENT_REL,
+    MIN_JERK_LANDING,
+    MIN_JERK_LANDING_REL,
     MIN_JERK_PEAK_REL,
 )
 
@@ -58,6 +61,12 @@ def fine():
     return {a: solve_saccade(a * DEG, 90 * DEG, intervals=100, cost=COST) for a in REFINED_DEG}
 
 
+@pytest.fixture(scope="module")
+def finer():
+    """And on 200 intervals, where the landing's brake is drawn by several intervals (1-3 s each)."""
+    return {a: solve_saccade(a * DEG, 90 * DEG, intervals=200, cost=COST) for a in REFINED_DEG}
+
+
 def test_fixed_point_of_the_noise_weights_converges(sweep):
     for r in sweep.saccades:
         assert r.converged and r.cost_name == COST and r.status == "Solve_Succeeded"
@@ -76,18 +85,33 @@ def test_single_peak_and_deceleration_at_least_as_long(sweep, measures, i):
     assert r.acceleration_fraction <= 0.5
 
 
-_ARRIVAL = pytest.mark.xfail(
-    strict=True, reason="measured 2.00: the eye stops with an agonist burst at the very end, in a layer that thins "
-    "with the grid (steepest at 0.979, 0.990, 0.995, 0.9975 of the duration on 50, 100, 200, 400 intervals; jerk "
-    "index 10.9, 21.8, 36.6, 61.5); on a uniform mesh, where this check passed unseen, 8.3, 10.8, 36.6, 75.4")
+# Measured (landing mesh, horizontal): the jerk index on 50, 100, 200, 400 intervals is 10.9, 21.8,
+# 36.6, 61.5 at 5 deg, 14.8, 17.2, 56.3, 66.4 at 20 deg and 23.5, 23.9, 59.8, 85.3 at 40 deg.
+_BRAKE = ("the eye lands in a brake: its deceleration peaks at 0.98-0.99 of the duration and it still moves at "
+          "0.31, 0.49, 0.51 of its peak speed at 0.95 T (5, 20, 40 deg, any grid; min-jerk: 0.036), so the "
+          "acceleration falls from its peak to zero within the last ~0.5 ms, a layer that 50 and 100 intervals "
+          "draw alike at 20 and 40 deg; measured growth ")
+_MEASURED_GROWTH = {(5, 50): 2.00, (5, 100): 1.68, (20, 100): 3.27, (40, 100): 2.50}
+KINK_CASES = [pytest.param(a, n, id=f"{a}deg-{n}to{2 * n}",
+                           marks=[pytest.mark.xfail(strict=True, reason=_BRAKE + f"{_MEASURED_GROWTH[a, n]:.2f}")]
+                           if (a, n) in _MEASURED_GROWTH else [])
+              for a in REFINED_DEG for n in (50, 100)]
 
 
-@pytest.mark.parametrize("amplitude", [pytest.param(a, marks=_ARRIVAL if a == 5 else (), id=f"{a}deg")
-                                       for a in REFINED_DEG])
-def test_no_kink_under_refinement(sweep, measures, fine, amplitude):
-    """A jump in the acceleration would double the jerk index from 50 to 100 intervals."""
-    coarse = measures[AMPLITUDES_DEG.index(amplitude)]
-    assert profile_measures(fine[amplitude]).jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
+@pytest.mark.parametrize("amplitude, intervals", KINK_CASES)
+def test_no_kink_under_refinement(sweep, measures, fine, finer, amplitude, intervals):
+    """A jump in the acceleration would double the jerk index with each doubling of the intervals."""
+    coarse = measures[AMPLITUDES_DEG.index(amplitude)] if intervals == 50 else profile_measures(fine[amplitude])
+    refined = profile_measures((fine if intervals == 50 else finer)[amplitude])
+    assert refined.jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
+
+
+@pytest.mark.parametrize("amplitude", REFINED_DEG, ids=[f"{a}deg" for a in REFINED_DEG])
+def test_landing_speed_belongs_to_the_plan_not_the_grid(measures, fine, finer, amplitude):
+    """The brake at the landing is the optimum's, not the grid's: the speed at 0.95 T holds under refinement."""
+    speeds = [measures[AMPLITUDES_DEG.index(amplitude)].landing_speed,
+              profile_measures(fine[amplitude]).landing_speed, profile_measures(finer[amplitude]).landing_speed]
+    np.testing.assert_allclose(speeds[:-1], speeds[1:], rtol=LANDING_SPEED_REFINEMENT_REL)
 
 
 def test_skew_from_above_042_to_below_036(sweep):
@@ -159,6 +183,13 @@ def test_min_variance_plan_has_the_least_variance_and_min_jerk_is_min_jerk():
     jerk = plans["min-jerk"]
     assert jerk.peak_velocity == pytest.approx(1.875 * 10 * DEG / T, rel=MIN_JERK_PEAK_REL)
     assert 0.45 <= jerk.acceleration_fraction <= 0.5
+
+
+def test_min_jerk_lands_gently():
+    """The landing speed of the min-jerk plan against the analytic profile's 30 tau^2 (1 - tau)^2 / 1.875."""
+    T = float(reference_duration(10 * DEG))
+    plan = solve_saccade(10 * DEG, 90 * DEG, duration=T, intervals=50, cost="min-jerk")
+    assert profile_measures(plan).landing_speed == pytest.approx(MIN_JERK_LANDING, rel=MIN_JERK_LANDING_REL)
 
 
 @pytest.mark.parametrize("case", RECORDED["cases"], ids=lambda c: " ".join(c["argv"][1:6]))

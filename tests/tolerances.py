@@ -328,6 +328,14 @@ ANTAGONIST_SILENT = 0.1
 KINK_INDEX_GROWTH = 1.5
 # refinement 50 -> 100 intervals changes duration, peak velocity and variance by < 1 %.
 COST_REFINEMENT_REL = 0.01
+# The landing speed (the speed at 0.95 T over the peak) once the grid resolves the profile: from 50
+# to 100 and 100 to 200 intervals of min-variance+time it moved by at most 3.7 % (5 deg: 0.295,
+# 0.306, 0.311; 20 deg 0.483-0.491; 40 deg 0.511-0.514); a grid-drawn brake would move with h.
+LANDING_SPEED_REFINEMENT_REL = 0.05
+# min-jerk's landing speed 30 tau^2 (1 - tau)^2 / 1.875 at tau = 0.95; the OCP's 50-interval
+# optimum, interpolated between its nodes, gives 0.0317 (12 % below; 0.035 on 100 intervals).
+MIN_JERK_LANDING = 30 * 0.95**2 * 0.05**2 / 1.875
+MIN_JERK_LANDING_REL = 0.15
 # min-jerk: the peak velocity within 3 % of the analytic minimum-jerk 1.875 A / T (observed
 # <= 2.5 % at 5-40 deg with the effort term that picks the drives).
 MIN_JERK_PEAK_REL = 0.03

@@ -53,9 +53,9 @@ HUMAN_PEAK_VELOCITY: tuple[tuple[float, float, float], ...] = ((5.0, 213.0, 29.0
 
 COMPARE_COLUMNS = ("cost", "amplitude_deg", "duration_s", "reference_duration_s", "duration_error",
                    "peak_velocity_deg_s", "acceleration_fraction", "n_peaks", "accel_jump_deg_s2", "jerk_index",
-                   "arrival_deceleration", "agonist", "pulse_ratio", "pulse_peak_fraction", "pulse_end_fraction",
-                   "antagonist_pulse_ratio", "braking_ratio", "zigzag", "drive_ramp", "endpoint_sd_deg", "status",
-                   "iterations", "solve_time_s", "speed_profile")
+                   "arrival_deceleration", "landing_speed", "agonist", "pulse_ratio", "pulse_peak_fraction",
+                   "pulse_end_fraction", "antagonist_pulse_ratio", "braking_ratio", "zigzag", "drive_ramp",
+                   "endpoint_sd_deg", "status", "iterations", "solve_time_s", "speed_profile")
 PROFILE_POINTS = 41  # samples of the normalised velocity profile in a row (t / T = 0, 0.025, ..., 1)
 
 
@@ -121,7 +121,8 @@ def _row(name: str, r: SaccadeResult, params: PlantParams | None, noise_constant
         "reference_duration_s": ref, "duration_error": r.duration_s / ref - 1.0,
         "peak_velocity_deg_s": math.degrees(r.peak_velocity), "acceleration_fraction": r.acceleration_fraction,
         "n_peaks": m.n_peaks, "accel_jump_deg_s2": math.degrees(m.accel_jump), "jerk_index": m.jerk_index,
-        "arrival_deceleration": m.arrival_deceleration, "agonist": m.agonist, "pulse_ratio": m.pulse_ratio,
+        "arrival_deceleration": m.arrival_deceleration, "landing_speed": m.landing_speed, "agonist": m.agonist,
+        "pulse_ratio": m.pulse_ratio,
         "pulse_peak_fraction": m.pulse_peak_fraction, "pulse_end_fraction": m.pulse_end_fraction,
         "antagonist_pulse_ratio": m.antagonist_pulse_ratio, "braking_ratio": m.braking_ratio,
         "zigzag": m.zigzag, "drive_ramp": m.drive_ramp, "endpoint_sd_deg": math.degrees(math.sqrt(V)),

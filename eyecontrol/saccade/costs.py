@@ -390,8 +390,9 @@ class EffortCost(SaccadeCost):
 #   intervals on the landing mesh, horizontal, 5/10/20/40 deg): acceleration fractions 0.434, 0.324,
 #   0.247, 0.219; peak velocities 210, 282, 393, 512 deg/s (slopes 14.3, 11.1, 6.0 deg/s per deg); the
 #   agonist's pulse 3.28, 2.55, 1.99, 1.51 times its holding drive, in the first interval; jerk-index
-#   growth 50 -> 100 intervals 2.00, 1.17, 1.02 at 5, 20, 40 deg (the bound is 1.5; below, the
-#   landing); refinement moves the 20 deg peak velocity by 0.21 % and the 40 deg one by 0.53 %.
+#   growth 50 -> 100 intervals 2.00, 1.17, 1.02 at 5, 20, 40 deg and 100 -> 200 1.68, 3.27, 2.50
+#   (the bound is 1.5; below, the landing); refinement moves the 20 deg peak velocity by 0.21 % and
+#   the 40 deg one by 0.53 %.
 #   The numbers that follow, up to the refinement, were measured on the uniform mesh.  The motor
 #   cost on N^2 alone (mu = 1.2, 50 ms window, the earlier default) spread the 40 deg drive into a late ramp (1.38x
 #   at 47 % of the duration) and made the 40 deg profile more symmetric than the 20 deg one
@@ -421,6 +422,11 @@ class EffortCost(SaccadeCost):
 #   the pulse and skew pass only for mu = 0.3-0.4, where the peak velocity barely saturates (40 deg:
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
+#   A cost on the angular jerk, nu int |d^2 omega / dt^2|^2 dt over 720 A^2 / T_h^5 (T_h = 2.2 A +
+#   21 ms), for the brake at the landing (below): nu = 0.003-0.1 deg^2 brings the speed at 0.95 T
+#   from 0.31-0.51 of the peak down to 0.15-0.21 and 0.05-0.07, but from nu = 0.0003 the 40 deg pulse
+#   is a ramp (1.33-1.42x, at about half the duration) and from 0.001 10 deg runs 11.5-34 % long;
+#   freeing the first interval's jerk moves the pulse into it on 100 intervals (1.99x) but not on 50.
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
 #   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
@@ -447,6 +453,9 @@ class EffortCost(SaccadeCost):
 #   +-0.01 N (a scratch test) removes the burst, but the eye then lands with 70-80 % of its peak
 #   deceleration and the index still grows (5 deg: 9.8, 11.0, 28.2, 57.6), at 400 intervals most at the
 #   onset: with this plant's 0.3 ms mechanics a jump in the drive is a jump in the acceleration.
+#   The brake itself does not depend on the grid: the eye still moves at 0.31, 0.49, 0.51 of its peak
+#   speed at 0.95 T at 5, 20, 40 deg on 50-400 intervals (effort: 0.20, 0.42, 0.54), and the
+#   deceleration peaks at 0.98-0.99 T; the 100 -> 200 check sees it at 20 and 40 deg too.
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0

@@ -23,6 +23,14 @@ Velocity profile (the speed ``|omega|``):
 - ``arrival_deceleration``: the mean deceleration over the last interval as a
   fraction of the peak acceleration: near zero for a gentle landing, of order
   one for an eye braked to rest at full deceleration.
+- ``landing_speed``: the speed at ``LANDING_AT = 0.95`` of the duration over
+  the peak speed, interpolated on the nodes.  Unlike the two above it does
+  not depend on the grid once the grid resolves the profile, so it tells a
+  smooth landing from a brake within the last few milliseconds however
+  fine the grid: ``30 tau^2 (1 - tau)^2 / 1.875 = 0.036`` for the
+  minimum-jerk profile (``tau = 0.95``); an eye that still moves at a third
+  of its peak speed 5 % before the end stops in a brake, a kink at the
+  landing that the grid draws as a layer one or two intervals wide.
 
 Drive pattern, from the drives averaged over each control interval (exact:
 the active state is linear over an interval and the split controls constant):
@@ -63,10 +71,11 @@ from ..errors import InvalidInput
 from ..geometry import MUSCLES
 from .result import SaccadeResult
 
-__all__ = ["PEAK_PROMINENCE", "ProfileMeasures", "profile_measures", "count_peaks", "acceleration_jump",
+__all__ = ["PEAK_PROMINENCE", "LANDING_AT", "ProfileMeasures", "profile_measures", "count_peaks", "acceleration_jump",
            "zigzag"]
 
 PEAK_PROMINENCE = 0.01  # of the peak speed
+LANDING_AT = 0.95  # of the duration: where landing_speed is read
 _OPPOSITE = (2, 3, 0, 1)  # lateral <-> medial, superior <-> inferior
 
 
@@ -78,6 +87,7 @@ class ProfileMeasures:
     accel_jump: float
     jerk_index: float
     arrival_deceleration: float
+    landing_speed: float
     agonist: str
     antagonist: str
     pulse_ratio: float
@@ -171,6 +181,7 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
         accel_jump=jump,
         jerk_index=index,
         arrival_deceleration=arrival,
+        landing_speed=float(np.interp(LANDING_AT * T, result.t, result.speed) / np.max(result.speed)),
         agonist=MUSCLES[ag],
         antagonist=MUSCLES[an],
         pulse_ratio=float(mean[k_peak, ag] / hold_ag),
