@@ -455,7 +455,10 @@ class EffortCost(SaccadeCost):
 #   onset: with this plant's 0.3 ms mechanics a jump in the drive is a jump in the acceleration.
 #   The brake itself does not depend on the grid: the eye still moves at 0.31, 0.49, 0.51 of its peak
 #   speed at 0.95 T at 5, 20, 40 deg on 50-400 intervals (effort: 0.20, 0.42, 0.54), and the
-#   deceleration peaks at 0.98-0.99 T; the 100 -> 200 check sees it at 20 and 40 deg too.
+#   deceleration peaks at 0.98-0.99 T; the 100 -> 200 check sees it at 20 and 40 deg too.  A longer
+#   fixation window keeps it (speed at 0.95 T at 5, 10, 20, 40 deg: 50 ms 0.23, 0.36, 0.41, 0.53;
+#   100 ms 0.20, 0.32, 0.46, 0.60; 200 ms 0.17, 0.28, 0.48, 0.68) and shortens large saccades
+#   (40 deg: -15, -21, -27 %).
 NOISE_CONSTANT = 0.01
 FIXATION_S = 0.01
 TIME_WEIGHT_DEG2_S = 8.0
