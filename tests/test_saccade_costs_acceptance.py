@@ -1,8 +1,9 @@
 """The saccade costs against the physiology: the acceptance of min-variance+time, and effort unchanged.
 
 Where the min-variance+time cost misses an acceptance number with this plant, the test asserts
-the number as specified and is marked ``xfail(strict=True)`` with what was measured (50 intervals,
-horizontal saccades), so that the shortfall is on record and a change that meets it shows up.
+the number as specified and is marked ``xfail(strict=True)`` with what was measured (horizontal
+saccades; 50 intervals unless the test refines), so that the shortfall is on record and a change that
+meets it shows up.
 """
 
 import json
