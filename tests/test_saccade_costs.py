@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy.linalg import expm
 
 from eyecontrol import InvalidInput
-from eyecontrol.saccade.costs import COSTS, get_cost
+from eyecontrol.saccade.costs import COSTS, VarianceTerms, get_cost
 from eyecontrol.saccade.measures import acceleration_jump, count_peaks, zigzag
 from eyecontrol.saccade.mesh import MESHES, step_fractions
 from eyecontrol.saccade.variance import fixation_weight, noise_weights, orientation_error_matrix
@@ -33,6 +33,7 @@ def test_cost_names_and_bad_names():
     ("min-variance+time", {"time_weight": -1.0}, "time_weight = -1 is outside"),
     ("min-variance", {"time_weight": 1.0}, "unknown parameter 'time_weight' of the min-variance cost"),
     ("min-jerk", {"effort_weight": float("nan")}, "effort_weight = nan is outside"),
+    ("min-variance+time", {"jerk_weight": -0.01}, r"jerk_weight = -0.01 is outside the supported range \[0, 10\]"),
     ("effort", {"noise_constant": 0.01}, "unknown cost weight 'noise_constant'"),
 ])
 def test_bad_cost_parameters(name, weights, match):
@@ -203,6 +204,28 @@ def test_a_binocular_saccade_takes_a_variance_cost():
     # the eyes move by different angles, and so differ in their variance; the record holds their sum
     assert 0 < left.variance < right.variance
     assert left.fixed_point[-1]["variance_rad2"] == pytest.approx(left.variance + right.variance, rel=1e-12)
+
+
+def test_the_jerk_term_is_its_own_build():
+    """Without a jerk weight the NLP is the one before the term; with one, each step has one more parameter."""
+    plain, smooth = get_cost("min-variance+time"), get_cost("min-variance+time", {"jerk_weight": 0.01})
+    assert plain.values["jerk_weight"] == 0.0
+    assert plain.terms() == VarianceTerms() == get_cost("min-variance").terms() and plain.terms().n_theta == 11
+    assert smooth.terms() == VarianceTerms(jerk=True) != plain.terms() and smooth.terms().n_theta == 12
+
+
+@pytest.mark.slow
+def test_the_jerk_term_smooths_the_landing():
+    """nu int |jerk|^2 dt: the larger nu, the slower the eye 5 % before the end, and the less jerky the plan."""
+    from eyecontrol.saccade import solve_saccade
+    from eyecontrol.saccade.measures import profile_measures
+
+    plans = [solve_saccade(math.radians(20), math.radians(90), intervals=30, cost="min-variance+time",
+                           weights={"jerk_weight": nu}) for nu in (0.0, 0.003, 0.03)]
+    assert all(r.converged for r in plans)
+    landing = [profile_measures(r).landing_speed for r in plans]
+    jerk = [np.sum(np.diff(np.diff(r.speed) / np.diff(r.t)) ** 2 / np.diff(r.t)[1:]) for r in plans]
+    assert landing[0] > landing[1] > landing[2] and jerk[0] > jerk[1] > jerk[2]
 
 
 @pytest.mark.slow

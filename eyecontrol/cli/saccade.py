@@ -19,7 +19,7 @@ MUSCLE_CHOICES = ("linear", "hill")
 COST_FLAGS = {"noise_constant": "--noise-constant", "fixation_s": "--fixation-period",
               "time_weight": "--time-weight", "time_exponent": "--time-exponent",
               "discount_rate": "--discount-rate", "effort_weight": "--effort-weight",
-              "force_weight": "--force-weight"}
+              "force_weight": "--force-weight", "jerk_weight": "--jerk-weight"}
 
 
 def add_saccade_options(p: argparse.ArgumentParser) -> None:
@@ -53,6 +53,9 @@ def add_cost_options(p: argparse.ArgumentParser) -> None:
     add_number(p, "--force-weight", limit="variance_force_weight", default=None, metavar="MU_F",
                help="min-variance+time: the motor cost on the muscles' active forces F, mu_F int sum F^2 dt, beside "
                "the variance [deg^2 per N^2 0.1 s]")
+    add_number(p, "--jerk-weight", limit="variance_jerk_weight", default=None, metavar="NU",
+               help="min-variance+time: the angular jerk nu int |d^2 omega/dt^2|^2 dt over the minimum-jerk value "
+               "at the human duration, beside the variance [deg^2]; smooths the landing (default 0: none)")
 
 
 def cost_from_args(args: argparse.Namespace):

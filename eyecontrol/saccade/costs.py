@@ -193,14 +193,15 @@ class EffortTerms(CostTerms):
 class VarianceTerms(CostTerms):
     """Noise-weighted squared drives and a motor cost on the drives and the active forces,
     ``sum_i (s_i exp(r_i (Ts - Ts0)) + mu) int N_i^2 dt + mu_F sum_i int F_i^2 dt``, plus the cost of
-    time ``lambda Ts^e / (1 + b Ts)``.
+    time ``lambda Ts^e / (1 + b Ts)``; with ``jerk``, also ``nu int |d^2 omega / dt^2|^2 dt``.
 
     ``p = [lambda, b, e, theta_0, theta_1, ...]`` with, per step, ``theta =
-    [s (4), r (4), Ts0, mu, mu_F]``: the noise weights of the drives at the duration
+    [s (4), r (4), Ts0, mu, mu_F(, nu)]``: the noise weights of the drives at the duration
     ``Ts0`` and their logarithmic slopes in the duration
     (:func:`eyecontrol.saccade.variance.noise_weights`), in units of
     ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``, and the motor cost's
-    weights ``mu`` and ``mu_F`` in the same units (``min-variance`` has both 0).
+    weights ``mu`` and ``mu_F`` in the same units (``min-variance`` has both 0), and
+    with ``jerk`` the jerk's ``nu`` over the minimum-jerk value.
     The exponential keeps every weight positive while matching the weight and
     its derivative in the duration at ``Ts0``, so a fixed point of the weights is
     stationary in the duration for the variance itself.  ``b = 0`` is a power of
@@ -213,16 +214,18 @@ class VarianceTerms(CostTerms):
     n_global: ClassVar[int] = 3
     resolved: ClassVar[bool] = True
     mesh: ClassVar[str] = "landing"
+    jerk: bool = False  # its own build: without it the NLP is exactly the one before the jerk term
 
     @property
     def n_theta(self) -> int:
-        return 11
+        return 12 if self.jerk else 11
 
     def stage(self, s: StepSymbols) -> ca.SX:
         w = s.theta[:4] * ca.exp(s.theta[4:8] * (s.Ts - s.theta[8])) + s.theta[9]
         f0, f1 = s.x[7:11], s.x1[7:11]  # the active states at the step's ends
         forces = s.h / (3 * s.t_ref) * ca.sum1(f0 * f0 + f0 * f1 + f1 * f1)
-        return ca.dot(w, s.drive_squares()) + s.theta[10] * forces
+        cost = ca.dot(w, s.drive_squares()) + s.theta[10] * forces
+        return cost + s.theta[11] * _mean_jerk_squared(s) if self.jerk else cost
 
     def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
         return _discounted_time_cost(Ts, p[0], p[1], p[2])
@@ -254,9 +257,20 @@ class JerkTerms(CostTerms):
         return ca.MX.ones(1, n), ca.repmat(p, 1, n)
 
     def stage(self, s: StepSymbols) -> ca.SX:
-        a0, a1 = s.rate(s.x, s.u), s.rate(s.x1, s.u)
-        jerk = ca.sumsqr(a1[4:7] - a0[4:7]) / s.h  # the step's mean jerk, squared, times its length
-        return s.theta[0] * jerk + s.theta[1] * ca.sum1(s.drive_squares())
+        return s.theta[0] * _mean_jerk_squared(s) + s.theta[1] * ca.sum1(s.drive_squares())
+
+
+def _mean_jerk_squared(s: StepSymbols) -> ca.SX:
+    """The step's mean angular jerk squared times its length, ``|omega_dot(x1) - omega_dot(x0)|^2 / h``
+    (:class:`JerkTerms` says why)."""
+    a0, a1 = s.rate(s.x, s.u), s.rate(s.x1, s.u)
+    return ca.sumsqr(a1[4:7] - a0[4:7]) / s.h
+
+
+def _per_min_jerk(amplitude: float, duration: float) -> float:
+    """``T^5 / (720 A^2)``, one over ``int |jerk|^2 dt`` of the minimum-jerk rotation by ``amplitude`` in
+    ``duration``: the jerk term's normalisation."""
+    return duration ** 5 / (720.0 * amplitude ** 2)
 
 
 # ----------------------------------------------------------------------------- named costs
@@ -427,6 +441,15 @@ class EffortCost(SaccadeCost):
 #   from 0.31-0.51 of the peak down to 0.15-0.21 and 0.05-0.07, but from nu = 0.0003 the 40 deg pulse
 #   is a ramp (1.33-1.42x, at about half the duration) and from 0.001 10 deg runs 11.5-34 % long;
 #   freeing the first interval's jerk moves the pulse into it on 100 intervals (1.99x) but not on 50.
+#   A random search over nu, lambda, e, mu, mu_F and the window (160 points, 50 intervals)
+#   found nu = 0.017, lambda = 13.5, e = 1.20, mu = 0.007, mu_F = 0.73, 19.8 ms: durations -7.1 to
+#   +0.9 %, pulses 3.83-1.52x, speed at 0.95 T 0.06-0.08, but acceleration fractions 0.487, 0.422,
+#   0.356, 0.364 (not falling at 40 deg), and the jerk index still grows from 50 to 100 intervals
+#   (1.53-1.85; the onset's jump is now the kink).  With an eighth of the intervals in the first
+#   5 % as well, the index converges (growth 1.07-1.20 from 50 to 100 and 100 to 200), but on 100
+#   intervals the 5 deg antagonist keeps 0.66 of its holding drive in the first interval (the jerk
+#   term resists its silencing once the onset is resolved) and 50 -> 100 moves the 40 deg answers
+#   by 1.4 %.  Not adopted: it trades the landing for three other items, and it is a tuned blend.
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
 #   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
@@ -491,8 +514,12 @@ class MinVarianceCost(SaccadeCost):
         s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, 4)
         r = noise.d_weights_dT / np.maximum(noise.weights, np.finfo(float).tiny) * t_ref
         ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
-        mu = np.full((s.shape[0], 2), [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)])
-        theta = np.hstack([s, r, ts0, mu])  # (S, 11): column-major (11 x S) when ravelled
+        mu = [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)]
+        if self.terms().jerk:  # over the minimum-jerk value at the human duration, fixed as T varies
+            from .solve import reference_duration  # here: solve imports this module
+
+            mu.append(v["jerk_weight"] * _per_min_jerk(amplitude, float(reference_duration(amplitude))))
+        theta = np.hstack([s, r, ts0, np.tile(mu, (s.shape[0], 1))])  # (S, n_theta): column-major when ravelled
         lam = v.get("time_weight", 0.0) * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
         return np.concatenate([[lam, v.get("discount_rate", 0.0) * t_ref, v.get("time_exponent", 1.0)],
                                theta.ravel()])
@@ -524,7 +551,13 @@ class MinVarianceTimeCost(MinVarianceCost):
         Parameter("force_weight", FORCE_WEIGHT, "deg^2/N^2", "variance_force_weight",
                   "mu_F: the motor cost mu_F int sum F^2 dt / 0.1 s on the muscles' active forces F beside "
                   "the variance [deg^2]"),
+        Parameter("jerk_weight", 0.0, "deg^2", "variance_jerk_weight",
+                  "nu: nu int |d^2 omega/dt^2|^2 dt over the minimum-jerk value 720 A^2 / T_h^5 at the human "
+                  "duration T_h = 2.2 A + 21 ms, beside the variance [deg^2]; 0 (default): none"),
     )
+
+    def terms(self) -> CostTerms:
+        return VarianceTerms(jerk=self.values.get("jerk_weight", 0.0) > 0)
 
 
 @dataclass(frozen=True)
@@ -542,7 +575,7 @@ class MinJerkCost(SaccadeCost):
 
     def nlp_parameters(self, amplitude: float, duration: float, t_ref: float, noise=None) -> np.ndarray:
         # normalised by the minimum-jerk value 720 A^2 / T^5 of a point-to-point rotation
-        return np.array([duration ** 5 / (720.0 * amplitude ** 2), self.values["effort_weight"]])
+        return np.array([_per_min_jerk(amplitude, duration), self.values["effort_weight"]])
 
 
 COSTS: dict[str, type[SaccadeCost]] = {c.name: c for c in (EffortCost, MinVarianceCost, MinVarianceTimeCost,

@@ -22,11 +22,13 @@ are the usual remedy in direct transcription (Betts, "Practical Methods for
 Optimal Control and Estimation Using Nonlinear Programming", SIAM 2010,
 ch. 4.7, refines the mesh where the discretisation error concentrates).
 
-What it does not resolve: the eye comes to rest with a last agonist burst in
-a layer that thins with the grid, on either mesh (its steepest point at
-0.979, 0.990, 0.995 and 0.9975 of a 5 deg saccade's duration on 50, 100, 200
-and 400 intervals), so a velocity profile's jerk index keeps growing under
-refinement there (:mod:`eyecontrol.saccade.costs`, the calibration notes).
+What it does not resolve: the brake itself.  The eye decelerates hardest at
+0.98-0.99 of the duration and comes to rest with a last agonist burst in a
+layer that thins with the grid, on either mesh (its steepest point at 0.979,
+0.990, 0.995 and 0.9975 of a 5 deg saccade's duration on 50, 100, 200 and
+400 intervals), so a velocity profile's jerk index keeps growing under
+refinement there, while its speed at 0.95 T (``landing_speed``) stays put
+(:mod:`eyecontrol.saccade.costs`, the calibration notes).
 
 The integration substeps of an interval are equal, so a step's length is
 ``T`` times its fraction of the duration (:func:`step_fractions`).
