@@ -202,6 +202,16 @@ class VarianceTerms(CostTerms):
     ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``, and the motor cost's
     weights ``mu`` and ``mu_F`` in the same units (``min-variance`` has both 0), and
     with ``jerk`` the jerk's ``nu`` over the minimum-jerk value.
+
+    The jerk term leaves out the first step, as the kink measure
+    (:func:`eyecontrol.saccade.measures.acceleration_jump`) leaves out the
+    first transition: the saccade starts with a jump in the drives (the
+    agonist's pulse, the antagonist silenced), which this plant's 0.3 ms
+    mechanics pass to the acceleration within that step; counted, it would
+    be penalised like a kink, and the antagonist would fade instead of
+    falling silent.  Every later step's jerk counts, so the drives do not
+    jump again, and at the landing they meet the holding drives smoothly.
+
     The exponential keeps every weight positive while matching the weight and
     its derivative in the duration at ``Ts0``, so a fixed point of the weights is
     stationary in the duration for the variance itself.  ``b = 0`` is a power of
@@ -520,6 +530,8 @@ class MinVarianceCost(SaccadeCost):
 
             mu.append(v["jerk_weight"] * _per_min_jerk(amplitude, float(reference_duration(amplitude))))
         theta = np.hstack([s, r, ts0, np.tile(mu, (s.shape[0], 1))])  # (S, n_theta): column-major when ravelled
+        if self.terms().jerk:
+            theta[0, 11] = 0.0  # the onset's jump is free: see VarianceTerms
         lam = v.get("time_weight", 0.0) * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
         return np.concatenate([[lam, v.get("discount_rate", 0.0) * t_ref, v.get("time_exponent", 1.0)],
                                theta.ravel()])
