@@ -202,3 +202,24 @@ def test_effort_is_unchanged(capsys, case):
     for key in ("duration_s", "peak_velocity_deg_s", "acceleration_fraction", "rotation_vector_deg",
                 "angular_velocity_deg_s", "forces_N", "drive"):
         np.testing.assert_allclose(out[key], case[key], rtol=EFFORT_UNCHANGED, atol=EFFORT_UNCHANGED, err_msg=key)
+
+
+# The refit with the angular jerk that the README and the calibration notes describe (not the default).
+REFIT = {"jerk_weight": 0.018, "time_weight": 11.1, "time_exponent": 1.36, "effort_weight": 0.095,
+         "force_weight": 0.29, "fixation_s": 0.0197}
+
+
+def test_a_refit_jerk_term_lands_smoothly_without_a_kink():
+    """With the jerk term refitted the eye lands gently and the jerk index converges; the README's trade-off."""
+    plans = {(a, n): solve_saccade(a * DEG, 90 * DEG, intervals=n, cost=COST, weights=REFIT)
+             for a in REFINED_DEG for n in (50, 100)}
+    assert all(r.converged for r in plans.values())
+    m = {k: profile_measures(r) for k, r in plans.items()}
+    for a in REFINED_DEG:
+        assert m[a, 100].jerk_index < KINK_INDEX_GROWTH * m[a, 50].jerk_index
+        assert m[a, 50].landing_speed < 0.1  # the default's: 0.31, 0.49, 0.51
+        assert m[a, 50].antagonist_pulse_ratio <= ANTAGONIST_SILENT and m[a, 50].pulse_ratio >= COST_PULSE_RATIO
+    fractions = [plans[a, 50].acceleration_fraction for a in REFINED_DEG]
+    assert fractions[0] >= ACCEL_FRACTION_SMALL_MIN and np.all(np.diff(fractions) < 0)
+    # what it gives up: 50 -> 100 intervals moves the 20 deg duration by more than 1 % (1.12 % measured)
+    assert abs(plans[20, 50].duration_s / plans[20, 100].duration_s - 1) > COST_REFINEMENT_REL

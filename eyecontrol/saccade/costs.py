@@ -446,20 +446,20 @@ class EffortCost(SaccadeCost):
 #   the pulse and skew pass only for mu = 0.3-0.4, where the peak velocity barely saturates (40 deg:
 #   690-724 deg/s); a cost on the force's rate (N - F)^2 flattens the pulse; a drive ceiling
 #   (1.5-1.7 N) flattens the 40 deg acceleration, and the skew stops falling.
-#   A cost on the angular jerk, nu int |d^2 omega / dt^2|^2 dt over 720 A^2 / T_h^5 (T_h = 2.2 A +
-#   21 ms), for the brake at the landing (below): nu = 0.003-0.1 deg^2 brings the speed at 0.95 T
-#   from 0.31-0.51 of the peak down to 0.15-0.21 and 0.05-0.07, but from nu = 0.0003 the 40 deg pulse
-#   is a ramp (1.33-1.42x, at about half the duration) and from 0.001 10 deg runs 11.5-34 % long;
-#   freeing the first interval's jerk moves the pulse into it on 100 intervals (1.99x) but not on 50.
-#   A random search over nu, lambda, e, mu, mu_F and the window (160 points, 50 intervals)
-#   found nu = 0.017, lambda = 13.5, e = 1.20, mu = 0.007, mu_F = 0.73, 19.8 ms: durations -7.1 to
-#   +0.9 %, pulses 3.83-1.52x, speed at 0.95 T 0.06-0.08, but acceleration fractions 0.487, 0.422,
-#   0.356, 0.364 (not falling at 40 deg), and the jerk index still grows from 50 to 100 intervals
-#   (1.53-1.85; the onset's jump is now the kink).  With an eighth of the intervals in the first
-#   5 % as well, the index converges (growth 1.07-1.20 from 50 to 100 and 100 to 200), but on 100
-#   intervals the 5 deg antagonist keeps 0.66 of its holding drive in the first interval (the jerk
-#   term resists its silencing once the onset is resolved) and 50 -> 100 moves the 40 deg answers
-#   by 1.4 %.  Not adopted: it trades the landing for three other items, and it is a tuned blend.
+#   The angular jerk, jerk_weight nu (off by default; the first step left out), against the brake at
+#   the landing (below).  At the other defaults nu = 0.003 and 0.03 bring the speed at 0.95 T from
+#   0.31-0.51 of the peak to 0.15-0.20 and 0.06-0.09, but from nu = 0.0003 the 40 deg pulse is a ramp
+#   (1.34-1.39x at half the duration) and 10 deg runs 12-19 % long.  Counting the first step as
+#   well, the onset's jump becomes the kink and, on a mesh fine at the onset, the 5 deg antagonist
+#   fades (0.66 of its holding drive after the first interval).  Refitted (random and local search,
+#   about 300 sets on 50 intervals): nu 0.018, lambda 11.1, e 1.36, mu 0.095, mu_F 0.29, a 19.7 ms
+#   window meet every acceptance number on 50 intervals (durations -6.4 to +0.9 %, acceleration
+#   fractions 0.436, 0.363, 0.297, 0.292, pulses 3.62-1.57x, speed at 0.95 T 0.04-0.07) and the jerk
+#   index converges (growth 1.07-1.10, then at most 1.07), but 50 -> 100 moves the 20 deg duration by
+#   1.12 %, the peak velocities are 259, 350, 493, 606, 702 deg/s at 5-40 deg (humans: 455 +- 67 at
+#   30 deg), the 40 deg pulse peaks at 0.27 T, and the 5 deg pulse grows with the grid (3.62, 4.03,
+#   5.91x on 50, 100, 200 intervals).  Not adopted as the default: it trades the landing for the
+#   refinement and the peak velocities, and it is a tuned blend of two costs.
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
 #   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
