@@ -215,7 +215,8 @@ class _FakeNoise:
 
 def test_the_jerk_term_is_its_own_build():
     """Without a jerk weight the NLP is the one before the term; with one, each step has one more parameter."""
-    plain, smooth = get_cost("min-variance+time", {"jerk_weight": 0.0}), get_cost("min-variance+time", {"jerk_weight": 0.01})
+    plain = get_cost("min-variance+time", {"jerk_weight": 0.0})
+    smooth = get_cost("min-variance+time", {"jerk_weight": 0.01})
     assert plain.terms() == VarianceTerms() == get_cost("min-variance").terms() and plain.terms().n_theta == 11
     assert smooth.terms() == VarianceTerms(jerk=True) != plain.terms() and smooth.terms().n_theta == 12
     # nu over the minimum-jerk value at the human 43 ms, whatever the duration guess; the first step free
