@@ -140,13 +140,17 @@ def _fd_stiffness(params, u, N, muscle, h=1e-6):
 @settings(max_examples=25, deadline=None)
 @given(name=st.sampled_from(sorted(EYES)), muscle=st.sampled_from(["linear", "hill"]),
        alpha=st.floats(0.0, 2 * math.pi), theta=st.floats(0.0, math.radians(40.0)))
+@example(name="paralysed", muscle="linear", alpha=3.0, theta=0.625)
 def test_round_trip_inverse_then_direct(name, muscle, alpha, theta):
     """Least-effort drives of an orientation, fed to the drive-level direct problem from primary, give it back.
 
     With a paralysed muscle they need not: the least-effort drives co-contract the three others so hard
     (nmax = 5 N) that about half the orientations are held only at a saddle, which has no physical answer,
-    and for a few per cent the rise of the drives from zero reaches another minimum first (hysteresis).  The
-    test checks that those are the reasons whenever the orientation is not given back.
+    and for a few per cent the rise of the drives from zero reaches another minimum first (hysteresis), by
+    continuation, or by Newton at once when that minimum lies beyond the supported range, which the
+    result then reports as ``out_of_range``, not converged (the example: 36 deg from primary, held at a
+    barely stable minimum, smallest stiffness 0.0004, while the drives from primary settle at 57 deg).
+    The test checks that those are the reasons whenever the orientation is not given back.
     """
     params, bounds = EYES[name], drive_bounds(muscle, nmax=5.0)
     fix = fixation_drives(params, gaze_direction(alpha, theta), bounds=bounds)
@@ -161,7 +165,8 @@ def test_round_trip_inverse_then_direct(name, muscle, alpha, theta):
         assert eq.stable and eq.case_status in ("converged", "out_of_range")
         return
     saddle = np.linalg.eigvalsh(stiffness(params, fix.rotation_vector, fix.drives, muscle=muscle))[0] <= 0
-    assert saddle or (eq.stable and eq.rule == "continuation")
+    beyond = eq.case_status == "out_of_range" and not eq.converged
+    assert saddle or (eq.stable and (eq.rule == "continuation" or beyond))
     assert eq.case_status in (("unstable", "not_converged") if np.isnan(eq.rotation_vector).any()
                               else ("converged", "out_of_range"))
 
