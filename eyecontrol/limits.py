@@ -169,7 +169,7 @@ RANGES: dict[str, Range] = {
     # the motor cost on the active forces beside the variance (min-variance+time): the same scale
     "variance_force_weight": Range(0.0, 100.0, "deg^2/N^2", "force weight of the min-variance+time cost"),
     # the jerk beside the variance, in deg^2 per minimum-jerk cost: at 10 the plan is min-jerk with a
-    # trace of variance (0.1 already makes 10 deg saccades a third too long)
+    # trace of variance (0.1-1.8 deg^2 at 5-40 deg)
     "variance_jerk_weight": Range(0.0, 10.0, "deg^2", "jerk weight of the min-variance+time cost"),
 }
 

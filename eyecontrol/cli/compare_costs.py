@@ -24,8 +24,8 @@ from .saccade import MUSCLE_CHOICES
 
 DEFAULT_AMPLITUDES_DEG = (2.0, 5.0, 10.0, 20.0, 30.0, 40.0)
 TABLE = ("cost", "amplitude_deg", "duration_s", "duration_error", "peak_velocity_deg_s", "acceleration_fraction",
-         "n_peaks", "jerk_index", "arrival_deceleration", "landing_speed", "pulse_ratio", "antagonist_pulse_ratio", "braking_ratio",
-         "zigzag", "endpoint_sd_deg", "status")
+         "n_peaks", "jerk_index", "arrival_deceleration", "landing_speed", "pulse_ratio", "antagonist_pulse_ratio",
+         "braking_ratio", "zigzag", "endpoint_sd_deg", "status")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,9 +33,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="The main sequence of every cost (effort, min-variance, min-variance+time, "
                        "min-jerk), each saccade measured: duration against 2.2 A + 21 ms, peak velocity, "
                        "acceleration fraction, the velocity profile's peaks and largest jump in acceleration, the "
-                       "speed 5 % before the end (the landing), the agonist's pulse and the antagonist's silence and braking, drive zig-zag, and the endpoint "
-                       "SD under one noise model. Horizontal saccades (direction 90 deg) by default, as the "
-                       "human data. With --csv, finished rows are kept in <csv>.partial until the sweep is done, "
+                       "speed 5 % before the end (the landing), the agonist's pulse and the antagonist's silence "
+                       "and braking, drive zig-zag, and the endpoint SD under one noise model. Horizontal saccades "
+                       "(direction 90 deg) by default, as the human data. With --csv, finished rows are kept in <csv>.partial until the sweep is done, "
                        "and a rerun with the same settings resumes from it.")
     add_number(p, "--amplitudes", limit="amplitude", nargs="+", default=list(DEFAULT_AMPLITUDES_DEG), metavar="A",
                help="amplitudes [deg] (default 2 5 10 20 30 40)")

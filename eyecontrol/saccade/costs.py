@@ -524,14 +524,14 @@ class MinVarianceCost(SaccadeCost):
         s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, 4)
         r = noise.d_weights_dT / np.maximum(noise.weights, np.finfo(float).tiny) * t_ref
         ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
-        mu = [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)]
+        mu = np.full((s.shape[0], 2), [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)])
         if self.terms().jerk:  # over the minimum-jerk value at the human duration, fixed as T varies
             from .solve import reference_duration  # here: solve imports this module
 
-            mu.append(v["jerk_weight"] * _per_min_jerk(amplitude, float(reference_duration(amplitude))))
-        theta = np.hstack([s, r, ts0, np.tile(mu, (s.shape[0], 1))])  # (S, n_theta): column-major when ravelled
-        if self.terms().jerk:
-            theta[0, 11] = 0.0  # the onset's jump is free: see VarianceTerms
+            nu = np.full((s.shape[0], 1), v["jerk_weight"] * _per_min_jerk(amplitude, reference_duration(amplitude)))
+            nu[0] = 0.0  # the onset's jump is free (VarianceTerms)
+            mu = np.hstack([mu, nu])
+        theta = np.hstack([s, r, ts0, mu])  # (S, n_theta): column-major (n_theta x S) when ravelled
         lam = v.get("time_weight", 0.0) * t_ref  # deg^2/s * T -> VARIANCE_REF units at Ts = T / T_REF
         return np.concatenate([[lam, v.get("discount_rate", 0.0) * t_ref, v.get("time_exponent", 1.0)],
                                theta.ravel()])
