@@ -35,8 +35,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "acceleration fraction, the velocity profile's peaks and largest jump in acceleration, the "
                        "speed 5 % before the end (the landing), the agonist's pulse and the antagonist's silence "
                        "and braking, drive zig-zag, and the endpoint SD under one noise model. Horizontal saccades "
-                       "(direction 90 deg) by default, as the human data. With --csv, finished rows are kept in <csv>.partial until the sweep is done, "
-                       "and a rerun with the same settings resumes from it.")
+                       "(direction 90 deg) by default, as the human data. With --csv, finished rows are kept in "
+                       "<csv>.partial until the sweep is done, and a rerun with the same settings resumes from it.")
     add_number(p, "--amplitudes", limit="amplitude", nargs="+", default=list(DEFAULT_AMPLITUDES_DEG), metavar="A",
                help="amplitudes [deg] (default 2 5 10 20 30 40)")
     p.add_argument("--costs", nargs="+", choices=list(COSTS), default=list(COSTS), metavar="NAME",
