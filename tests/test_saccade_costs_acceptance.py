@@ -34,6 +34,7 @@ from tolerances import (
     MIN_JERK_LANDING,
     MIN_JERK_LANDING_REL,
     MIN_JERK_PEAK_REL,
+    SMOOTH_LANDING_SPEED,
 )
 
 pytestmark = pytest.mark.slow
@@ -217,7 +218,7 @@ def test_a_refit_jerk_term_lands_smoothly_without_a_kink():
     m = {k: profile_measures(r) for k, r in plans.items()}
     for a in REFINED_DEG:
         assert m[a, 100].jerk_index < KINK_INDEX_GROWTH * m[a, 50].jerk_index
-        assert m[a, 50].landing_speed < 0.1  # the default's: 0.31, 0.49, 0.51
+        assert m[a, 50].landing_speed < SMOOTH_LANDING_SPEED
         assert m[a, 50].antagonist_pulse_ratio <= ANTAGONIST_SILENT and m[a, 50].pulse_ratio >= COST_PULSE_RATIO
     fractions = [plans[a, 50].acceleration_fraction for a in REFINED_DEG]
     assert fractions[0] >= ACCEL_FRACTION_SMALL_MIN and np.all(np.diff(fractions) < 0)

@@ -332,6 +332,9 @@ COST_REFINEMENT_REL = 0.01
 # to 100 and 100 to 200 intervals of min-variance+time it moved by at most 3.7 % (5 deg: 0.295,
 # 0.306, 0.311; 20 deg 0.483-0.491; 40 deg 0.511-0.514); a grid-drawn brake would move with h.
 LANDING_SPEED_REFINEMENT_REL = 0.05
+# A landing without a brake: the speed at 0.95 T at most a tenth of the peak (the minimum-jerk
+# profile's 0.036; the jerk refit's 0.04-0.07; the default min-variance+time's brake 0.31-0.51).
+SMOOTH_LANDING_SPEED = 0.1
 # min-jerk's landing speed 30 tau^2 (1 - tau)^2 / 1.875 at tau = 0.95; the OCP's 50-interval
 # optimum, interpolated between its nodes, gives 0.0317 (12 % below; 0.035 on 100 intervals).
 MIN_JERK_LANDING = 30 * 0.95**2 * 0.05**2 / 1.875
