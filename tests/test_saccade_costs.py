@@ -13,7 +13,7 @@ from eyecontrol import InvalidInput
 from eyecontrol.saccade.costs import COSTS, VarianceTerms, get_cost
 from eyecontrol.saccade.measures import acceleration_jump, count_peaks, zigzag
 from eyecontrol.saccade.mesh import MESHES, step_fractions
-from eyecontrol.saccade.variance import fixation_weight, noise_weights, orientation_error_matrix
+from eyecontrol.saccade.variance import NoiseWeights, fixation_weight, noise_weights, orientation_error_matrix
 from tolerances import (FIXATION_WEIGHT_REL, KINK_INDEX_GROWTH, MIN_JERK_INDEX, MIN_JERK_INDEX_REL, NOISE_SLOPE_REL,
                         TIME_COST_FD_ABS, TIME_COST_FD_REL, TIME_COST_REL)
 
@@ -206,13 +206,6 @@ def test_a_binocular_saccade_takes_a_variance_cost():
     assert left.fixed_point[-1]["variance_rad2"] == pytest.approx(left.variance + right.variance, rel=1e-12)
 
 
-class _FakeNoise:
-    """Noise weights of ``n`` steps, as :func:`eyecontrol.saccade.variance.noise_weights` gives them."""
-
-    def __init__(self, n: int):
-        self.weights, self.d_weights_dT, self.duration_s = np.ones((n, 4)), np.zeros((n, 4)), 0.043
-
-
 def test_the_jerk_term_is_its_own_build():
     """Without a jerk weight the NLP is the one before the term; with one, each step has one more parameter."""
     plain = get_cost("min-variance+time", {"jerk_weight": 0.0})
@@ -220,7 +213,7 @@ def test_the_jerk_term_is_its_own_build():
     assert plain.terms() == VarianceTerms() == get_cost("min-variance").terms() and plain.terms().n_theta == 11
     assert smooth.terms() == VarianceTerms(jerk=True) != plain.terms() and smooth.terms().n_theta == 12
     # nu over the minimum-jerk value at the human 43 ms, whatever the duration guess; the first step free
-    p = smooth.nlp_parameters(math.radians(10), 0.05, 0.1, _FakeNoise(6))
+    p = smooth.nlp_parameters(math.radians(10), 0.05, 0.1, NoiseWeights(np.ones((6, 4)), np.zeros((6, 4)), 0.043))
     theta = p[3:].reshape(6, 12)  # per step, column-major
     np.testing.assert_allclose(theta[:, 11], [0.0] + [0.01 * 0.043 ** 5 / (720 * math.radians(10) ** 2)] * 5,
                                rtol=1e-12)
