@@ -460,6 +460,15 @@ class EffortCost(SaccadeCost):
 #   30 deg), the 40 deg pulse peaks at 0.27 T, and the 5 deg pulse grows with the grid (3.62, 4.03,
 #   5.91x on 50, 100, 200 intervals).  Not adopted as the default: it trades the landing for the
 #   refinement and the peak velocities, and it is a tuned blend of two costs.
+#   A lag between the active state and the force, dG/dt = (F - G) / tau_G with the tension taken
+#   from G (a third pole, as Robinson's plant has; a departure from eqs. 10 and 15, tried on a
+#   scratch branch at the other defaults, 5/10/20/40 deg on 50-200 intervals): tau_G = 5 ms brings
+#   the speed at 0.95 T to 0.09, 0.14, 0.21, 0.32 of the peak (10 ms: 0.07-0.25), but the plan then
+#   brakes with the drives: the agonist's active state falls below its holding level and its
+#   largest drive is an end burst at 0.98-1.00 T (2.3-6.7x its holding drive), the antagonist
+#   fires at 5-8x its holding drive, the jerk index still grows 1.3-1.9x per halving at 10-40 deg,
+#   and 5-10 deg run 21-40 % long.  With 1-2 ms
+#   the landing keeps its brake (0.12-0.49 at 0.95 T) and the index grows up to 2.2x.
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
 #   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
