@@ -467,8 +467,8 @@ class EffortCost(SaccadeCost):
 #   brakes with the drives: the agonist's active state falls below its holding level and its
 #   largest drive is an end burst at 0.98-1.00 T (2.3-6.7x its holding drive), the antagonist
 #   fires at 5-8x its holding drive, the jerk index still grows 1.3-1.9x per halving at 10-40 deg,
-#   and 5-10 deg run 21-40 % long.  With 1-2 ms
-#   the landing keeps its brake (0.12-0.49 at 0.95 T) and the index grows up to 2.2x.
+#   and 5-10 deg run 21-40 % long.  With 1-2 ms the landing keeps its brake (0.12-0.49 at 0.95 T)
+#   and the index grows up to 2.2x.
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
 #   to 100; 20 deg: 0.91 %).  The cause is the landing: the agonist holds its active state until the
