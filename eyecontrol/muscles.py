@@ -20,6 +20,16 @@ equal ``r`` in eq. 6), so ``s = r (phi_0 - phi)`` with ``phi`` the angle between
 the insertion ``R c_i`` and the pulley ``p_i``, and ``sdot = r m_i . omega``
 exactly (:mod:`eyecontrol.plant`).  Every function works on CasADi symbols
 (SX, MX) and numbers alike.
+
+**The series elastic element.**  Eq. (13) and Figure 7 put the linear
+muscle's parallel ``F``, ``B``, ``K_LT`` (the contractile element) in series
+with an elastic ``K_SE``.  :func:`linear_tension` takes the series element as
+rigid, so that a muscle has one state; the ``"linear-se"`` plant keeps it
+(:func:`series_tension`, :func:`series_shortening_rate`), with a second state
+per muscle, the contractile element's shortening ``c``.  The tension then
+lags the active state by ``B / (K_SE + K_LT)`` (22 ms shortening, 7.6 ms
+lengthening with Enderle's values), and at rest it is the rigid model's
+times ``K_SE / (K_SE + K_LT) = 0.80``: the same tension takes a larger drive.
 """
 
 from __future__ import annotations
@@ -35,6 +45,12 @@ __all__ = [
     "activation_rate",
     "linear_tension",
     "linear_holding_drive",
+    "SERIES_BLEND_N",
+    "series_tension",
+    "series_shortening_rate",
+    "series_steady_tension",
+    "series_rest_shortening",
+    "series_holding_drive",
     "hill_force_length",
     "hill_force_velocity",
     "hill_passive",
@@ -45,6 +61,7 @@ __all__ = [
 MUSCLE_MODELS = ("linear", "hill")
 ACTIVATION_BLEND_N = 0.05  # width of the tau_act / tau_deact blend [N]
 VISCOSITY_BLEND_M_S = 5e-3  # width of the B_AG / B_ANT blend [m/s]
+SERIES_BLEND_N = 0.01  # the same blend on the net force of a contractile element in series [N]
 
 
 def _blend(x: ca.SX, width: float) -> ca.SX:
@@ -81,6 +98,47 @@ def linear_tension(F: ca.SX, s: ca.SX, sdot: ca.SX, p: LinearMuscleParams) -> ca
 def linear_holding_drive(f: ca.SX, s: ca.SX, p: LinearMuscleParams) -> ca.SX:
     """Drive that holds tension ``f`` at rest with shortening ``s``: ``f + K_LT s``."""
     return f + p.K_LT * s
+
+
+def series_tension(c: ca.SX, s: ca.SX, p: LinearMuscleParams) -> ca.SX:
+    """Tension of the linear muscle with its series elastic element, eq. (13): ``f = K_SE (c - s)``.
+
+    ``c`` is the contractile element's shortening (the parallel ``F``, ``B``,
+    ``K_LT`` of Figure 7) and ``s`` the muscle's, so the series element is
+    stretched by ``c - s``.
+    """
+    return p.K_SE * (c - s)
+
+
+def series_shortening_rate(F: ca.SX, c: ca.SX, s: ca.SX, p: LinearMuscleParams) -> ca.SX:
+    """``dc/dt`` of the contractile element, eq. (13): ``F - K_LT c - B dc/dt = K_SE (c - s)``.
+
+    The viscosity is ``B_AG`` while the contractile element shortens and
+    ``B_ANT`` while it lengthens, as in :func:`linear_tension`.  Its velocity has
+    the sign of the net force ``D = F - K_LT c - K_SE (c - s)`` on it, so the
+    switch is blended over ``D`` (``SERIES_BLEND_N``, about the rigid model's
+    5 mm/s at these viscosities), which keeps the rate explicit.
+    """
+    D = F - p.K_LT * c - series_tension(c, s, p)
+    B = p.B_ANT + (p.B_AG - p.B_ANT) * _blend(D, SERIES_BLEND_N)
+    return D / B
+
+
+def series_steady_tension(F: ca.SX, s: ca.SX, sdot: ca.SX, p: LinearMuscleParams) -> ca.SX:
+    """The tension while the series element keeps its length (``dc/dt = ds/dt``): the rigid
+    tension :func:`linear_tension` scaled by ``K_SE / (K_SE + K_LT)``."""
+    return p.K_SE / (p.K_SE + p.K_LT) * linear_tension(F, s, sdot, p)
+
+
+def series_rest_shortening(F: ca.SX, s: ca.SX, p: LinearMuscleParams) -> ca.SX:
+    """The contractile element's shortening at rest: ``c = (F + K_SE s) / (K_SE + K_LT)``."""
+    return (F + p.K_SE * s) / (p.K_SE + p.K_LT)
+
+
+def series_holding_drive(f: ca.SX, s: ca.SX, p: LinearMuscleParams) -> ca.SX:
+    """Drive that holds tension ``f`` at rest with shortening ``s`` through the series element:
+    ``f (1 + K_LT / K_SE) + K_LT s``."""
+    return f * (1 + p.K_LT / p.K_SE) + p.K_LT * s
 
 
 def hill_force_length(l_norm: ca.SX, p: HillMuscleParams) -> ca.SX:

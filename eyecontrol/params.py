@@ -67,9 +67,9 @@ class LinearMuscleParams:
 
     Attributes
     ----------
-    K_SE : series elasticity [N/m].  The plant treats the tendon as rigid
-        (K_SE -> infinity) so that a muscle has one state; K_SE is kept for
-        reference and for models that add the series element.
+    K_SE : series elasticity [N/m].  The ``"linear"`` plant treats it as rigid
+        (K_SE -> infinity) so that a muscle has one state; the ``"linear-se"``
+        plant keeps it (:mod:`eyecontrol.muscles`).
     K_LT : length-tension elasticity of the muscle [N/m].
     B_AG, B_ANT : viscosity of a shortening (agonist) and of a lengthening
         (antagonist) muscle [N s/m].

@@ -2,7 +2,9 @@
 
 State ``x = [q (4), omega (3)]`` driven by muscle tensions ``f`` [N], or
 ``x = [q (4), omega (3), F (4)]`` driven by neural drives ``N`` [N] through a
-muscle model (:mod:`eyecontrol.muscles`).  ``q`` is the unit quaternion of the
+muscle model (:mod:`eyecontrol.muscles`), or, with the linear muscle's series
+elastic element (``"linear-se"``, eq. 13 in full), ``x = [q, omega, F, c (4)]``
+with ``c`` the contractile elements' shortening [m].  ``q`` is the unit quaternion of the
 orientation (scalar first), ``omega`` the angular velocity in the head frame.
 
 Eq. (10) is ``J domega/dt + B omega + K theta = sum_i f_i r m_i``.  Eq. (3)
@@ -47,11 +49,20 @@ from .muscles import (
     hill_tension,
     linear_holding_drive,
     linear_tension,
+    series_holding_drive,
+    series_rest_shortening,
+    series_shortening_rate,
+    series_steady_tension,
+    series_tension,
 )
 from .params import PlantParams
 from .validation import check_params
 
-__all__ = ["Plant", "build_plant", "quat_rate"]
+__all__ = ["PLANT_MUSCLES", "Plant", "build_plant", "quat_rate"]
+
+#: The muscle models of :func:`build_plant`: :data:`eyecontrol.muscles.MUSCLE_MODELS`, whose muscles have one
+#: state each, and ``"linear-se"``, the linear muscle with its series elastic element (two states each).
+PLANT_MUSCLES = MUSCLE_MODELS + ("linear-se",)
 
 
 def quat_rate(q: ca.SX, omega: ca.SX) -> ca.SX:
@@ -67,14 +78,17 @@ class Plant:
     Attributes
     ----------
     params : the plant parameters.
-    muscle : ``None`` (inputs are tensions) or ``"linear"`` / ``"hill"``
+    muscle : ``None`` (inputs are tensions) or one of :data:`PLANT_MUSCLES`
         (inputs are neural drives).
-    nx, nu : state and input sizes (7 or 11, and 4).
+    nx, nu : state and input sizes (7, 11 or, with ``"linear-se"``, 15; and 4).
     ode : ``(x, u) -> dx/dt``, eq. (10) plus quaternion kinematics and, with a
-        muscle model, eq. (15).
+        muscle model, eq. (15) (and the contractile elements' shortening rate).
     frame_ode : ``(x, u, Omega, dOmega) -> dx/dt`` relative to a frame turning with angular velocity
         ``Omega`` and acceleration ``dOmega`` (module docstring); ``ode`` when both are zero.
     tension : ``(x, u) -> f`` [N], the four muscle tensions.
+    steady_tension : ``(x, u) -> f`` [N], the tensions while each series element keeps its
+        length (at rest, or moving steadily), which depend on ``x`` only through ``q``,
+        ``omega`` and ``F``: ``tension`` itself for a muscle of one state.
     shortening : ``q -> s`` [m], each muscle's shortening from its rest length:
         from primary position, plus ``params.slack``.
     holding_drive : ``(q, f) -> N`` [N], the drive that holds tensions ``f``
@@ -90,14 +104,19 @@ class Plant:
     tension: ca.Function
     shortening: ca.Function
     holding_drive: ca.Function | None
+    steady_tension: ca.Function | None = None
+    series_rest: ca.Function | None = None
 
     def rest_state(self, quaternion: np.ndarray, active_state: np.ndarray | None = None) -> np.ndarray:
-        """State vector at rest (omega = 0) at ``quaternion``, with ``active_state`` [N]."""
+        """State vector at rest (omega = 0) at ``quaternion``, with ``active_state`` [N]; with
+        series elements, their contractile elements where they hold the tensions at rest."""
         q = np.asarray(quaternion, dtype=float)
         x = np.concatenate([q, np.zeros(3)])
         if self.muscle is not None:
             F = np.zeros(4) if active_state is None else np.asarray(active_state, dtype=float)
             x = np.concatenate([x, F])
+            if self.series_rest is not None:
+                x = np.concatenate([x, np.array(self.series_rest(q, F)).ravel()])
         return x
 
 
@@ -107,12 +126,14 @@ def build_plant(params: PlantParams | None = None, muscle: str | None = None) ->
     Parameters
     ----------
     params : plant parameters; the paper's preset by default.
-    muscle : ``None`` for tension inputs, ``"linear"`` (Section 3.4) or
-        ``"hill"`` (Section 3.3) for neural-drive inputs.
+    muscle : ``None`` for tension inputs, ``"linear"`` (Section 3.4),
+        ``"hill"`` (Section 3.3) or ``"linear-se"`` (Section 3.4 with the
+        series elastic element, see :func:`eyecontrol.muscles.series_shortening_rate`)
+        for neural-drive inputs.
     """
     params = check_params(params)
-    if muscle is not None and (not isinstance(muscle, str) or muscle not in MUSCLE_MODELS):
-        raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {list(MUSCLE_MODELS)} or None")
+    if muscle is not None and (not isinstance(muscle, str) or muscle not in PLANT_MUSCLES):
+        raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {list(PLANT_MUSCLES)} or None")
     return _build_plant(params, muscle)
 
 
@@ -142,16 +163,26 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
     s = r * (ca.DM(phi0) - wrap(Rc)) + ca.DM(params.slack)
     sdot = r * (M.T @ omega)
 
+    steady, series_rest = None, None
     if muscle is None:
         x, f = ca.vertcat(q, omega), u
         F_dot = None
     else:
         F = ca.SX.sym("F", 4)
         x = ca.vertcat(q, omega, F)
-        mp = params.linear if muscle == "linear" else params.hill
-        tension_fn = linear_tension if muscle == "linear" else hill_tension
-        f = tension_fn(ca.DM(params.strength) * F, s, sdot, mp)  # a palsy scales the active force only
+        mp = params.hill if muscle == "hill" else params.linear
+        tension_fn = hill_tension if muscle == "hill" else linear_tension
+        Fa = ca.DM(params.strength) * F  # a palsy scales the active force only
+        f = tension_fn(Fa, s, sdot, mp)
         F_dot = activation_rate(u, F, mp.tau_act, mp.tau_deact)
+        if muscle == "linear-se":
+            c = ca.SX.sym("c", 4)
+            x = ca.vertcat(x, c)
+            steady = ca.Function("steady_tension", [x, u], [series_steady_tension(Fa, s, sdot, mp)], ["x", "u"],
+                                 ["f"])
+            series_rest = ca.Function("series_rest", [q, F], [series_rest_shortening(Fa, s, mp)], ["q", "F"], ["c"])
+            f = series_tension(c, s, mp)
+            F_dot = ca.vertcat(F_dot, series_shortening_rate(Fa, c, s, mp))
 
     omega_dot = (r * (M @ f) - params.B * omega - params.K * rotvec) / params.J  # eq. (10)
     xdot = ca.vertcat(quat_rate(q, omega), omega_dot)
@@ -164,7 +195,8 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
     holding = None
     if muscle is not None:
         ft = ca.SX.sym("f", 4)
-        holding_fn = linear_holding_drive if muscle == "linear" else hill_holding_drive
+        holding_fn = {"linear": linear_holding_drive, "hill": hill_holding_drive,
+                      "linear-se": series_holding_drive}[muscle]
         hold = holding_fn(ft, s, mp) / ca.DM(params.strength)  # inf for a paralysed muscle
         holding = ca.Function("holding_drive", [q, ft], [hold], ["q", "f"], ["N"])
 
@@ -179,4 +211,7 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
         tension=ca.Function("tension", [x, u], [f], ["x", "u"], ["f"]),
         shortening=ca.Function("shortening", [q], [s], ["q"], ["s"]),
         holding_drive=holding,
+        steady_tension=ca.Function("steady_tension", [x, u], [f], ["x", "u"], ["f"]) if steady is None and
+        muscle is not None else steady,
+        series_rest=series_rest,
     )

@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from ..plant import PLANT_MUSCLES
 from ..binocular import IPD_DEFAULT_M, L2_GAIN_DEFAULT, RULES, Head
 from ..saccade import saccade_endpoints, solve_binocular_saccade, solve_saccade
 from ..saccade.binocular import PULLEYS, TIMINGS
@@ -14,7 +15,7 @@ from . import _signals
 from ._common import (CliError, add_common, add_number, check_outputs, emit, finite_float, format_table,
                       plant_from_args, require_finite)
 
-MUSCLE_CHOICES = ("linear", "hill")
+MUSCLE_CHOICES = PLANT_MUSCLES
 # command-line flag -> the cost parameter it sets (eyecontrol.saccade.costs)
 COST_FLAGS = {"noise_constant": "--noise-constant", "fixation_s": "--fixation-period",
               "time_weight": "--time-weight", "time_exponent": "--time-exponent",

@@ -28,7 +28,7 @@ from ..binocular.rules import L2_GAIN_DEFAULT, check_rule
 from ..binocular.targets import check_targets
 from ..errors import InvalidInput, NotConverged
 from ..limits import check, check_int
-from ..muscles import MUSCLE_MODELS
+from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
 from .binocular import _moves, _pulleys, binocular_endpoints, solve_binocular_saccade
 from .depth_sequence import COLUMNS, LABELS, row_of
@@ -60,7 +60,7 @@ class DepthSweep:
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
-        if self.muscle not in MUSCLE_MODELS:
+        if self.muscle not in PLANT_MUSCLES:
             raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected 'linear' or 'hill'")
 
     def endpoints(self, target: ArrayLike) -> Any:

@@ -95,9 +95,10 @@ def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.
     Both muscle models are affine in ``F`` at a given orientation and velocity.
     """
     n = q.shape[0]
-    tension = plant.tension.map(n)
-    x0 = np.concatenate([q, omega, np.zeros((n, 4))], axis=1).T
-    x1 = np.concatenate([q, omega, np.ones((n, 4))], axis=1).T
+    tension = plant.steady_tension.map(n)  # a series element at its steady length
+    rest = np.zeros((n, plant.nx - 11))  # the contractile elements', which the steady tension ignores
+    x0 = np.concatenate([q, omega, np.zeros((n, 4)), rest], axis=1).T
+    x1 = np.concatenate([q, omega, np.ones((n, 4)), rest], axis=1).T
     c = np.array(tension(x0, np.zeros((4, n)))).T
     return np.array(tension(x1, np.zeros((4, n)))).T - c, c
 

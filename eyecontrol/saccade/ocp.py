@@ -95,8 +95,8 @@ import numpy as np
 
 from ..errors import EyeControlError, InvalidInput
 from ..limits import RANGES, check_int
-from ..params import PlantParams
-from ..plant import Plant, build_plant
+from ..params import HillMuscleParams, LinearMuscleParams, PlantParams
+from ..plant import PLANT_MUSCLES, Plant, build_plant
 from ..validation import check_choice, check_params
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 from .costs import CostTerms, SaccadeCost, get_cost
@@ -125,6 +125,7 @@ __all__ = [
 
 T_REF_S = 0.1  # duration scale of the decision variable [s]
 OMEGA_REF = 10.0  # angular-velocity scale [rad/s] (~570 deg/s)
+SHORTENING_REF_M = 0.01  # scale of the contractile elements' shortening [m] ("linear-se": 1 cm ~ 50 deg)
 # Largest substep [s] of each integrator (:mod:`.integrator`).  The plant's fastest mode is
 # inertia over viscosity, J / (B + muscle viscosity) ~ 0.3 ms.  Classical RK4 is stable up to 2.8x
 # that; at 0.5 ms the mode is still damped.  The exponential RK4 integrates that mode exactly: at
@@ -351,7 +352,13 @@ def step_scale(mesh: str, intervals: int, substeps: int) -> float | ca.DM:
 def _scale(nx: int) -> np.ndarray:
     s = np.ones(nx)
     s[4:7] = OMEGA_REF
+    s[11:] = SHORTENING_REF_M
     return s
+
+
+def muscle_params(plant: Plant) -> LinearMuscleParams | HillMuscleParams:
+    """The muscle parameters of ``plant``'s model (``"linear-se"`` has the linear muscle's)."""
+    return plant.params.hill if plant.muscle == "hill" else plant.params.linear
 
 
 def _ipopt_options(verbose: bool, robust: bool = False, quick: bool = False) -> dict:
@@ -405,22 +412,23 @@ def _warm_options(opts: dict) -> dict:
 
 def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
     """``rate(x, P) -> dx/dt`` and ``drive(x, P) -> N`` of the split controls (module docstring)."""
-    mp = plant.params.linear if plant.muscle == "linear" else plant.params.hill
+    mp = muscle_params(plant)
     if not mp.tau_act > mp.tau_deact:
         raise InvalidInput(f"the saccade OCP needs tau_act > tau_deact for its exact split of eq. (15), got "
                            f"tau_act = {mp.tau_act:g} s, tau_deact = {mp.tau_deact:g} s")
     x, P = ca.SX.sym("x", plant.nx), ca.SX.sym("P", NU)
     up, down = P[:4], P[4:]
-    xdot = plant.ode(x, x[7:])  # the mechanics do not depend on the drive, only on F
-    rate = ca.vertcat(xdot[:7], up / mp.tau_act - down / mp.tau_deact)
+    xdot = plant.ode(x, x[7:11])  # the mechanics do not depend on the drive, only on F
+    # x[11:]: the series elements' contractile elements ("linear-se"), driven by F
+    rate = ca.vertcat(xdot[:7], up / mp.tau_act - down / mp.tau_deact, xdot[11:])
     return (ca.Function("saccade_rate", [x, P], [rate]),
-            ca.Function("saccade_drive", [x, P], [x[7:] + up - down]))
+            ca.Function("saccade_drive", [x, P], [x[7:11] + up - down]))
 
 
 def _viscous_linear(plant: Plant, rate: ca.Function) -> np.ndarray:
     """The exponential integrator's ``L``: the viscous mode at rest at primary, holding drives included."""
     _, F_rest = holding_state(plant, np.zeros(3))
-    return viscous_rates(rate, np.concatenate([[1.0, 0, 0, 0], np.zeros(3), F_rest]), slice(4, 7), NU)
+    return viscous_rates(rate, plant.rest_state(np.array([1.0, 0, 0, 0]), F_rest), slice(4, 7), NU)
 
 
 @lru_cache(maxsize=8)
@@ -507,7 +515,7 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
         raise InvalidInput(f"params must be a PlantParams or a non-empty sequence of them, got {params!r}")
     eyes = tuple(check_params(e) for e in eyes)
     K = check_int("intervals", intervals)
-    check_choice("muscle model", muscle, ("linear", "hill"))
+    check_choice("muscle model", muscle, PLANT_MUSCLES)
     check_choice("mode", mode, ("free", "fixed"))
     check_choice("integrator", integrator, INTEGRATORS)
     n_threads = check_int("threads", threads)
@@ -605,7 +613,7 @@ def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions,
     lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
     lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
     lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]
-    F_nodes = Xs[7:, ends.tolist()]
+    F_nodes = Xs[7:11, ends.tolist()]
     path = ca.vertcat(ca.vec(F_nodes - U[4:, blocks.tolist()]), ca.vec(F_nodes + U[:4, blocks.tolist()]))
 
     def constraints(step: ca.Function) -> ca.MX:

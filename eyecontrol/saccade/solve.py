@@ -67,7 +67,7 @@ from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
 from .holding import HOLDING_MODELS, holding_state, least_effort_state
 from .mesh import interval_fractions, node_fractions
 from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX, NU,
-                  T_REF_S, SaccadeProblem, build_problem, default_substeps, step_scale)
+                  T_REF_S, SaccadeProblem, build_problem, default_substeps, muscle_params, step_scale)
 from .result import SaccadeResult, peak_of
 from .variance import drive_squares, noise_weights
 
@@ -206,7 +206,7 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
 
     Returns
     -------
-    X, U : node states (K M + 1, 11) at the nodes of ``mesh`` (:mod:`.mesh`) and split controls (K, 8).
+    X, U : node states (K M + 1, nx) at the nodes of ``mesh`` (:mod:`.mesh`) and split controls (K, 8).
     """
     S, prm = intervals * substeps, plant.params
     tau = node_fractions(mesh, intervals, substeps)
@@ -217,6 +217,8 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
     torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
     _, F = least_effort_state(plant, u, omega, torque)
     X = np.concatenate([q, omega, F], axis=1)
+    if plant.series_rest is not None:  # the contractile elements where the drives would hold them at rest
+        X = np.concatenate([X, np.array(plant.series_rest.map(X.shape[0])(q.T, F.T)).T], axis=1)
     lengths = substeps * dt if mesh == "uniform" else T * interval_fractions(mesh, intervals)[:, None]
     return X, _controls(plant, F, lengths, substeps, intervals)
 
@@ -228,7 +230,7 @@ def _controls(plant: Plant, F: np.ndarray, lengths: float | np.ndarray, M: int, 
     ``P+ = tau_act max(dF/dt, 0)``, ``P- = tau_deact max(-dF/dt, 0)`` (eq. 15),
     kept inside the path constraints ``P- <= F``, ``F + P+ <= N_max``.
     """
-    mp = plant.params.linear if plant.muscle == "linear" else plant.params.hill
+    mp = muscle_params(plant)
     F_dot = (F[M::M] - F[:-1:M]) / lengths  # (K, 4): mean rate over each interval
     lo = np.minimum(F[:-1:M], F[M::M])
     hi = np.maximum(F[:-1:M], F[M::M])
@@ -397,7 +399,7 @@ def solve_eyes(
         if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
             raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall "
                                f"outside [0, {N_MAX:g}] N; choose a less eccentric start or target")
-        ends.append((u0, u1, f0, f1, np.concatenate([q0, np.zeros(3), F0]), np.concatenate([q1, np.zeros(3), F1])))
+        ends.append((u0, u1, f0, f1, plant.rest_state(q0, F0), plant.rest_state(q1, F1)))
     x_start = np.concatenate([e[4] for e in ends])
     x_end = np.concatenate([e[5] for e in ends])
     T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
@@ -659,7 +661,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
     # N = F + P+ - P- at each node, with the controls of the step that starts there;
     # after the saccade the drive steps to the holding level.  IPOPT relaxes bounds by ~1e-8.
     P = np.repeat(U, problem.substeps, axis=0)
-    drive = np.clip(np.vstack([X[:-1, 7:] + P[:, :4] - P[:, 4:], X[-1, 7:]]), 0.0, N_MAX)
+    drive = np.clip(np.vstack([X[:-1, 7:11] + P[:, :4] - P[:, 4:], X[-1, 7:11]]), 0.0, N_MAX)
     forces = np.array(problem.plant.tension.map(S + 1)(X.T, drive.T)).T
     t_peak, v_peak = peak_of(t, speed)
     q1 = rotvec_to_quat(u1)
@@ -682,7 +684,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
         angular_velocity=omega,
         speed=speed,
         forces=forces,
-        active_state=X[:, 7:],
+        active_state=X[:, 7:11],
         drive=drive,
         holding_forces_start=f0,
         holding_forces_target=f1,
