@@ -392,3 +392,7 @@ BLENDED_REDUCES_REL = 5e-3
 # ~1e-15); the node times against the fractions they are summed from, relative (cumsum round-off).
 MESH_SUM_ATOL = 1e-12
 MESH_NODE_RTOL = 1e-9
+
+# The series-elastic plant at rest: its holding state from the least-effort QP, exact to
+# round-off (tensions ~0.1-1 N, the elements' rates K_SE * 1e-3 m / B).
+SERIES_REST_ATOL = 1e-9
