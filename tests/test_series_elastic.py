@@ -3,6 +3,8 @@
 import math
 from dataclasses import replace
 
+import json
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -10,19 +12,22 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from eyecontrol import InvalidInput
+from eyecontrol.cli import main
 from eyecontrol.geometry import listing_axis, rotvec_to_quat
 from eyecontrol.inverse import equilibrium_residual
 from eyecontrol.muscles import linear_tension, series_shortening_rate, series_steady_tension
 from eyecontrol.plant import PLANT_MUSCLES, build_plant
-from eyecontrol.saccade import REST_TONE_N, holding_state
+from eyecontrol.saccade import REST_TONE_N, holding_state, profile_measures, solve_saccade
 from eyecontrol.simulate import simulate
 
-from tolerances import SERIES_REST_ATOL
+from tolerances import (KINK_INDEX_GROWTH, SACCADE_HOLDING_N, SACCADE_LANDING_DEG, SERIES_LANDING_SPEED,
+                        SERIES_REST_ATOL)
 
 RIGID = build_plant(None, "linear")
 SERIES = build_plant(None, "linear-se")
 MP = SERIES.params.linear
 K = MP.K_SE / (MP.K_SE + MP.K_LT)
+DEG = math.pi / 180
 
 
 def test_the_series_plant_has_a_second_state_per_muscle():
@@ -85,3 +90,36 @@ def test_the_series_muscle_is_the_saccade_ocps_only():
     # the simulator's muscles have one state each
     with pytest.raises(InvalidInput, match="unknown muscle model 'linear-se'"):
         simulate(drive=np.full(4, 0.1), duration=0.01, muscle="linear-se")
+
+
+@pytest.fixture(scope="module")
+def variance_20():
+    """20 deg with min-variance+time at its defaults (fitted on the rigid plant), 50 and 100 intervals."""
+    return {K: solve_saccade(20 * DEG, 90 * DEG, intervals=K, cost="min-variance+time", muscle="linear-se")
+            for K in (50, 100)}
+
+
+def test_a_saccade_on_the_series_plant_lands_and_holds(variance_20):
+    r = variance_20[50]
+    assert r.converged and r.muscle == "linear-se"
+    assert math.degrees(r.final_error) < SACCADE_LANDING_DEG
+    # the tensions at the end are the series elements' at rest, the holding forces
+    np.testing.assert_allclose(r.forces[-1], r.holding_forces_target, atol=SACCADE_HOLDING_N)
+    assert r.active_state.shape == r.drive.shape == (r.t.size, 4)
+
+
+def test_the_series_element_takes_the_brake_out_of_the_landing(variance_20):
+    # On the rigid plant this cost's landing is a brake: the speed at 0.95 T is 0.49 of the peak and
+    # the jerk index grows 1.17x, then 3.27x, per halving of the grid.  Through the series element
+    # the acceleration follows the tension, which lags the drive (measured: 0.24-0.26, 1.11x).
+    coarse, fine = (profile_measures(variance_20[K]) for K in (50, 100))
+    assert fine.jerk_index < KINK_INDEX_GROWTH * coarse.jerk_index
+    assert coarse.landing_speed < SERIES_LANDING_SPEED and fine.landing_speed < SERIES_LANDING_SPEED
+    assert coarse.n_peaks == fine.n_peaks == 1
+
+
+def test_the_saccade_command_takes_the_series_muscle(capsys):
+    code = main(["saccade", "--amplitude", "10", "--direction", "0", "--intervals", "30", "--muscle", "linear-se",
+                 "--cost", "min-variance+time", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["converged"] and out["muscle"] == "linear-se"

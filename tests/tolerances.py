@@ -396,3 +396,6 @@ MESH_NODE_RTOL = 1e-9
 # The series-elastic plant at rest: its holding state from the least-effort QP, exact to
 # round-off (tensions ~0.1-1 N, the elements' rates K_SE * 1e-3 m / B).
 SERIES_REST_ATOL = 1e-9
+# The series-elastic plant's landing with min-variance+time at its defaults: the speed at 0.95 T over
+# the peak, measured 0.24-0.26 at 20 deg on 50-100 intervals, against 0.49 on the rigid plant.
+SERIES_LANDING_SPEED = 0.3

@@ -20,7 +20,7 @@ from ..saccade.sweep import SaccadeSweep
 from ..sweep import Outcome
 from ._common import add_common, add_number, check_outputs, format_table, plant_from_args
 from ._sweep import add_sweep_options, finish, run_cases
-from .saccade import MUSCLE_CHOICES
+from .saccade import MUSCLE_CHOICES, MUSCLE_HELP
 
 DEFAULT_AMPLITUDES_DEG = (2.0, 5.0, 10.0, 20.0, 30.0, 40.0)
 TABLE = ("cost", "amplitude_deg", "duration_s", "duration_error", "peak_velocity_deg_s", "acceleration_fraction",
@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_number(p, "--direction", limit="alpha", default=90.0,
                help="angle alpha [deg] of the Listing-plane direction (eq. 41); default 90 (horizontal)")
     add_number(p, "--intervals", limit="intervals", integer=True, default=50, help="control intervals (default 50)")
-    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help="muscle model (default linear)")
+    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help=MUSCLE_HELP)
     add_number(p, "--noise-constant", limit="noise_constant", default=NOISE_CONSTANT, metavar="K",
                help=f"noise constant k [s^0.5] of the variance costs and of endpoint_sd_deg (default "
                f"{NOISE_CONSTANT:g})")

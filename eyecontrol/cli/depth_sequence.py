@@ -23,7 +23,7 @@ from ..saccade.depth_sweep import DepthSweep, depth_cases, depth_task
 from ..sweep import Outcome
 from ._common import CliError, add_common, add_number, check_outputs, finite_float, format_table, read_csv
 from ._sweep import add_sweep_options, finish, run_cases
-from .saccade import MUSCLE_CHOICES, add_binocular_options, head_from_args
+from .saccade import MUSCLE_CHOICES, MUSCLE_HELP, add_binocular_options, head_from_args
 
 SHOWN = ("version_amplitude_deg", "vergence_change_deg", "duration_s", "peak_version_velocity_deg_s",
          "peak_vergence_velocity_deg_s", "status", "iterations")
@@ -46,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                help="direction of the version change [deg]: 0 towards the subject's left, 90 up (default 0)")
     p.add_argument("--targets", metavar="CSV", help="target points, columns x_m,y_m,z_m (instead of the grid)")
     add_number(p, "--intervals", limit="intervals", integer=True, default=100, help="control intervals (default 100)")
-    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help="muscle model (default linear)")
+    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help=MUSCLE_HELP)
     add_binocular_options(p)
     p.add_argument("--csv", metavar="PATH", help="write one row per target (streamed to PATH.partial)")
     p.add_argument("--plot", metavar="PATH", help="write peak vergence and version velocities against the grid")

@@ -6,8 +6,8 @@ import argparse
 
 import numpy as np
 
-from ..plant import PLANT_MUSCLES
 from ..binocular import IPD_DEFAULT_M, L2_GAIN_DEFAULT, RULES, Head
+from ..plant import PLANT_MUSCLES
 from ..saccade import saccade_endpoints, solve_binocular_saccade, solve_saccade
 from ..saccade.binocular import PULLEYS, TIMINGS
 from ..saccade.costs import COSTS, DEFAULT_COST, get_cost
@@ -16,6 +16,8 @@ from ._common import (CliError, add_common, add_number, check_outputs, emit, fin
                       plant_from_args, require_finite)
 
 MUSCLE_CHOICES = PLANT_MUSCLES
+MUSCLE_HELP = ("muscle model: linear (a rigid series element), linear-se (eq. 13 with its series elastic element) "
+               "or hill (default linear)")
 # command-line flag -> the cost parameter it sets (eyecontrol.saccade.costs)
 COST_FLAGS = {"noise_constant": "--noise-constant", "fixation_s": "--fixation-period",
               "time_weight": "--time-weight", "time_exponent": "--time-exponent",
@@ -28,7 +30,7 @@ def add_saccade_options(p: argparse.ArgumentParser) -> None:
     add_number(p, "--direction", limit="alpha", default=0.0,
                help="angle alpha [deg] of the Listing-plane direction v = (cos a, sin a, 0) (eq. 41); default 0")
     add_number(p, "--intervals", limit="intervals", integer=True, default=100, help="control intervals (default 100)")
-    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help="muscle model (default linear)")
+    p.add_argument("--muscle", default="linear", choices=MUSCLE_CHOICES, help=MUSCLE_HELP)
     add_cost_options(p)
 
 
