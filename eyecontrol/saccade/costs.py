@@ -470,12 +470,13 @@ class EffortCost(SaccadeCost):
 #   and 5-10 deg run 21-40 % long.  With 1-2 ms the landing keeps its brake (0.12-0.49 at 0.95 T)
 #   and the index grows up to 2.2x.
 #   The series elastic element of eq. 13 (muscle "linear-se") is such a pole, the paper's own: at
-#   these defaults the jerk index converges (1.07-1.21 per halving, 50-200 intervals, 5-40 deg) and
-#   the speed at 0.95 T is 0.09-0.36 of the peak, but the acceleration fractions are 0.59, 0.46,
+#   these defaults the jerk index converges (1.01-1.21 per halving, 50-200 intervals, 5-40 deg) and
+#   the speed at 0.95 T is 0.09-0.37 of the peak, but the acceleration fractions are 0.59, 0.46,
 #   0.40, 0.46 (5/10/20/40 deg; the tension rises through B_AG, 22 ms, and falls through B_ANT,
 #   7.6 ms) and 5-20 deg run 27-36 % long.  Refitted (about 40 random sets, 50 intervals), 20 and
 #   40 deg come right (0.42, 0.35) but 5 deg never below 0.506 (best lambda 16.2, e 1.35, mu 0.51,
-#   mu_F 0.36, 10 ms: 0.59, 0.55, 0.42, 0.35, 5-10 deg 14 % long), and the antagonist's braking
+#   mu_F 0.36, 10 ms: 0.59, 0.55, 0.42, 0.35, 5-10 deg 14 % long; its 40 deg jerk index grows 1.59x
+#   from 50 to 100 intervals, where an agonist end burst appears), and the antagonist's braking
 #   drive grows with the grid (5 deg: 12, 22, 27x its holding drive on 50, 100, 200 intervals).
 # - The refinement (50 -> 100 intervals) and the landing mesh.  On a uniform mesh the 40 deg peak
 #   velocity is 518.9, 512.1, 509.3 and 508.7 deg/s on 50, 100, 200 and 400 intervals (1.32 % from 50
