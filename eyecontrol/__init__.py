@@ -23,7 +23,7 @@ from .geometry import (
 )
 
 # --- plant and muscles
-from .plant import Plant, build_plant
+from .plant import PLANT_MUSCLES, Plant, build_plant
 from .simulate import SimulationResult, simulate
 # --- inverse
 from .inverse import (
@@ -74,6 +74,7 @@ __all__ = [
     "torque_directions",
     "torque_directions_half_angle",
     # --- plant and muscles
+    "PLANT_MUSCLES",
     "Plant",
     "build_plant",
     "SimulationResult",
