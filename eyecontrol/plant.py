@@ -200,6 +200,7 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
         hold = holding_fn(ft, s, mp) / ca.DM(params.strength)  # inf for a paralysed muscle
         holding = ca.Function("holding_drive", [q, ft], [hold], ["q", "f"], ["N"])
 
+    tension = ca.Function("tension", [x, u], [f], ["x", "u"], ["f"])
     return Plant(
         params=params,
         muscle=muscle,
@@ -208,10 +209,9 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
         ode=ca.Function("plant_ode", [x, u], [xdot], ["x", "u"], ["xdot"]),
         frame_ode=ca.Function("plant_frame_ode", [x, u, Om, dOm], [frame_xdot], ["x", "u", "Omega", "dOmega"],
                               ["xdot"]),
-        tension=ca.Function("tension", [x, u], [f], ["x", "u"], ["f"]),
+        tension=tension,
         shortening=ca.Function("shortening", [q], [s], ["q"], ["s"]),
         holding_drive=holding,
-        steady_tension=ca.Function("steady_tension", [x, u], [f], ["x", "u"], ["f"]) if steady is None and
-        muscle is not None else steady,
+        steady_tension=steady if steady is not None or muscle is None else tension,
         series_rest=series_rest,
     )

@@ -61,7 +61,7 @@ class DepthSweep:
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
         if self.muscle not in PLANT_MUSCLES:
-            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected 'linear' or 'hill'")
+            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected one of {list(PLANT_MUSCLES)}")
 
     def endpoints(self, target: ArrayLike) -> Any:
         """:func:`~eyecontrol.saccade.binocular.binocular_endpoints` from the start to ``target``."""

@@ -1,7 +1,9 @@
 """The saccade as a multiple-shooting optimal control problem (built once, reused).
 
 The plant is :func:`eyecontrol.plant.build_plant`'s ODE: eq. (10) with
-quaternion kinematics and the muscles' active states ``F``, eq. (15).
+quaternion kinematics and the muscles' active states ``F``, eq. (15), the
+states ``x[7:11]``; with ``muscle="linear-se"`` also the contractile elements'
+shortening ``x[11:15]`` (eq. 13 with its series element), which ``F`` drives.
 
 Controls.  Eq. (15), ``dF/dt = (N - F) / tau`` with ``tau = tau_act`` while
 ``N > F`` and ``tau_deact`` otherwise, switches its time constant on the sign

@@ -53,7 +53,7 @@ class SaccadeSweep:
         if not isinstance(self.params, PlantParams):
             raise InvalidInput(f"params must be a PlantParams, got {type(self.params).__name__}")
         if self.muscle not in PLANT_MUSCLES:
-            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected 'linear' or 'hill'")
+            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected one of {list(PLANT_MUSCLES)}")
         check_int("intervals", self.intervals, "intervals")
         check("alpha", self.direction_deg, "direction_deg")
         self.cost_of({})
