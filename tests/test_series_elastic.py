@@ -1,9 +1,8 @@
 """The linear muscle with its series elastic element, eq. (13) in full ("linear-se")."""
 
+import json
 import math
 from dataclasses import replace
-
-import json
 
 import casadi as ca
 import numpy as np

@@ -30,6 +30,7 @@ from ..errors import InvalidInput, NotConverged
 from ..limits import check, check_int
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
+from ..validation import check_choice
 from .binocular import _moves, _pulleys, binocular_endpoints, solve_binocular_saccade
 from .depth_sequence import COLUMNS, LABELS, row_of
 from .ocp import SaccadeProblem, build_problem, default_substeps
@@ -60,8 +61,7 @@ class DepthSweep:
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
-        if self.muscle not in PLANT_MUSCLES:
-            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected one of {list(PLANT_MUSCLES)}")
+        check_choice("muscle model", self.muscle, PLANT_MUSCLES)
 
     def endpoints(self, target: ArrayLike) -> Any:
         """:func:`~eyecontrol.saccade.binocular.binocular_endpoints` from the start to ``target``."""

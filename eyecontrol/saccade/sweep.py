@@ -26,6 +26,7 @@ from ..limits import check, check_int
 from ..params import PlantParams
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
+from ..validation import check_choice
 from .costs import COSTS, DEFAULT_COST, SaccadeCost, get_cost
 from .ocp import FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, SaccadeProblem, build_problem, default_substeps
 from .solve import SUCCESS, reference_duration, solve_saccade
@@ -52,8 +53,7 @@ class SaccadeSweep:
     def __post_init__(self) -> None:  # checked here, before any worker builds anything
         if not isinstance(self.params, PlantParams):
             raise InvalidInput(f"params must be a PlantParams, got {type(self.params).__name__}")
-        if self.muscle not in PLANT_MUSCLES:
-            raise InvalidInput(f"unknown muscle model {self.muscle!r}; expected one of {list(PLANT_MUSCLES)}")
+        check_choice("muscle model", self.muscle, PLANT_MUSCLES)
         check_int("intervals", self.intervals, "intervals")
         check("alpha", self.direction_deg, "direction_deg")
         self.cost_of({})
