@@ -11,9 +11,13 @@ Listing orientation is ``(v, theta)`` with ``v = (cos alpha, sin alpha, 0)``
 (eq. 41); its rotation vector is ``u = theta v``.  Quaternions are
 ``(w, x, y, z)``, scalar first, with ``w >= 0``.
 
-Muscles are always ordered lateral, superior, medial, inferior (Figure 11),
-with insertions ``c1 = (sin b, 0, cos b)``, ``c2 = (0, sin b, cos b)``,
-``c3 = (-sin b, 0, cos b)``, ``c4 = (0, -sin b, cos b)``.
+A plant's muscles are data (``PlantParams.muscles``, any number N); every
+array over muscles follows their order.  The paper's four recti are ordered
+lateral, superior, medial, inferior (Figure 11), with insertions
+``c1 = (sin b, 0, cos b)``, ``c2 = (0, sin b, cos b)``,
+``c3 = (-sin b, 0, cos b)``, ``c4 = (0, -sin b, cos b)``; any other muscle
+gives its insertion and its pulley explicitly.  How a path meets the globe,
+and so each muscle's moment arm, is :mod:`eyecontrol.paths`.
 
 Every quantity has two paths that agree to 1e-12: a vectorised numpy one
 (leading batch dimensions ``...``) and a CasADi one (:func:`casadi_geometry`),
@@ -31,6 +35,7 @@ import numpy as np
 
 from .errors import InvalidInput
 from .params import PlantParams
+from .paths import ca_path, path_state
 from .validation import check_params, check_vectors, finite_angles
 
 __all__ = [
@@ -60,6 +65,7 @@ __all__ = [
     "half_angle_residual",
     "torque_directions",
     "torque_directions_half_angle",
+    "moment_arms",
     "muscle_lengths",
     "CasadiGeometry",
     "casadi_geometry",
@@ -89,24 +95,27 @@ def n_omega_R_parts(qx, qy, qw):  # noqa: ANN001, ANN201 - numbers, numpy arrays
 
 
 # --------------------------------------------------------------------------- numpy path
-def _beta_insertions(beta: float) -> np.ndarray:
-    sb, cb = np.sin(beta), np.cos(beta)
-    return np.array([[sb, 0.0, cb], [0.0, sb, cb], [-sb, 0.0, cb], [0.0, -sb, cb]])
+def _beta_insertions(params: PlantParams) -> np.ndarray:
+    """The recti's insertions at ``beta`` on their meridians, in ``params.muscles``' order (all recti)."""
+    sb, cb = np.sin(params.beta), np.cos(params.beta)
+    meridian = {"lateral_rectus": (sb, 0.0, cb), "superior_rectus": (0.0, sb, cb),
+                "medial_rectus": (-sb, 0.0, cb), "inferior_rectus": (0.0, -sb, cb)}
+    return np.array([meridian[m] for m in params.muscles])
 
 
 def insertion_points(params: PlantParams) -> np.ndarray:
-    """Unit insertion vectors ``c_i`` at primary position, shape (4, 3).
+    """Unit insertion vectors ``c_i`` at primary position, shape (N, 3).
 
-    At ``beta`` from the optical axis on each muscle's meridian, unless
+    At ``beta`` from the optical axis on each rectus's meridian, unless
     ``params.insertions`` gives each muscle its own.
     """
     if params.insertions is not None:
         return np.array(params.insertions, dtype=float)
-    return _beta_insertions(params.beta)
+    return _beta_insertions(params)
 
 
 def pulley_points(params: PlantParams) -> np.ndarray:
-    """Pulley positions ``p_i`` [m], shape (4, 3).
+    """Pulley (effective origin) positions ``p_i`` [m], shape (N, 3).
 
     By default each pulley sits at the mirror image of its insertion across
     Listing's plane, ``p_i ∝ (c_ix, c_iy, -c_iz)``, at ``pulley_distance``
@@ -119,7 +128,7 @@ def pulley_points(params: PlantParams) -> np.ndarray:
     if params.pulleys is not None:
         p = np.array(params.pulleys, dtype=float)
     else:
-        p = _beta_insertions(params.beta) * np.array([1.0, 1.0, -1.0])
+        p = _beta_insertions(params) * np.array([1.0, 1.0, -1.0])
         p = p * params.pulley_distance * params.radius
     return p + np.asarray(params.pulley_shift)
 
@@ -311,7 +320,7 @@ def torque_directions(u: np.ndarray, params: PlantParams) -> np.ndarray:
     """Unit torque directions from the pulley geometry, eq. (5).
 
     ``m_i = (r_i x p_i) / |r_i x p_i|`` with ``r_i = R(u) c_i`` (eq. 4).
-    ``u`` is a rotation vector (..., 3); the result is (..., 4, 3).
+    ``u`` is a rotation vector (..., 3); the result is (..., N, 3).
     """
     params = check_params(params)
     R = rotvec_to_matrix(check_vectors("u", u, 3, " [rad]"))
@@ -321,7 +330,7 @@ def torque_directions(u: np.ndarray, params: PlantParams) -> np.ndarray:
 
 
 def torque_directions_half_angle(alpha: np.ndarray, theta: np.ndarray, params: PlantParams) -> np.ndarray:
-    """Unit torque directions in half-angle form, eq. (7), shape (..., 4, 3).
+    """Unit torque directions in half-angle form, eq. (7), shape (..., N, 3).
 
     ``m_i = (n_omega x r_i) / |n_omega x r_i|``: valid for Listing
     orientations with mirror pulleys, where it equals eq. (5).
@@ -334,10 +343,20 @@ def torque_directions_half_angle(alpha: np.ndarray, theta: np.ndarray, params: P
     return m / np.linalg.norm(m, axis=-1, keepdims=True)
 
 
+def moment_arms(u: np.ndarray, params: PlantParams) -> np.ndarray:
+    """Each muscle's torque per newton [m], ``a_i m_i`` (:mod:`eyecontrol.paths`), shape (..., N, 3).
+
+    For the paper's ``"arc"`` paths it is ``r m_i``, ``r`` times eq. (5).
+    """
+    params = check_params(params)
+    return path_state(rotvec_to_matrix(check_vectors("u", u, 3, " [rad]")), params).moment_arms
+
+
 def muscle_lengths(u: np.ndarray, params: PlantParams) -> np.ndarray:
-    """Straight path length from each insertion ``r R(u) c_i`` to its pulley [m], (..., 4)."""
+    """Straight path length from each insertion ``rho_i R(u) c_i`` to its pulley [m], (..., N)."""
     R = rotvec_to_matrix(u)
-    r = params.radius * np.einsum("...jk,ik->...ij", R, insertion_points(params))
+    rho = params.radius if params.insertion_radii is None else np.asarray(params.insertion_radii)[:, None]
+    r = rho * np.einsum("...jk,ik->...ij", R, insertion_points(params))
     return np.linalg.norm(r - pulley_points(params), axis=-1)
 
 
@@ -387,7 +406,7 @@ class CasadiGeometry:
 
     Each Function accepts symbols (SX or MX) and numbers, and can be mapped
     over batches with ``Function.map``.  Column vectors throughout; torque
-    directions are 3 x 4 (one column per muscle).
+    directions are 3 x N (one column per muscle).
 
     Attributes
     ----------
@@ -395,9 +414,11 @@ class CasadiGeometry:
     rotvec_to_quat, quat_to_rotvec, quat_to_matrix : conversions.
     n_omega, n_omega_R : (alpha, theta) -> 3, eq. (1) and its back-rotation
         (plus sign; see :func:`n_omega_R`).
-    torque_directions : q (4) -> 3x4, eq. (5) with the pulley geometry.
-    torque_directions_half_angle : (alpha, theta) -> 3x4, eq. (7).
-    muscle_lengths : q (4) -> 4, insertion-to-pulley path lengths [m].
+    torque_directions : q (4) -> 3xN, eq. (5) with the pulley geometry.
+    torque_directions_half_angle : (alpha, theta) -> 3xN, eq. (7).
+    muscle_lengths : q (4) -> N, straight insertion-to-pulley lengths [m].
+    moment_arms : q (4) -> 3xN, the torque per newton ``a_i m_i`` [m] (:mod:`eyecontrol.paths`).
+    path_lengths : q (4) -> N, the path lengths of :func:`eyecontrol.paths.ca_path` [m].
     """
 
     rotvec_to_matrix: ca.Function
@@ -409,6 +430,8 @@ class CasadiGeometry:
     torque_directions: ca.Function
     torque_directions_half_angle: ca.Function
     muscle_lengths: ca.Function
+    moment_arms: ca.Function
+    path_lengths: ca.Function
 
 
 def casadi_geometry(params: PlantParams | None = None) -> CasadiGeometry:
@@ -418,7 +441,8 @@ def casadi_geometry(params: PlantParams | None = None) -> CasadiGeometry:
 
 @lru_cache(maxsize=32)
 def _casadi_geometry(params: PlantParams) -> CasadiGeometry:
-    C = ca.DM(insertion_points(params).T)  # 3 x 4
+    C = ca.DM(insertion_points(params).T)  # 3 x N
+    n = params.n_muscles
     P = ca.DM(pulley_points(params).T)
     u, q = ca.SX.sym("u", 3), ca.SX.sym("q", 4)
     alpha, theta = ca.SX.sym("alpha"), ca.SX.sym("theta")
@@ -426,7 +450,7 @@ def _casadi_geometry(params: PlantParams) -> CasadiGeometry:
     qu = _ca_rotvec_to_quat(u)
     Rq = _ca_quat_to_matrix(q)
     r_q = Rq @ C
-    m5 = ca.horzcat(*[ca.cross(r_q[:, i], P[:, i]) for i in range(4)])
+    m5 = ca.horzcat(*[ca.cross(r_q[:, i], P[:, i]) for i in range(n)])
     # _TINY keeps eq. (5) finite (not NaN) where an insertion meets its pulley's direction,
     # so integrators fail cleanly; its relative effect elsewhere is below 1e-25.
     m5 = m5 / ca.repmat(ca.sqrt(ca.sum1(m5**2) + _TINY), 3, 1)
@@ -434,11 +458,15 @@ def _casadi_geometry(params: PlantParams) -> CasadiGeometry:
     R_lst = _ca_quat_to_matrix(_ca_rotvec_to_quat(_ca_listing_axis(alpha) * theta))
     nw = _ca_n_omega(alpha, theta, -1.0)
     r_l = R_lst @ C
-    m7 = ca.horzcat(*[ca.cross(nw, r_l[:, i]) for i in range(4)])
+    m7 = ca.horzcat(*[ca.cross(nw, r_l[:, i]) for i in range(n)])
     m7 = m7 / ca.repmat(ca.sqrt(ca.sum1(m7**2)), 3, 1)
 
-    diff = params.radius * r_q - P
+    rho = params.radius if params.insertion_radii is None else ca.repmat(ca.DM(params.insertion_radii).T, 3, 1)
+    diff = rho * r_q - P
     lengths = ca.sqrt(ca.sum1(diff**2)).T
+    m_path, arm, path_len = ca_path(r_q, params)
+    # the paper's arcs: r times eq. (5) as the plant has always used it, to the digit
+    arms = params.radius * m5 if params.path == "arc" else m_path @ ca.diag(arm)
 
     F = ca.Function
     return CasadiGeometry(
@@ -453,4 +481,6 @@ def _casadi_geometry(params: PlantParams) -> CasadiGeometry:
             "torque_directions_half_angle", [alpha, theta], [m7], ["alpha", "theta"], ["m"]
         ),
         muscle_lengths=F("muscle_lengths", [q], [lengths], ["q"], ["l"]),
+        moment_arms=F("moment_arms", [q], [arms], ["q"], ["A"]),
+        path_lengths=F("path_lengths", [q], [path_len], ["q"], ["L"]),
     )

@@ -106,8 +106,12 @@ RANGES: dict[str, Range] = {
     "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
     "time_exponent": Range(0.0, 4.0, "", "exponent of the cost of time", lo_open=True),
     "sim_duration": Range(0.0, 60.0, "s", "simulated time", lo_open=True),
-    # the saccade's cost of time: an effort per second of flight (default 0.24 N^2, a 0.49 N drive held)
-    "time_weight": Range(0.0, 100.0, "N^2", "cost of time"),
+    # ocular torsion about the line of sight (T > 0 intorsion); Listing's law gives 0, head tilt a few degrees
+    "torsion": Range(-30.0, 30.0, "deg", "ocular torsion about the line of sight"),
+    # head roll, positive right ear down; the Bielschowsky test uses 25 deg
+    "head_tilt": Range(-90.0, 90.0, "deg", "head tilt (roll), positive right ear down"),
+    # ocular counter-roll per degree of head tilt: about 0.1 (Collewijn et al. 1985), up to ~0.14 in others
+    "counter_roll_gain": Range(0.0, 0.5, "", "ocular counter-roll per degree of head tilt"),
     "points": Range(2, 100_000, "", "output samples"),
     # compare: the grid's steps [deg]; its point count is checked separately
     "step": Range(0.01, THETA_MAX_LIMIT_DEG, "deg", "grid step"),

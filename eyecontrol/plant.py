@@ -1,9 +1,9 @@
 """The eye plant as one CasADi ODE (eq. 10 with quaternion kinematics).
 
 State ``x = [q (4), omega (3)]`` driven by muscle tensions ``f`` [N], or
-``x = [q (4), omega (3), F (4)]`` driven by neural drives ``N`` [N] through a
+``x = [q (4), omega (3), F (N)]`` driven by neural drives ``N`` [N] through a
 muscle model (:mod:`eyecontrol.muscles`), or, with the linear muscle's series
-elastic element (``"linear-se"``, eq. 13 in full), ``x = [q, omega, F, c (4)]``
+elastic element (``"linear-se"``, eq. 13 in full), ``x = [q, omega, F, c (N)]``
 with ``c`` the contractile elements' shortening [m].  ``q`` is the unit quaternion of the
 orientation (scalar first), ``omega`` the angular velocity in the head frame.
 
@@ -12,6 +12,10 @@ writes the elastic term as ``K int omega dt``, which holds only for small
 rotations; here it is ``K u(q)`` with ``u`` the rotation vector of ``q``
 (SEED-NOTES).  The torque directions ``m_i(q)`` come from the pulley geometry,
 eq. (5), so nothing here assumes Listing's law: it comes out of the mechanics.
+The plant has as many muscles N as ``params.muscles`` names; with paths that
+wrap only where they must (``params.path == "wrap"``) each ``r m_i`` becomes the
+moment arm ``a_i m_i`` of :mod:`eyecontrol.paths`, and a cubic orbit
+(``params.K3``) adds ``K3 |u|^2 u`` to the elastic torque.
 The globe is an isotropic sphere, so the gyroscopic term ``omega x J omega``
 vanishes.
 
@@ -34,7 +38,7 @@ inertia round with the frame::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -56,6 +60,7 @@ from .muscles import (
     series_tension,
 )
 from .params import PlantParams
+from .paths import ca_elastic_torque
 from .validation import check_params
 
 __all__ = ["PLANT_MUSCLES", "Plant", "build_plant", "quat_rate"]
@@ -80,12 +85,13 @@ class Plant:
     params : the plant parameters.
     muscle : ``None`` (inputs are tensions) or one of :data:`PLANT_MUSCLES`
         (inputs are neural drives).
-    nx, nu : state and input sizes (7, 11 or, with ``"linear-se"``, 15; and 4).
+    nx, nu : state and input sizes (``7``, ``7 + N`` or, with ``"linear-se"``, ``7 + 2N``; and ``N``,
+        the number of muscles).
     ode : ``(x, u) -> dx/dt``, eq. (10) plus quaternion kinematics and, with a
         muscle model, eq. (15) (and the contractile elements' shortening rate).
     frame_ode : ``(x, u, Omega, dOmega) -> dx/dt`` relative to a frame turning with angular velocity
         ``Omega`` and acceleration ``dOmega`` (module docstring); ``ode`` when both are zero.
-    tension : ``(x, u) -> f`` [N], the four muscle tensions.
+    tension : ``(x, u) -> f`` [N], the N muscle tensions.
     steady_tension : ``(x, u) -> f`` [N], the tensions while each series element keeps its
         length (at rest, or moving steadily), which depend on ``x`` only through ``q``,
         ``omega`` and ``F``: ``tension`` itself for a muscle of one state.
@@ -113,7 +119,7 @@ class Plant:
         q = np.asarray(quaternion, dtype=float)
         x = np.concatenate([q, np.zeros(3)])
         if self.muscle is not None:
-            F = np.zeros(4) if active_state is None else np.asarray(active_state, dtype=float)
+            F = np.zeros(self.nu) if active_state is None else np.asarray(active_state, dtype=float)
             x = np.concatenate([x, F])
             if self.series_rest is not None:
                 x = np.concatenate([x, np.array(self.series_rest(q, F)).ravel()])
@@ -142,41 +148,62 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
     geo = casadi_geometry(params)
     r = params.radius
 
+    n = params.n_muscles
     q, omega = ca.SX.sym("q", 4), ca.SX.sym("omega", 3)
-    u = ca.SX.sym("u", 4)
+    u = ca.SX.sym("u", n)
     qn = q / ca.norm_2(q)  # integrators drift off |q| = 1 by round-off; normalise where it matters
-    M = geo.torque_directions(qn)  # 3 x 4, eq. (5)
     rotvec = geo.quat_to_rotvec(qn)
-
-    # Great-circle wrap: phi_i = angle(R c_i, p_i), s_i = r (phi_i(0) - phi_i(q)), sdot_i = r m_i . omega
-    C, P = ca.DM(insertion_points(params).T), pulley_points(params)
-    P_hat = ca.DM((P / np.linalg.norm(P, axis=1, keepdims=True)).T)
+    C = ca.DM(insertion_points(params).T)
     Rc = geo.quat_to_matrix(qn) @ C
+    if params.path == "arc":
+        M = geo.torque_directions(qn)  # 3 x N, eq. (5)
 
-    def wrap(Rc_: ca.SX) -> ca.SX:
-        return ca.vertcat(*[
-            ca.atan2(ca.norm_2(ca.cross(Rc_[:, i], P_hat[:, i])), ca.dot(Rc_[:, i], P_hat[:, i])) for i in range(4)
-        ])
+        def torque(f_: ca.SX) -> ca.SX:
+            return r * (M @ f_)
+        # Great-circle wrap: phi_i = angle(R c_i, p_i), s_i = r (phi_i(0) - phi_i(q)), sdot_i = r m_i . omega
+        P = pulley_points(params)
+        P_hat = ca.DM((P / np.linalg.norm(P, axis=1, keepdims=True)).T)
 
-    phi0 = np.array(ca.evalf(wrap(C))).ravel()
-    # the reference is the wrap at primary; params.slack moves a muscle off its rest length there
-    s = r * (ca.DM(phi0) - wrap(Rc)) + ca.DM(params.slack)
-    sdot = r * (M.T @ omega)
+        def wrap(Rc_: ca.SX) -> ca.SX:
+            return ca.vertcat(*[
+                ca.atan2(ca.norm_2(ca.cross(Rc_[:, i], P_hat[:, i])), ca.dot(Rc_[:, i], P_hat[:, i]))
+                for i in range(n)
+            ])
+
+        phi0 = np.array(ca.evalf(wrap(C))).ravel()
+        # the reference is the wrap at primary; params.slack moves a muscle off its rest length there
+        s = r * (ca.DM(phi0) - wrap(Rc)) + ca.DM(params.slack)
+        sdot = r * (M.T @ omega)
+    else:
+        # paths that wrap only where they must (eyecontrol.paths): s_i = L_i(primary) - L_i(q), sdot_i = a_i m_i . omega
+        arm_M = geo.moment_arms(qn)
+
+        def torque(f_: ca.SX) -> ca.SX:
+            return arm_M @ f_
+        L0 = np.array(geo.path_lengths(np.array([1.0, 0.0, 0.0, 0.0]))).ravel()
+        s = ca.DM(L0) - geo.path_lengths(qn) + ca.DM(params.slack)
+        sdot = arm_M.T @ omega
 
     steady, series_rest = None, None
     if muscle is None:
         x, f = ca.vertcat(q, omega), u
         F_dot = None
     else:
-        F = ca.SX.sym("F", 4)
+        F = ca.SX.sym("F", n)
         x = ca.vertcat(q, omega, F)
         mp = params.hill if muscle == "hill" else params.linear
         tension_fn = hill_tension if muscle == "hill" else linear_tension
         Fa = ca.DM(params.strength) * F  # a palsy scales the active force only
-        f = tension_fn(Fa, s, sdot, mp)
+        if muscle == "hill" and (params.f_max is not None or params.l_opt is not None):
+            # each muscle's own strength and fibre length (an OpenSim model's max isometric force)
+            f = ca.vertcat(*[tension_fn(Fa[i], s[i], sdot[i], replace(mp, f_max=params.muscle_f_max[i],
+                                                                         l_opt=params.muscle_l_opt[i]))
+                             for i in range(n)])
+        else:
+            f = tension_fn(Fa, s, sdot, mp)
         F_dot = activation_rate(u, F, mp.tau_act, mp.tau_deact)
         if muscle == "linear-se":
-            c = ca.SX.sym("c", 4)
+            c = ca.SX.sym("c", n)
             x = ca.vertcat(x, c)
             steady = ca.Function("steady_tension", [x, u], [series_steady_tension(Fa, s, sdot, mp)], ["x", "u"],
                                  ["f"])
@@ -184,7 +211,7 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
             f = series_tension(c, s, mp)
             F_dot = ca.vertcat(F_dot, series_shortening_rate(Fa, c, s, mp))
 
-    omega_dot = (r * (M @ f) - params.B * omega - params.K * rotvec) / params.J  # eq. (10)
+    omega_dot = (torque(f) - params.B * omega - ca_elastic_torque(rotvec, params)) / params.J  # eq. (10)
     xdot = ca.vertcat(quat_rate(q, omega), omega_dot)
     if F_dot is not None:
         xdot = ca.vertcat(xdot, F_dot)
@@ -194,10 +221,15 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
 
     holding = None
     if muscle is not None:
-        ft = ca.SX.sym("f", 4)
+        ft = ca.SX.sym("f", n)
         holding_fn = {"linear": linear_holding_drive, "hill": hill_holding_drive,
                       "linear-se": series_holding_drive}[muscle]
-        hold = holding_fn(ft, s, mp) / ca.DM(params.strength)  # inf for a paralysed muscle
+        if muscle == "hill" and (params.f_max is not None or params.l_opt is not None):
+            hold = ca.vertcat(*[holding_fn(ft[i], s[i], replace(mp, f_max=params.muscle_f_max[i],
+                                                               l_opt=params.muscle_l_opt[i])) for i in range(n)])
+        else:
+            hold = holding_fn(ft, s, mp)
+        hold = hold / ca.DM(params.strength)  # inf for a paralysed muscle
         holding = ca.Function("holding_drive", [q, ft], [hold], ["q", "f"], ["N"])
 
     tension = ca.Function("tension", [x, u], [f], ["x", "u"], ["f"])
@@ -205,7 +237,7 @@ def _build_plant(params: PlantParams, muscle: str | None) -> Plant:
         params=params,
         muscle=muscle,
         nx=int(x.numel()),
-        nu=4,
+        nu=n,
         ode=ca.Function("plant_ode", [x, u], [xdot], ["x", "u"], ["xdot"]),
         frame_ode=ca.Function("plant_frame_ode", [x, u, Om, dOm], [frame_xdot], ["x", "u", "Omega", "dOmega"],
                               ["xdot"]),

@@ -25,6 +25,7 @@ from .params import PlantParams
 
 __all__ = [
     "check_params",
+    "require_paper_muscles",
     "deg_text",
     "check_choice",
     "check_finite",
@@ -47,6 +48,23 @@ def check_params(params: Any, what: str = "params") -> PlantParams:
     if not isinstance(params, PlantParams):
         raise InvalidInput(f"{what} must be a PlantParams (e.g. PlantParams.paper() or eyecontrol.preset('paper')) "
                            f"or None, got {type(params).__name__} {params!r}")
+    return params
+
+
+def require_paper_muscles(params: PlantParams | None, method: str) -> PlantParams:
+    """``params`` when it is the paper's four recti on great-circle arcs, else :class:`InvalidInput`.
+
+    The paper's closed form (eqs. 41-47), its recursive algorithm (Section
+    4.2) and the methods built on its two Listing rows are four-recti methods:
+    on any other plant they would drop muscles, so they refuse it, naming the
+    method and the muscle set.
+    """
+    params = check_params(params)
+    if not params.is_paper_set:
+        names = ", ".join(params.muscles)
+        raise InvalidInput(f"{method} is a method of the paper's four recti (lateral, superior, medial, inferior "
+                           f"rectus on great-circle paths); this plant has {params.n_muscles} muscles ({names}) "
+                           f"on {params.path!r} paths")
     return params
 
 

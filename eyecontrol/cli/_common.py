@@ -19,6 +19,7 @@ from ..errors import InvalidInput
 from ..fileio import atomic_write, check_output_path, csv_cell, same_file
 from ..limits import RANGES, Range, check, check_int
 from ..params import PRESETS, PlantParams, preset
+from ..plantfile import load_plant
 from ..results import to_jsonable
 from . import _signals
 
@@ -213,15 +214,37 @@ def add_number(parser: Any, *flags: str, limit: str, help: str, integer: bool = 
                         help=f"{help}; range {r.describe()}", **kwargs)
 
 
-def add_common(parser: argparse.ArgumentParser) -> None:
-    """``--json`` and ``--preset`` for every command."""
+def add_common(parser: argparse.ArgumentParser, default_preset: str = "paper") -> None:
+    """``--json``, ``--preset`` and ``--plant`` for every command."""
     parser.add_argument("--json", action="store_true", help="write one JSON object to stdout")
-    parser.add_argument("--preset", default="paper", choices=sorted(PRESETS),
-                        help="plant parameters: paper (r = 11 mm, default) or text (r = 12 mm)")
+    parser.add_argument("--preset", default=default_preset, choices=sorted(PRESETS),
+                        help="plant parameters: paper (the paper's four recti, r = 11 mm), text (r = 12 mm) or "
+                             f"upat (the six muscles of the UPAT eye model); default {default_preset}")
+    parser.add_argument("--plant", metavar="FILE", default=None,
+                        help="a plant file (TOML or JSON, as 'eyecontrol plant show' writes it); overrides --preset")
 
 
-def plant_from_args(args: argparse.Namespace) -> PlantParams:
-    return preset(getattr(args, "preset", "paper"))
+def plant_from_args(args: argparse.Namespace, *, any_plant: bool = False) -> PlantParams:
+    """The plant of ``--plant FILE`` or ``--preset``.
+
+    Commands that are not yet built for any muscle set (``any_plant=False``)
+    refuse a plant other than the paper's four recti with exit 2, rather than
+    drop muscles.
+    """
+    path = getattr(args, "plant", None)
+    params = load_plant(path) if path else preset(getattr(args, "preset", "paper"))
+    if not any_plant and not params.is_paper_set:
+        which = f"the plant file {path!r}" if path else f"--preset {args.preset}"
+        raise CliError(f"{getattr(args, 'command', 'this command')} works with the paper's four recti only; "
+                       f"{which} has {params.n_muscles} muscles ({', '.join(params.muscles)}) on {params.path!r} "
+                       "paths")
+    return params
+
+
+def plant_label(args: argparse.Namespace) -> str:
+    """How results name their plant: the preset, or ``file:PATH``."""
+    path = getattr(args, "plant", None)
+    return f"file:{path}" if path else getattr(args, "preset", "paper")
 
 
 def check_forces(values: Sequence[float], what: str = "--forces") -> np.ndarray:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..geometry import insertion_points, n_omega_R_parts
 from ..params import PlantParams
-from ..validation import check_forces, check_params
+from ..validation import check_forces, require_paper_muscles
 from ._result import THETA_MAX_DEFAULT, DirectResult, check_settings, cross, finish, gamma_scale, listing_torque
 
 __all__ = ["direct_recursive"]
@@ -68,7 +68,7 @@ def direct_recursive(forces: object, params: PlantParams | None = None, *, tol: 
     Infeasible
         The last iterate has theta > ``theta_max`` ("out_of_range").
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the paper's recursive direct algorithm (Section 4.2)")
     f = check_forces(forces)
     tol, max_iter, theta_max = check_settings(tol, max_iter, theta_max)
     t0 = time.perf_counter()

@@ -18,7 +18,7 @@ from ..errors import Infeasible
 from ..geometry import MUSCLES, n_omega_R_parts
 from ..limits import THETA_MAX_DEG, check
 from ..params import PlantParams
-from ..validation import check_params, validate_listing_angles
+from ..validation import require_paper_muscles, validate_listing_angles
 from .result import InverseResult
 
 __all__ = ["closed_form_forces", "HOMOGENEOUS_WEIGHT"]
@@ -115,7 +115,7 @@ def closed_form_forces(
     NotConverged
         The forces do not hold the orientation within ``RESIDUAL_TOL_NM``.
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the paper's closed form (eqs. 41-47)")
     t0 = time.perf_counter()
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
     weight = check("homogeneous_weight", homogeneous_weight)

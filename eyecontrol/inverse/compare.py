@@ -26,7 +26,7 @@ from ..errors import InvalidInput
 from ..geometry import MUSCLES
 from ..limits import THETA_MAX_DEG, Range
 from ..params import PlantParams
-from ..validation import check_angle, check_forces, check_params, validate_theta_max
+from ..validation import check_angle, check_forces, require_paper_muscles, validate_theta_max
 from .closed_form import closed_form_forces
 from .exact import check_qp_settings, qp_forces_exact
 from .result import InverseResult
@@ -156,7 +156,7 @@ def compare_methods(
         A setting outside ``RANGES`` (before anything is allocated), ``theta_max`` beyond
         ``theta_limit``, or a grid of more than ``MAX_GRID_POINTS`` points.
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the comparison of the paper's inverse methods")
     limit = validate_theta_max(theta_limit)
     theta_max = check_angle("theta", theta_max, "theta_max",
                             rng=Range(0.0, math.degrees(limit), "deg", "up to theta_limit"))

@@ -28,7 +28,7 @@ from ..errors import InvalidInput
 from ..geometry import casadi_geometry, insertion_points, n_omega_R_parts, torque_directions_half_angle
 from ..limits import THETA_MAX_LIMIT_DEG
 from ..params import PlantParams
-from ..validation import check_forces, check_params, validate_listing_angles
+from ..validation import check_forces, require_paper_muscles, validate_listing_angles
 
 __all__ = ["equilibrium_matrix", "equilibrium_rows", "torque", "equilibrium_residual", "residual_torque"]
 
@@ -105,7 +105,7 @@ def equilibrium_matrix(
     A : (..., 2, 4) [m], rows ``r v . m_i`` and ``r (n_omega x v) . m_i``.
     b : (..., 2) [N m], ``(K theta, 0)``.
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the paper's Listing equilibrium rows (eq. 40)")
     if backend not in ("auto", "casadi", "numpy"):
         raise InvalidInput(f"backend must be 'auto', 'casadi' or 'numpy', got {backend!r}")
     a, t = validate_listing_angles(alpha, theta, theta_max=math.radians(THETA_MAX_LIMIT_DEG))
@@ -133,7 +133,7 @@ def matrix_rows(a: np.ndarray, t: np.ndarray, params: PlantParams,
 def _checked(forces: ArrayLike, alpha: ArrayLike, theta: ArrayLike,
              params: PlantParams | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, PlantParams]:
     """Forces (..., 4) and a Listing orientation (...) that broadcast together, and the parameters."""
-    params = check_params(params)
+    params = require_paper_muscles(params, "the paper's Listing equilibrium rows (eq. 40)")
     f = check_forces(forces)
     a, t = validate_listing_angles(alpha, theta, theta_max=math.radians(THETA_MAX_LIMIT_DEG))
     try:

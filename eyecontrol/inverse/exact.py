@@ -45,7 +45,7 @@ from ..errors import Infeasible, InvalidInput
 from ..geometry import MUSCLES
 from ..limits import RANGES, THETA_MAX_DEG, check, fmt
 from ..params import PlantParams
-from ..validation import check_params, float_array, validate_listing_angles
+from ..validation import float_array, require_paper_muscles, validate_listing_angles
 from .equilibrium import NUMPY_ROWS_MIN, equilibrium_rows, matrix_rows
 from .result import InverseResult
 
@@ -449,7 +449,7 @@ def qp_forces_exact(
     NotConverged
         Some answer does not hold its orientation (never seen; checked all the same).
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the exact two-row Listing QP (eq. 40)")
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     a, t = validate_listing_angles(alpha, theta, theta_max=theta_max)
     shape = a.shape

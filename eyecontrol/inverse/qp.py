@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from ..errors import Infeasible, InvalidInput, NotConverged, SolverNotFound
 from ..limits import THETA_MAX_DEG
 from ..params import PlantParams
-from ..validation import check_params, float_array, validate_listing_angles
+from ..validation import float_array, require_paper_muscles, validate_listing_angles
 from .equilibrium import matrix_rows
 from .exact import binding_bound_message, check_qp_settings, qp_forces_exact, solve_box_qp
 from .result import InverseResult
@@ -119,14 +119,15 @@ def _prepare(solver: str) -> None:
 
 def _problem(A: np.ndarray, b: np.ndarray, tone: float, fmin: float, fmax: float, sparse: bool):
     qps = _qpsolvers()
-    P = np.eye(4)
+    n = A.shape[-1]  # one variable per muscle
+    P = np.eye(n)
     if sparse:
         import scipy.sparse as sp
 
-        P, A = sp.eye(4, format="csc"), sp.csc_matrix(A)
-    lb = np.full(4, fmin)
-    ub = np.full(4, fmax) if math.isfinite(fmax) else None
-    return qps.Problem(P, np.full(4, -tone), A=A, b=b, lb=lb, ub=ub)
+        P, A = sp.eye(n, format="csc"), sp.csc_matrix(A)
+    lb = np.full(n, fmin)
+    ub = np.full(n, fmax) if math.isfinite(fmax) else None
+    return qps.Problem(P, np.full(n, -tone), A=A, b=b, lb=lb, ub=ub)
 
 
 def _status(solution: Any) -> tuple[str, int]:
@@ -210,7 +211,7 @@ def qp_forces(
         The backend stopped without a solution although one exists, or its answer does not
         hold the orientation.
     """
-    params = check_params(params)
+    params = require_paper_muscles(params, "the two-row Listing QP (eq. 40)")
     name = resolve_qp_solver(solver)
     tone, fmin, fmax = check_qp_settings(tone, fmin, fmax)
     if settings is not None and not isinstance(settings, dict):
@@ -283,7 +284,7 @@ class OSQPSession:
         import osqp
         import scipy.sparse as sp
 
-        self.params = check_params(params)
+        self.params = require_paper_muscles(params, "the two-row Listing QP (eq. 40)")
         self.tone, self.fmin, self.fmax = check_qp_settings(tone, fmin, fmax)
         if settings is not None and not isinstance(settings, dict):
             raise InvalidInput(f"settings must be a dict of OSQP options or None, got {type(settings).__name__}")
