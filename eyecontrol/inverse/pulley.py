@@ -40,10 +40,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, InvalidInput, NotConverged
-from ..geometry import torque_directions
+from ..geometry import moment_arms, torque_directions
 from ..limits import THETA_MAX_DEG, fmt
 from ..params import PlantParams
+from ..paths import elastic_torque
 from ..results import SolveResult
+from .boxqp import solve_box_qp_n
 from .exact import RANK_RTOL, check_qp_settings, range_rows, solve_range_qp
 from .qp import EXACT, SOLVER_SETTINGS, _prepare, _problem, _qpsolvers, resolve_qp_solver, solve_one
 from ..validation import check_params, validate_theta_max
@@ -126,12 +128,18 @@ def _check_rotvecs(u: ArrayLike, theta_max: float) -> np.ndarray:
 def pulley_equilibrium(u: ArrayLike, params: PlantParams | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The three torque rows of the pulley model, ``A f = b`` (module docstring), for rotation vectors (..., 3).
 
-    Returns ``A`` (..., 3, 4) [m], ``r m_i`` in its columns (eq. 5), and ``b = K u`` (..., 3) [N m].
+    Returns ``A`` (..., 3, N) [m], the torque per newton of each muscle in its
+    columns (``r m_i``, eq. 5, on the paper's arcs; ``a_i m_i`` on wrapping
+    paths, :mod:`eyecontrol.paths`), and the elastic torque ``b = (K + K3 |u|^2) u``
+    (..., 3) [N m].
     """
     params = check_params(params)
     u = np.asarray(u, dtype=float)
-    A = params.radius * np.swapaxes(torque_directions(u, params), -1, -2)
-    return A, params.K * u
+    if params.path == "arc":
+        A = params.radius * np.swapaxes(torque_directions(u, params), -1, -2)
+    else:
+        A = np.swapaxes(moment_arms(u, params), -1, -2)
+    return A, elastic_torque(u, params)
 
 
 def _residual(A: np.ndarray, b: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -145,7 +153,7 @@ def _backend(name: str, rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np
     _prepare(name)
     sparse = name in _qpsolvers().sparse_solvers
     opts = dict(SOLVER_SETTINGS.get(name, {}))
-    f = np.full((rows.shape[0], 4), np.nan)
+    f = np.full((rows.shape[0], rows.shape[-1]), np.nan)
     feasible = np.ones(rows.shape[0], dtype=bool)
     iterations, statuses = 0, set()
     for k in range(rows.shape[0]):
@@ -156,7 +164,7 @@ def _backend(name: str, rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np
             f[k] = np.clip(x, lo, hi)
             statuses.add(status)
             continue
-        _, ok = solve_range_qp(rows[k:k + 1], c[k:k + 1], rank[k:k + 1], n[k:k + 1], tone, lo, hi)
+        ok = _exact(rows[k:k + 1], c[k:k + 1], rank[k:k + 1], n[k:k + 1], tone, lo, hi)[1]
         if ok[0]:
             detail = f": {type(error).__name__}: {error}" if error is not None else ""
             raise NotConverged(f"{name} did not solve the pulley-model QP of orientation {k} (status {status}"
@@ -166,11 +174,30 @@ def _backend(name: str, rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np
     return f, feasible, iterations, ", ".join(sorted(statuses)) or "optimal"
 
 
+def _ranked_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`range_rows` for four muscles; for N muscles the same rotation, with no single null direction."""
+    if A.shape[-1] == 4:
+        return range_rows(A, b)
+    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    rank = np.where(s[:, 2] > RANK_RTOL * s[:, 0], 3, np.where(s[:, 1] > RANK_RTOL * s[:, 0], 2, 1))
+    return s[:, :, None] * Vt, np.einsum("nji,nj->ni", U, b), rank, np.zeros(A.shape[:1] + (0,))
+
+
+def _exact(rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np.ndarray, tone: float, lo: float,
+           hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """The exact solver on the rotated rows: four muscles as before, N muscles by :func:`solve_box_qp_n`."""
+    if rows.shape[-1] == 4:
+        return solve_range_qp(rows, c, rank, n, tone, lo, hi)
+    keep = np.arange(3)[None, :] < rank[:, None]  # rows past the rank hold 0 = round-off: drop them
+    sol = solve_box_qp_n(rows * keep[..., None], c * keep, tone, lo, hi)
+    return sol.f, sol.feasible
+
+
 def _least_residual(A: np.ndarray, b: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """``argmin |A f - b|`` within ``[lo, hi]`` per case, (N, 3, 4) rows [dimensionless] -> (N, 4) [N]."""
+    """``argmin |A f - b|`` within ``[lo, hi]`` per case, (M, 3, N) rows [dimensionless] -> (M, N) [N]."""
     from scipy.optimize import lsq_linear
 
-    f = np.empty((A.shape[0], 4))
+    f = np.empty((A.shape[0], A.shape[-1]))
     for k in range(A.shape[0]):
         # BVLS is an active-set method: exact on its final face (no interior-point tolerance)
         f[k] = np.clip(lsq_linear(A[k], b[k], bounds=(lo, hi), method="bvls", tol=1e-15).x, lo, hi)
@@ -198,8 +225,8 @@ def least_residual_forces(u: ArrayLike, params: PlantParams | None = None, *, fm
     u = _check_rotvecs(u, theta_max)
     t0 = time.perf_counter()
     A, b = pulley_equilibrium(u, params)
-    r = params.radius
-    flat = _least_residual(A.reshape(-1, 3, 4) / r, b.reshape(-1, 3) / r, fmin, fmax).reshape(u.shape[:-1] + (4,))
+    r, n = params.radius, params.n_muscles
+    flat = _least_residual(A.reshape(-1, 3, n) / r, b.reshape(-1, 3) / r, fmin, fmax).reshape(u.shape[:-1] + (n,))
     return _result(flat, u, A, b, params, "least-residual", "bvls", "optimal", 0, 0.0,
                    time.perf_counter() - t0, 0.0, fmin, fmax)
 
@@ -210,7 +237,7 @@ def _result(f: np.ndarray, u: np.ndarray, A: np.ndarray, b: np.ndarray, params: 
     residual = _residual(A, b, f)
     shape = u.shape[:-1]
     if rank is None:
-        rank = range_rows(A.reshape(-1, 3, 4) / params.radius, b.reshape(-1, 3))[2]
+        rank = _ranked_rows(A.reshape(-1, 3, params.n_muscles) / params.radius, b.reshape(-1, 3))[2]
     return PulleyInverseResult(
         forces=f, rotation_vector=u, method=method, residual_torque_Nm=residual,
         needed_torque_Nm=np.linalg.norm(b, axis=-1), holdable=residual <= holding_tolerance(params),
@@ -218,6 +245,10 @@ def _result(f: np.ndarray, u: np.ndarray, A: np.ndarray, b: np.ndarray, params: 
         status=status, converged=bool(np.all(residual <= holding_tolerance(params))), solver=solver,
         iterations=iterations, build_time_s=build, solve_time_s=solve,
         residual=float(np.max(residual)) if residual.size else 0.0)
+
+
+def _muscle_set(params: PlantParams) -> str:
+    return "four recti" if params.muscles == PlantParams().muscles else f"{params.n_muscles} muscles"
 
 
 def _deg(u: np.ndarray) -> str:
@@ -238,7 +269,7 @@ def _not_held(u: np.ndarray, params: PlantParams, k: int, batch: bool, tone: flo
     if not bool(least_residual_forces(uk, params).holdable):
         status = "not holdable"
         message = (f"not holdable: {where}u = {_deg(uk)} (torsion {math.degrees(uk[2]):.4g} deg) cannot be held "
-                   f"on fixed pulleys by four recti that only pull: the binding bound is f >= 0; {left}")
+                   f"on fixed pulleys by {_muscle_set(params)} that only pull: the binding bound is f >= 0; {left}")
     else:
         status = "infeasible"
         if fmax < math.inf and least_residual_forces(uk, params, fmax=fmax).residual_torque_Nm > tol:
@@ -300,21 +331,21 @@ def pulley_forces(
     shape = u.shape[:-1]
     t0 = time.perf_counter()
     A, b = pulley_equilibrium(u, params)
-    r = params.radius
-    rows, c, rank, n = range_rows(A.reshape(-1, 3, 4) / r, b.reshape(-1, 3) / r)
+    r, nm = params.radius, params.n_muscles
+    rows, c, rank, n = _ranked_rows(A.reshape(-1, 3, nm) / r, b.reshape(-1, 3) / r)
     t1 = time.perf_counter()
     iterations, status = 0, "optimal"
     if name == EXACT:
-        f, feasible = solve_range_qp(rows, c, rank, n, tone, fmin, fmax)
+        f, feasible = _exact(rows, c, rank, n, tone, fmin, fmax)
     else:
         f, feasible, iterations, status = _backend(name, rows, c, rank, n, tone, fmin, fmax)
     solve = time.perf_counter() - t1
-    res = _residual(A.reshape(-1, 3, 4), b.reshape(-1, 3), np.nan_to_num(f))
+    res = _residual(A.reshape(-1, 3, nm), b.reshape(-1, 3), np.nan_to_num(f))
     for k in np.flatnonzero(~feasible | (res > holding_tolerance(params))):
         # on the boundary of the box the exact test can miss by round-off: the least-residual forces decide
         best = least_residual_forces(u.reshape(-1, 3)[k], params, fmin=fmin, fmax=fmax)
         if not bool(best.holdable):
             raise _not_held(u, params, int(k), bool(shape), tone, fmin, fmax)
         f[k] = best.forces
-    return _result(f.reshape(shape + (4,)), u, A, b, params, "qp", name, status, iterations, t1 - t0, solve,
+    return _result(f.reshape(shape + (nm,)), u, A, b, params, "qp", name, status, iterations, t1 - t0, solve,
                    tone, fmin, fmax, rank)
