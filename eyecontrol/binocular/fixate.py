@@ -45,11 +45,14 @@ from numpy.typing import ArrayLike
 
 from ..direct._result import pulley_torque
 from ..errors import Infeasible, InvalidInput, NotConverged
-from ..geometry import MUSCLES, listing_from_rotvec, listing_rotvec
+from ..geometry import listing_from_rotvec, listing_rotvec
 from ..inverse import closed_form_forces, qp_forces, resolve_qp_solver, solve_box_qp
 from ..inverse.equilibrium import equilibrium_matrix
 from ..inverse.exact import check_qp_settings
 from ..inverse.pulley import holding_tolerance, least_residual_forces, pulley_forces
+from ..inverse.torsion import COUNTER_ROLL_GAIN, torsion_rotvec
+from ..names import RECTI, labels
+from ..paths import elastic_torque
 from ..limits import THETA_MAX_DEG, check
 from ..params import PlantParams
 from ..results import SolveResult, to_jsonable
@@ -90,7 +93,7 @@ class EyeStatics:
     ----------
     eye : ``"left"`` or ``"right"``.
     orientation : its :class:`~eyecontrol.binocular.rules.EyeOrientation`.
-    forces : (..., 4) [N], lateral, superior, medial, inferior.
+    forces : (..., N) [N], one per muscle of the eye's plant, in its order.
     residual_torque_Nm : (...) ``|sum_i f_i r m_i - K u|`` through eq. (5), in the
         frame of the eye's pulleys (turned by ``Q`` on active pulleys) [N m].
     inverse : the single-eye result (:class:`~eyecontrol.inverse.InverseResult`,
@@ -135,6 +138,7 @@ class BinocularFixation(SolveResult):
     orientation: BinocularOrientation
     left: EyeStatics
     right: EyeStatics
+    muscles: tuple[str, ...] = RECTI
 
     @property
     def vergence(self) -> np.ndarray:
@@ -163,7 +167,8 @@ class BinocularFixation(SolveResult):
             "version_deg": np.degrees(o.version), "cyclovergence_deg": np.degrees(o.cyclovergence),
             "rule": self.rule, "l2_gain": self.l2_gain, "pulleys": self.pulleys, "method": self.method,
             "solver": self.solver, "status": self.status, "converged": self.converged,
-            "iterations": self.iterations, "residual_torque_Nm": self.residual, "muscles": list(MUSCLES),
+            "iterations": self.iterations, "residual_torque_Nm": self.residual,
+            "muscles": labels(self.muscles),
             "timings": {"build_time_s": self.build_time_s, "solve_time_s": self.solve_time_s},
             "left": self.left.to_dict(), "right": self.right.to_dict(),
         })
@@ -253,6 +258,8 @@ def fixate(
     fmin: float = 0.0,
     fmax: float = math.inf,
     theta_max: float = math.radians(THETA_MAX_DEG),
+    head_tilt: float = 0.0,
+    counter_roll_gain: float = COUNTER_ROLL_GAIN,
 ) -> BinocularFixation:
     """The orientations of both eyes fixating ``target``, and the muscle forces that hold them.
 
@@ -269,6 +276,10 @@ def fixate(
         ``"exact"``, the batched exact solver.
     tone, fmin, fmax : the QP's tonic level and force bounds [N].
     theta_max : the supported rotation of either eye [rad].
+    head_tilt : head tilt [rad], positive right ear down: both eyes counter-roll against it by
+        ``counter_roll_gain * head_tilt`` about their lines of sight
+        (:func:`eyecontrol.binocular.rules.fixation_orientations`), held through the 3-D pulley model.
+    counter_roll_gain : ocular counter-roll per unit of tilt (0.1 by default, Collewijn et al. 1985).
 
     Returns
     -------
@@ -295,26 +306,37 @@ def fixate(
         raise InvalidInput(f"unknown pulley setting {pulleys!r}; expected one of {', '.join(PULLEYS)}")
     pulleys = pulleys or ("active" if rule == "l2" else "fixed")
     backend, opts = _settings(method, solver, tone, fmin, fmax)
+    if head.left.muscles != head.right.muscles:
+        raise InvalidInput(f"both eyes need the same muscles; the left has {', '.join(head.left.muscles)} and the "
+                           f"right {', '.join(head.right.muscles)}")
     moved = [eye for eye in EYES if not head.params(eye).is_mirror]
     if method == "closed-form" and moved:
         raise InvalidInput(f"the closed form (Section 4.2) assumes mirror pulleys, and the {' and '.join(moved)} "
                            f"eye's are moved: use method='qp' (the 3-D pulley model, eq. 5)")
     t0 = time.perf_counter()
-    orientation = fixation_orientations(head, target, rule, l2_gain=l2_gain, theta_max=theta_max)
+    orientation = fixation_orientations(head, target, rule, l2_gain=l2_gain, theta_max=theta_max,
+                                        head_tilt=head_tilt, counter_roll_gain=counter_roll_gain)
     t1 = time.perf_counter()
     eyes, iterations, build, solve = {}, 0, t1 - t0, 0.0
     for eye in EYES:
         params, o = head.params(eye), orientation.eye(eye)
         # the orientation in the frame of the eye's pulleys: head-fixed, or turned by Q when they are active
         fixed = rule == "l2" and pulleys == "fixed"
-        u = o.rotation_vector_eye if fixed else listing_rotvec(o.alpha, o.theta)
-        if fixed or not params.is_mirror:  # torsion, or moved pulleys: the half-angle model (eq. 7) does not apply
+        rolled = bool(np.any(np.asarray(o.counter_roll) != 0))
+        if fixed:
+            u = o.rotation_vector_eye
+        elif rolled:  # the counter-roll about the line of sight, in the frame of the (turned) pulleys
+            u = torsion_rotvec(o.alpha, o.theta, o.counter_roll)
+        else:
+            u = listing_rotvec(o.alpha, o.theta)
+        if fixed or rolled or not params.is_mirror:
+            # torsion, or moved pulleys (any plant but the paper's): the half-angle model (eq. 7) does not apply
             hint = "; on active pulleys (pulleys='active') the eye holds it" if fixed and params.is_mirror else ""
             inv = _pulley_statics(params, o, u, method, backend, opts, theta_max, hint)
         else:
             inv = _listing_statics(params, o, method, backend, opts, theta_max)
         # the independent check of every method: eq. (5)
-        residual = np.linalg.norm(pulley_torque(u, inv.forces, params) - params.K * u, axis=-1)
+        residual = np.linalg.norm(pulley_torque(u, inv.forces, params) - elastic_torque(u, params), axis=-1)
         _check_residual(eye, residual, params)
         eyes[eye] = EyeStatics(eye=eye, orientation=o, forces=inv.forces, residual_torque_Nm=residual, inverse=inv)
         iterations = np.maximum(iterations, inv.iterations)
@@ -322,7 +344,8 @@ def fixate(
     statuses = sorted({eyes[e].inverse.status for e in EYES})
     return BinocularFixation(
         target=orientation.target, rule=rule, l2_gain=orientation.l2_gain, pulleys=pulleys, method=method,
-        orientation=orientation, left=eyes["left"], right=eyes["right"], status=", ".join(statuses),
+        orientation=orientation, left=eyes["left"], right=eyes["right"], muscles=head.left.muscles,
+        status=", ".join(statuses),
         converged=True, solver=backend,
         iterations=int(iterations) if np.ndim(iterations) == 0 else iterations, build_time_s=build, solve_time_s=solve,
         residual=float(max(np.max(eyes[e].residual_torque_Nm, initial=0.0) for e in EYES)))

@@ -43,7 +43,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
-from ..geometry import listing_from_gaze, listing_rotvec, matrix_to_rotvec, rotvec_to_matrix
+from ..geometry import axis_angle_to_matrix, listing_from_gaze, listing_rotvec, matrix_to_rotvec, rotvec_to_matrix
+from ..inverse.torsion import COUNTER_ROLL_GAIN
 from ..limits import THETA_MAX_DEG, check, fmt
 from .head import EYES, Head, check_eye, rotvec_to_head_frame, to_eye_frame
 from .targets import check_targets, lines_of_sight, vergence_angle, version_of
@@ -86,6 +87,8 @@ class EyeOrientation:
         primary position (turned by ``primary_turn`` under L2), eye frame [rad].
     torsion : (...) the eye-frame ``u3`` [rad], positive for intorsion in either eye.
     primary_turn : (...) ``psi``, the temporal turn of the primary direction [rad]; 0 under L1.
+    counter_roll : (...) the torsion about the line of sight added to the rule's orientation [rad],
+        positive intorsion (ocular counter-roll of a head tilt; 0 without).
     """
 
     eye: str
@@ -96,6 +99,7 @@ class EyeOrientation:
     theta: np.ndarray
     torsion: np.ndarray
     primary_turn: np.ndarray
+    counter_roll: np.ndarray | float = 0.0
 
 
 @dataclass(frozen=True)
@@ -136,7 +140,7 @@ def check_rule(rule: str) -> str:
 
 
 def orient_eye(head: Head, eye: str, gaze: ArrayLike, rule: str = "listing", psi: ArrayLike = 0.0, *,
-               theta_max: float = math.radians(THETA_MAX_DEG)) -> EyeOrientation:
+               theta_max: float = math.radians(THETA_MAX_DEG), roll: ArrayLike = 0.0) -> EyeOrientation:
     """The orientation of ``eye`` looking along ``gaze`` (head frame, (..., 3)) under ``rule``.
 
     Parameters
@@ -146,6 +150,8 @@ def orient_eye(head: Head, eye: str, gaze: ArrayLike, rule: str = "listing", psi
     gaze : lines of sight in the head frame; need not be unit.
     rule : ``"listing"`` (``psi`` must be 0) or ``"l2"``.
     psi : the temporal turn of the primary direction [rad] (``gain * vergence`` under L2).
+    roll : a torsion about the line of sight added to the rule's [rad], positive intorsion
+        (the ocular counter-roll of a head tilt).
     theta_max : the supported range [rad] of the eye's rotation, both about its own
         primary position and about the head's straight ahead.
 
@@ -170,6 +176,9 @@ def orient_eye(head: Head, eye: str, gaze: ArrayLike, rule: str = "listing", psi
         g_turned = np.einsum("...ji,...j->...i", Q, g)  # Q^T g
         alpha, theta = listing_from_gaze(g_turned)
         u_eye = matrix_to_rotvec(Q @ rotvec_to_matrix(listing_rotvec(alpha, theta)))
+    roll = np.broadcast_to(np.asarray(roll, dtype=float), g.shape[:-1]).copy()
+    if np.any(roll != 0):
+        u_eye = matrix_to_rotvec(axis_angle_to_matrix(g, roll) @ rotvec_to_matrix(u_eye))
     reach = np.maximum(theta, np.linalg.norm(u_eye, axis=-1))
     bad = reach > limit + 1e-12
     if np.any(bad):
@@ -178,25 +187,32 @@ def orient_eye(head: Head, eye: str, gaze: ArrayLike, rule: str = "listing", psi
                            f"its supported range of {fmt(math.degrees(limit))} deg")
     return EyeOrientation(eye=eye, rotation_vector=rotvec_to_head_frame(eye, u_eye), rotation_vector_eye=u_eye,
                           gaze=to_eye_frame(eye, g), alpha=alpha, theta=theta, torsion=u_eye[..., 2].copy(),
-                          primary_turn=psi)
+                          primary_turn=psi, counter_roll=roll)
 
 
 def fixation_orientations(head: Head, target: ArrayLike, rule: str = "listing", *,
                           l2_gain: float = L2_GAIN_DEFAULT,
-                          theta_max: float = math.radians(THETA_MAX_DEG)) -> BinocularOrientation:
+                          theta_max: float = math.radians(THETA_MAX_DEG), head_tilt: float = 0.0,
+                          counter_roll_gain: float = COUNTER_ROLL_GAIN) -> BinocularOrientation:
     """Both eyes' orientations when they fixate ``target`` (..., 3) [m, head frame] under ``rule``.
 
     Under L2 each eye's primary direction turns temporally by ``psi = l2_gain * vergence``,
-    with the vergence of the target's two lines of sight.
+    with the vergence of the target's two lines of sight.  A ``head_tilt`` [rad]
+    (positive right ear down) adds ocular counter-roll against it, ``counter_roll_gain *
+    head_tilt`` (:data:`eyecontrol.inverse.torsion.COUNTER_ROLL_GAIN`): on a right tilt the
+    right eye intorts and the left eye extorts.
     """
+    tilt = math.radians(check("head_tilt", math.degrees(float(head_tilt)), "head_tilt"))
+    roll = check("counter_roll_gain", counter_roll_gain, "counter_roll_gain") * tilt
+    rolls = {"left": -roll, "right": roll}
     check_rule(rule)
     gain = check("l2_gain", l2_gain, "l2_gain") if rule == "l2" else 0.0
     t = check_targets(head, target)
     sight = lines_of_sight(head, t)
     verg = vergence_angle(sight["left"], sight["right"])
     psi = gain * verg
-    eyes = {eye: orient_eye(head, eye, sight[eye], rule, psi if rule == "l2" else 0.0, theta_max=theta_max)
-            for eye in EYES}
+    eyes = {eye: orient_eye(head, eye, sight[eye], rule, psi if rule == "l2" else 0.0, theta_max=theta_max,
+                            roll=rolls[eye]) for eye in EYES}
     az, el, dist = version_of(t)
     return BinocularOrientation(target=t, rule=rule, l2_gain=gain, left=eyes["left"], right=eyes["right"],
                                 vergence=verg, version=np.stack([az, el], -1), distance=dist,

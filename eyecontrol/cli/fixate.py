@@ -26,8 +26,9 @@ from ..binocular import (
     target_from_version,
 )
 from ..errors import InvalidInput
-from ..geometry import MUSCLES
 from ..inverse import THETA_MAX_DEG, validate_theta_max
+from ..inverse.torsion import COUNTER_ROLL_GAIN
+from ..names import RECTI, force_columns, labels
 from ..limits import check
 from ..results import to_jsonable
 from ._common import (
@@ -48,14 +49,19 @@ from .inverse import METHODS, _qp_options
 TARGET_COLUMNS = ("x_m", "y_m", "z_m")
 
 
-def _eye_columns(eye: str) -> list[str]:
+def _eye_columns(eye: str, muscles: tuple[str, ...] = RECTI) -> list[str]:
     return [f"{eye}_{c}" for c in (
         "rotation_vector_x_deg", "rotation_vector_y_deg", "rotation_vector_z_deg", "gaze_x", "gaze_y", "gaze_z",
-        "alpha_deg", "theta_deg", "torsion_deg", *(f"{m}_N" for m in MUSCLES), "residual_torque_Nm")]
+        "alpha_deg", "theta_deg", "torsion_deg", *force_columns(muscles), "residual_torque_Nm")]
 
 
-OUTPUT_COLUMNS = [*TARGET_COLUMNS, "vergence_deg", "version_azimuth_deg", "version_elevation_deg",
-                  "cyclovergence_deg", *_eye_columns("left"), *_eye_columns("right")]
+def output_columns(muscles: tuple[str, ...] = RECTI) -> list[str]:
+    """The batch CSV's columns; the force columns are named by the muscles (``lateral_N`` for the paper's)."""
+    return [*TARGET_COLUMNS, "vergence_deg", "version_azimuth_deg", "version_elevation_deg",
+            "cyclovergence_deg", *_eye_columns("left", muscles), *_eye_columns("right", muscles)]
+
+
+OUTPUT_COLUMNS = output_columns()
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -93,7 +99,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "listing, where the two are the same)")
     add_number(p, "--ipd", limit="ipd", default=IPD_DEFAULT_M, metavar="M",
                    help=f"interocular distance in m (default {IPD_DEFAULT_M:g})")
-    p.add_argument("--method", default="closed-form", choices=METHODS, help="default closed-form")
+    p.add_argument("--method", default=None, choices=METHODS,
+                   help="default closed-form for the paper's four recti without head tilt, else qp")
+    add_number(p, "--head-tilt", limit="head_tilt", metavar="DEG", default=None,
+               help="head tilt in degrees, positive right ear down: both eyes counter-roll against it (the "
+               "right eye intorts on a right tilt), held through the 3-D pulley model")
+    add_number(p, "--counter-roll-gain", limit="counter_roll_gain", metavar="G", default=None,
+               help=f"counter-roll per degree of head tilt (default {COUNTER_ROLL_GAIN:g}, Collewijn et al. 1985)")
     add_number(p, "--tone", limit="tone", metavar="N", help="qp: tonic level in N (default 0)")
     add_number(p, "--fmin", limit="fmin", metavar="N", help="qp: lower force bound in N (default 0)")
     add_number(p, "--fmax", limit="fmax", metavar="N", help="qp: upper force bound in N (default none)")
@@ -135,12 +147,19 @@ def _source(args: argparse.Namespace) -> str:
     return source
 
 
-def _options(args: argparse.Namespace) -> dict[str, Any]:
+def _options(args: argparse.Namespace, paper: bool = True) -> dict[str, Any]:
     """Every number and name checked before any solve: the keyword arguments of :func:`fixate`."""
     if args.l2_gain is not None and args.rule != "l2":
         raise CliError("--l2-gain applies only to --rule l2")
+    if args.counter_roll_gain is not None and args.head_tilt is None:
+        raise CliError("--counter-roll-gain applies to --head-tilt; add --head-tilt DEG")
+    if args.method is None:
+        args.method = "closed-form" if paper and args.head_tilt is None else "qp"
     opts: dict[str, Any] = {"rule": args.rule, "pulleys": args.pulleys, "method": args.method,
                             "theta_max": validate_theta_max(math.radians(args.theta_max))}
+    if args.head_tilt is not None:
+        opts["head_tilt"] = math.radians(args.head_tilt)
+        opts["counter_roll_gain"] = COUNTER_ROLL_GAIN if args.counter_roll_gain is None else args.counter_roll_gain
     if args.rule == "l2":
         opts["l2_gain"] = check("l2_gain", L2_GAIN_DEFAULT if args.l2_gain is None else args.l2_gain, "--l2-gain")
     for name in ("tone", "fmin", "fmax"):
@@ -153,7 +172,8 @@ def _pixel_target(args: argparse.Namespace, head: Head, opts: dict[str, Any]) ->
     width, height = (check("image_px", v, "--image") for v in args.image)
     camera = PinholeCamera(check("focal_px", args.focal_px, "--focal-px"), width, height)
     current = fixation_orientations(head, args.from_point, opts["rule"], l2_gain=opts.get("l2_gain", 0.0),
-                                    theta_max=opts["theta_max"])
+                                    theta_max=opts["theta_max"], head_tilt=opts.get("head_tilt", 0.0),
+                                    counter_roll_gain=opts.get("counter_roll_gain", COUNTER_ROLL_GAIN))
     found = target_from_pixels(head, current, camera, pixel_left=args.pixel_left, pixel_right=args.pixel_right,
                                depth=args.depth)
     return found.point
@@ -171,7 +191,7 @@ def _table(r: BinocularFixation) -> str:
         e = s.orientation
         rows.append([eye, math.degrees(e.alpha), math.degrees(e.theta), math.degrees(e.torsion), *s.forces,
                      float(s.residual_torque_Nm)])
-    table = format_table(["eye", "alpha_deg", "theta_deg", "torsion_deg", *(f"{m}_N" for m in MUSCLES),
+    table = format_table(["eye", "alpha_deg", "theta_deg", "torsion_deg", *(f"{m}_N" for m in labels(r.muscles)),
                           "residual_torque_Nm"], rows)
     return f"{head}\n{table}\nmethod {r.method} ({r.solver}), status {r.status}"
 
@@ -206,18 +226,21 @@ def _batch(args: argparse.Namespace, head: Head, opts: dict[str, Any]) -> int:
         r = fixate(data, head, **opts)
     except InvalidInput:
         _locate(args.input, data, lines, lambda t: fixation_orientations(
-            head, t, opts["rule"], l2_gain=opts.get("l2_gain", 0.0), theta_max=opts["theta_max"]))
+            head, t, opts["rule"], l2_gain=opts.get("l2_gain", 0.0), theta_max=opts["theta_max"],
+            head_tilt=opts.get("head_tilt", 0.0),
+            counter_roll_gain=opts.get("counter_roll_gain", COUNTER_ROLL_GAIN)))
         raise
     except NotHoldable:
         _locate(args.input, data, lines, lambda t: fixate(t, head, **opts))
         raise
     rows = _rows(r)
+    columns = output_columns(r.muscles)
     if args.output:
-        write_csv(args.output, OUTPUT_COLUMNS, rows)
+        write_csv(args.output, columns, rows)
     payload = {"input": args.input, "output": args.output, "n": int(len(data)), **r.to_dict()}
     table = (f"wrote {len(data)} rows to {args.output} (rule {r.rule}, pulleys {r.pulleys}, method {r.method}, "
              f"{r.solver}); largest residual torque {r.residual:.3g} N m") if args.output \
-        else format_table(OUTPUT_COLUMNS, rows)
+        else format_table(columns, rows)
     emit(args, payload, table)
     return 0
 
@@ -235,10 +258,11 @@ def _not_holdable(args: argparse.Namespace, exc: NotHoldable) -> int:
 
 def handler(args: argparse.Namespace) -> int:
     source = _source(args)
-    opts = _options(args)
+    params = plant_from_args(args, any_plant=True)
+    opts = _options(args, params.is_paper_set)
     ipd = check("ipd", args.ipd, "--ipd")
     check_outputs({"--output": args.output, "--plot": args.plot}, {"--input": args.input})
-    head = Head.symmetric(plant_from_args(args), ipd=ipd)
+    head = Head.symmetric(params, ipd=ipd)
     try:
         if source == "--input":
             return _batch(args, head, opts)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import Infeasible, NotConverged
-from ..geometry import insertion_points, n_omega_R_from_rotvec, split_rotvec, torque_directions
+from ..geometry import insertion_points, moment_arms, n_omega_R_from_rotvec, split_rotvec, torque_directions
 from ..limits import THETA_MAX_DEG, check, check_int
 from ..params import PlantParams
 from ..results import NOT_REPORTED, SolveResult
@@ -132,7 +132,12 @@ def listing_torque(u: np.ndarray, forces: np.ndarray, params: PlantParams) -> np
 
 
 def pulley_torque(u: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.ndarray:
-    """``tau(u) = sum_i f_i r m_i(u)`` with ``m_i`` from eq. (5) [N m], (..., 3)."""
+    """``tau(u) = sum_i f_i r m_i(u)`` with ``m_i`` from eq. (5) [N m], (..., 3).
+
+    On wrapping paths each ``r m_i`` is the moment arm ``a_i m_i`` of :mod:`eyecontrol.paths`.
+    """
+    if params.path != "arc":
+        return np.einsum("...i,...ij->...j", forces, moment_arms(u, params))
     m = torque_directions(u, params)
     return params.radius * np.einsum("...i,...ij->...j", forces, m)
 
