@@ -13,8 +13,11 @@ import pytest
 from eyecontrol.cli import main
 
 
+PAPER = ("--preset", "paper")  # these tests are of the paper's four recti; the clinical default is upat
+
+
 def run(capsys, command, *args):
-    code = main([command, *args])
+    code = main([command, *args, *(() if "--preset" in args else PAPER)])
     out = capsys.readouterr()
     return code, out.out, out.err
 

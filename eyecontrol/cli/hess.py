@@ -17,12 +17,23 @@ from typing import Any
 
 import numpy as np
 
-from ..clinical.hess import DEVIATION_AXES, FIXING, GRIDS, STATUS_REASONS, HessChart, HessField, hess_chart
+from ..clinical.hess import (
+    BIELSCHOWSKY_TILT_DEG,
+    DEVIATION_AXES,
+    FIXING,
+    GRIDS,
+    STATUS_REASONS,
+    DeviationTable,
+    HessChart,
+    HessField,
+    deviation_table,
+    hess_chart,
+)
 from ..clinical.pathology import pathology_dict
-from ..geometry import MUSCLES
 from ..limits import check
-from ._clinical import add_clinical_options, clinical_inputs
-from ._common import add_common, check_outputs, emit, finite_float, format_table, log, write_csv
+from ..names import labels
+from ._clinical import add_clinical_options, clinical_inputs, plant_note
+from ._common import add_common, check_outputs, emit, finite_float, format_table, log, plant_label, write_csv
 
 CSV_COLUMNS = ("fixing_eye", "deviating_eye", "azimuth_deg", "elevation_deg", "horizontal_deg", "vertical_deg",
                "torsion_deg", "holdable", "status", "saturated")
@@ -31,11 +42,14 @@ CSV_COLUMNS = ("fixing_eye", "deviating_eye", "azimuth_deg", "elevation_deg", "h
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("hess", help="the Hess chart of a palsy or a surgery (Hering's law)",
                        description="The fixing eye looks at the chart points at least effort; by Hering's law "
-                       "its yoke muscles in the other eye (lateral-medial, superior-superior, inferior-inferior: "
-                       "four recti, no obliques) get the same drives, and the other eye's deviation from the "
-                       "healthy model's is the chart: horizontal (+ eso), vertical (+ hyper), torsion "
-                       "(+ incyclo) in degrees.  With --fixing both, the healthy eye fixing gives the primary "
-                       "deviation and the paretic eye fixing the secondary one.")
+                       "its yoke muscles in the other eye get the same drives (with six muscles Hering's pairs: "
+                       "RLR-LMR, RMR-LLR, RSR-LIO, RIO-LSR, RIR-LSO, RSO-LIR; the paper's four recti pair the "
+                       "vertical recti with each other), and the other eye's deviation from the healthy model's is "
+                       "the chart: horizontal (+ eso), vertical (+ hyper), torsion (+ incyclo) in degrees.  With "
+                       "--fixing both, the healthy eye fixing gives the primary deviation and the paretic eye "
+                       "fixing the secondary one.  With six muscles it also prints the nine-gaze deviation table in "
+                       f"degrees and prism dioptres, with the head-tilt test's rows (Bielschowsky, +-"
+                       f"{BIELSCHOWSKY_TILT_DEG:g} deg).  The default plant is --preset upat (six muscles).")
     add_clinical_options(p)
     p.add_argument("--fixing", default="both", choices=FIXING, help="which eye fixes (default both, in turn)")
     p.add_argument("--grid", type=int, default=9, choices=sorted(GRIDS),
@@ -44,7 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="chart distance from the head in m (default: optical infinity)")
     p.add_argument("--csv", metavar="PATH", help="one row per fixing eye and chart point: " + ",".join(CSV_COLUMNS))
     p.add_argument("--plot", metavar="PATH", help="the chart as clinicians read it")
-    add_common(p)
+    add_common(p, default_preset="upat")
     p.set_defaults(func=run)
 
 
@@ -80,6 +94,16 @@ def _table(chart: HessChart) -> str:
     return "\n\n".join(parts)
 
 
+def _deviation_table(table: DeviationTable) -> str:
+    rows = [[r["row"], f"{r['azimuth_deg']:.0f}", f"{r['elevation_deg']:.0f}", f"{r['head_tilt_deg']:+.0f}",
+             f"{r['horizontal_pd']:.2f}", f"{r['vertical_pd']:.2f}", f"{r['horizontal_deg']:.3f}",
+             f"{r['vertical_deg']:.3f}", f"{r['torsion_deg']:.3f}"] for r in table.rows()]
+    return (f"nine-gaze deviations of the {table.deviating} eye, {table.fixing} eye fixing (+ eso, + hyper, + incyclo; "
+            "head tilt + right ear down, at primary position)\n"
+            + format_table(["row", "azimuth", "elevation", "tilt", "horiz [PD]", "vert [PD]", "horiz [deg]",
+                            "vert [deg]", "torsion [deg]"], rows))
+
+
 def _why(statuses: np.ndarray) -> str:
     """Each status of the unsolved points with its reason."""
     return "; ".join(f"{s}: {STATUS_REASONS[s]}" for s in sorted(set(statuses)))
@@ -90,7 +114,13 @@ def run(args: argparse.Namespace) -> int:
     distance = math.inf if args.chart_distance is None else check("chart_distance", args.chart_distance,
                                                                    "--chart-distance")
     check_outputs({"--csv": args.csv, "--plot": args.plot})
-    chart = hess_chart(pathology, head=head, fixing=args.fixing, grid=args.grid, distance=distance, bounds=bounds)
+    tilt = dict(head_tilt=math.radians(args.head_tilt), counter_roll_gain=args.counter_roll_gain)
+    chart = hess_chart(pathology, head=head, fixing=args.fixing, grid=args.grid, distance=distance, bounds=bounds,
+                       **tilt)
+    obliques = head.left.n_muscles == 6
+    tables = {eye: deviation_table(pathology, head=head, fixing=eye, bounds=bounds,
+                                   counter_roll_gain=args.counter_roll_gain)
+              for eye in chart.fields} if obliques and math.isinf(distance) and args.head_tilt == 0 else {}
     payload: dict[str, Any] = {
         "points": np.round(np.degrees(chart.points), 12),  # the chart's whole degrees, not 14.999999999999998
         "grid": chart.grid,
@@ -100,8 +130,12 @@ def run(args: argparse.Namespace) -> int:
         "paretic_eyes": list(chart.paretic),
         "deviation_axes": list(DEVIATION_AXES),
         "muscle": bounds.muscle,
-        "floor_N": dict(zip(MUSCLES, bounds.floor)),
-        "nmax_N": dict(zip(MUSCLES, bounds.nmax)),
+        "floor_N": dict(zip(labels(head.left.muscles), bounds.floor)),
+        "nmax_N": dict(zip(labels(head.left.muscles), bounds.nmax)),
+        "plant": plant_label(args),
+        "muscles": labels(head.left.muscles),
+        "head_tilt_deg": args.head_tilt,
+        "deviation_table": {eye: t.rows() for eye, t in tables.items()},
         **{eye: _field_payload(chart, f) for eye, f in chart.fields.items()},
         "status": chart.status,
         "converged": chart.converged,
@@ -126,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
         elif bad.any():
             log(f"eyecontrol hess: warning: {int(bad.sum())} of {bad.size} chart points not solved with the "
                 f"{f.fixing} eye fixing ({_why(f.case_status[bad])}); they are marked, not dropped")
-    emit(args, payload, _table(chart))
+    text = "\n\n".join([plant_note(args, head.left), _table(chart), *(_deviation_table(t) for t in tables.values())])
+    emit(args, payload, text)
     if empty:
         log(f"eyecontrol hess: error: no chart point solved {' nor '.join(empty)}; status: {chart.status}")
         return 3

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 import numpy as np
 
 from ..clinical.motility import DIRECTIONS_DEFAULT, STEP_DEG_DEFAULT, Motility, MotilityField, motility
 from ..clinical.pathology import pathology_dict
-from ..geometry import MUSCLES
-from ._clinical import add_clinical_options, clinical_inputs
-from ._common import add_common, check_outputs, emit, finite_float, format_table, log
+from ..names import labels
+from ._clinical import add_clinical_options, clinical_inputs, plant_note
+from ._common import add_common, check_outputs, emit, finite_float, format_table, log, plant_label
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=finite_float, default=STEP_DEG_DEFAULT, metavar="DEG",
                    help=f"eccentricity step of the grid in deg (default {STEP_DEG_DEFAULT:g})")
     p.add_argument("--plot", metavar="PATH", help="the two fields as polar maps")
-    add_common(p)
+    add_common(p, default_preset="upat")
     p.set_defaults(func=run)
 
 
@@ -48,15 +49,19 @@ def _table(m: Motility) -> str:
 def run(args: argparse.Namespace) -> int:
     pathology, head, bounds = clinical_inputs(args)
     check_outputs({"--plot": args.plot})
-    m = motility(pathology, head=head, bounds=bounds, directions=args.directions, step_deg=args.step)
+    m = motility(pathology, head=head, bounds=bounds, directions=args.directions, step_deg=args.step,
+                 head_tilt=math.radians(args.head_tilt), counter_roll_gain=args.counter_roll_gain)
     payload = {
         "directions_deg": np.round(np.degrees(m.left.directions), 12),  # whole degrees, not 29.999999999999996
         "eccentricities_deg": np.round(np.degrees(m.left.eccentricities), 12),
         "pathology": pathology_dict(pathology),
         "paretic_eyes": list(m.paretic),
         "muscle": bounds.muscle,
-        "floor_N": dict(zip(MUSCLES, bounds.floor)),
-        "nmax_N": dict(zip(MUSCLES, bounds.nmax)),
+        "floor_N": dict(zip(labels(head.left.muscles), bounds.floor)),
+        "nmax_N": dict(zip(labels(head.left.muscles), bounds.nmax)),
+        "plant": plant_label(args),
+        "muscles": labels(head.left.muscles),
+        "head_tilt_deg": args.head_tilt,
         "left": _field(m.left),
         "right": _field(m.right),
         "status": m.status,
@@ -74,5 +79,5 @@ def run(args: argparse.Namespace) -> int:
             log(f"eyecontrol motility: warning: the {f.eye} eye's least-effort drives hold {unstable} of "
                 f"{f.case_status.size} grid points only at a saddle (status unstable): the eye would drift off, so "
                 "they count as not holdable")
-    emit(args, payload, _table(m))
+    emit(args, payload, plant_note(args, head.left) + "\n" + _table(m))
     return 0

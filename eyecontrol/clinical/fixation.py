@@ -24,6 +24,11 @@ looks along the line of sight:
   answer is accepted only when an independent check on the numpy geometry
   confirms the equilibrium and the bounds.
 
+- **the obliques** (any plant but the paper's four recti: six muscles span
+  all three torque directions, and the brain holds the fixing eye's torsion by
+  Listing's law): the Listing orientation's drives, exact, wherever they hold
+  it; where they cannot (a palsy), the NLP above with the torsion free.
+
 A muscle that no drive within its bounds can pull taut at the Listing
 orientation (a paralysed or very weak, shortened muscle) rests slack at its
 floor, as in :func:`~eyecontrol.saccade.holding.least_effort_state`.
@@ -63,7 +68,10 @@ from ..geometry import (
     quat_to_rotvec,
     rotvec_to_quat,
 )
+from ..inverse.torsion import torsion_rotvec
+from ..names import RECTI
 from ..params import PlantParams
+from ..paths import ca_elastic_torque, elastic_torque
 from ..plant import build_plant
 from ..results import SolveResult
 from ..saccade.holding import _affine_tension
@@ -91,7 +99,7 @@ class Fixation(SolveResult):
     gaze : (..., 3) unit lines of sight, model frame.
     rotation_vector : (..., 3) the held orientations [rad], model frame (NaN where not holdable).
     torsion : (...) the rotation about the line of sight from the Listing orientation [rad].
-    drives, forces : (..., 4) [N] (NaN where not holdable).
+    drives, forces : (..., N) [N] (NaN where not holdable).
     holdable : (...) True where drives within the bounds hold the eye in equilibrium along the line of sight.
     stable : (...) holdable, and the equilibrium is stable (:func:`~eyecontrol.clinical.statics.stiffness`
         positive definite): the eye fixes the line of sight.
@@ -146,9 +154,12 @@ def equilibrium_constraints(params: PlantParams, muscle: str, q: ca.SX, N: ca.SX
     """
     plant = build_plant(params, muscle)
     geo = casadi_geometry(params)
-    T = plant.tension(ca.vertcat(q, ca.DM.zeros(3), N), ca.DM.zeros(4))  # a N + c(u) at rest
+    T = plant.tension(ca.vertcat(q, ca.DM.zeros(3), N), ca.DM.zeros(plant.nu))  # a N + c(u) at rest
     f = (1 - pin) * T + pin * ca.fmax(T, 0.0)
-    eq = geo.quat_to_rotvec(q) - (params.radius / params.K) * (geo.torque_directions(q) @ f)
+    if params.path == "arc" and params.K3 == 0.0:
+        eq = geo.quat_to_rotvec(q) - (params.radius / params.K) * (geo.torque_directions(q) @ f)
+    else:
+        eq = (ca_elastic_torque(geo.quat_to_rotvec(q), params) - geo.moment_arms(q) @ f) / params.K
     return eq, (1 - pin) * T
 
 
@@ -160,9 +171,10 @@ def pinned(params: PlantParams, u: np.ndarray, bounds: DriveBounds) -> np.ndarra
 
 @lru_cache(maxsize=16)
 def _nlps(params: PlantParams, muscle: str) -> tuple[ca.Function, ca.Function]:
-    """The least-effort and the feasibility NLPs in ``x = (N (4), tau)``, ``p = (q_L (4), g (3), pinned (4))``."""
-    N, tau = ca.SX.sym("N", 4), ca.SX.sym("tau")
-    qL, g, pin = ca.SX.sym("qL", 4), ca.SX.sym("g", 3), ca.SX.sym("pin", 4)
+    """The least-effort and the feasibility NLPs in ``x = (N (n), tau)``, ``p = (q_L (4), g (3), pinned (n))``."""
+    n = params.n_muscles
+    N, tau = ca.SX.sym("N", n), ca.SX.sym("tau")
+    qL, g, pin = ca.SX.sym("qL", 4), ca.SX.sym("g", 3), ca.SX.sym("pin", n)
     eq, taut = equilibrium_constraints(params, muscle, twisted(g, tau, qL), N, pin)
     x, p = ca.vertcat(N, tau), ca.vertcat(qL, g, pin)
     effort = ca.nlpsol("fixation_effort", "ipopt", {"x": x, "p": p, "f": 0.5 * ca.sumsqr(N),
@@ -179,7 +191,7 @@ def certify(params: PlantParams, u: np.ndarray, N: np.ndarray, bounds: DriveBoun
     Returns whether they pass and the torque residual [N m].
     """
     f = rest_tension(build_plant(params, bounds.muscle), u, N)
-    gap = float(np.linalg.norm(pulley_torque(u, f, params) - params.K * u))
+    gap = float(np.linalg.norm(pulley_torque(u, f, params) - elastic_torque(u, params)))
     inside = bool(np.all(N >= np.array(bounds.floor) - _BOUND_TOL_N)
                   and np.all(N <= np.array(bounds.nmax) + _BOUND_TOL_N))
     return inside and gap <= _TORQUE_TOL_NM and bool(np.all(np.isfinite(u))), gap
@@ -191,9 +203,10 @@ def _nlp_case(params: PlantParams, g: np.ndarray, uL: np.ndarray, listing: tuple
     """One line of sight by NLP: (status, drives, tau, rotation vector, residual).
 
     ``listing`` says whether the Listing drives hold the line of sight, and gives them;
-    ``start`` (N (4), tau) seeds the feasibility search (a neighbouring solution).
+    ``start`` (N (n), tau) seeds the feasibility search (a neighbouring solution).
     """
     effort, feasible = _nlps(params, bounds.muscle)
+    n = params.n_muscles
     floor, nmax = np.array(bounds.floor), np.array(bounds.nmax)
     pin = pinned(params, uL, bounds)
     qL = rotvec_to_quat(uL)
@@ -213,32 +226,32 @@ def _nlp_case(params: PlantParams, g: np.ndarray, uL: np.ndarray, listing: tuple
         seed = np.concatenate([floor + 0.1, [0.0]]) if start is None else np.asarray(start, dtype=float)
         sol = feasible(x0=np.clip(seed, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf)
         x = np.array(sol["x"]).ravel()
-        ok, gap = certify(params, orientation(x[4]), x[:4], bounds)
+        ok, gap = certify(params, orientation(x[n]), x[:n], bounds)
         if not ok:
-            return "not holdable", x[:4], x[4], orientation(x[4]), gap
+            return "not holdable", x[:n], x[n], orientation(x[n]), gap
         x0 = x
         if not least_effort:
-            return "holdable", x[:4], x[4], orientation(x[4]), gap
-    sol = effort(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.concatenate([np.zeros(3), np.zeros(4)]),
-                 ubg=np.concatenate([np.zeros(3), np.full(4, np.inf)]))
+            return "holdable", x[:n], x[n], orientation(x[n]), gap
+    sol = effort(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=np.concatenate([np.zeros(3), np.zeros(n)]),
+                 ubg=np.concatenate([np.zeros(3), np.full(n, np.inf)]))
     x = np.array(sol["x"]).ravel()
     stats = effort.stats()
-    ok, gap = certify(params, orientation(x[4]), x[:4], bounds)
+    ok, gap = certify(params, orientation(x[n]), x[:n], bounds)
     if ok and stats.get("return_status") in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        return "holdable", x[:4], x[4], orientation(x[4]), gap
-    return "not converged", x0[:4], x0[4], orientation(x0[4]), certify(params, orientation(x0[4]), x0[:4],
+        return "holdable", x[:n], x[n], orientation(x[n]), gap
+    return "not converged", x0[:n], x0[n], orientation(x0[n]), certify(params, orientation(x0[n]), x0[:n],
                                                                         bounds)[1]
 
 
 def _least_stiffness(params: PlantParams, muscle: str, u: np.ndarray, N: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """The stiffness's least eigenvalue [N m/rad] where ``ok`` (n,) holds ``u`` (n, 3) with ``N`` (n, 4), else NaN."""
+    """The stiffness's least eigenvalue [N m/rad] where ``ok`` (n,) holds ``u`` (n, 3) with ``N`` (n, m), else NaN."""
     least = _min_stiffness(params, muscle, np.where(ok[:, None], u, 0.0),
                            np.where(ok[:, None], np.maximum(N, 0.0), 0.0))  # IPOPT may undershoot a 0 floor by 1e-9
     return np.where(ok, least, np.nan)
 
 
 def fixation_drives(params: PlantParams, gaze: ArrayLike, *, bounds: DriveBounds | None = None,
-                    least_effort: bool = True) -> Fixation:
+                    least_effort: bool = True, torsion: ArrayLike = 0.0) -> Fixation:
     """The least-effort drives with which the eye of ``params`` looks along ``gaze`` (..., 3) (model frame).
 
     Parameters
@@ -249,26 +262,35 @@ def fixation_drives(params: PlantParams, gaze: ArrayLike, *, bounds: DriveBounds
     least_effort : False stops at the first holdable drives found (a feasibility
         test, for the motility field) unless they are a saddle; the Listing path
         is exact either way.
+    torsion : a torsion about the line of sight [rad], positive intorsion, added to
+        Listing's (the ocular counter-roll of a head tilt); its orientation takes the
+        Listing orientation's place above.
 
     Only ``stable`` points are fixed; ``holdable`` but not stable ones are reported
     ``unstable`` (module docstring), with their drives and orientation.
     """
-    bounds = bounds or drive_bounds()
+    bounds = bounds or drive_bounds(params=params)
     g = _check_gaze(gaze)
     t0 = time.perf_counter()
     shape = g.shape[:-1]
     g2 = g.reshape(-1, 3)
     alpha, theta = listing_from_gaze(g2)
-    uL = listing_rotvec(alpha, theta)
+    T = np.broadcast_to(np.asarray(torsion, dtype=float), shape).reshape(-1)
+    uL = listing_rotvec(alpha, theta) if not np.any(T) else torsion_rotvec(alpha, theta, T)
     hold = hold_drives(params, uL, bounds=bounds, strict=False)
     n = g2.shape[0]
     u, N, tau = uL.copy(), hold.drives.copy(), np.zeros(n)
     status = np.where(hold.holdable, "holdable", "not holdable").astype(object)
     gaps = hold.residuals.copy()
-    method = "listing" if params.is_mirror else "nlp"
+    method = "listing" if params.is_mirror and not np.any(T) else "nlp"
+    # with the obliques the torsion is controlled: Listing's law wherever the Listing drives hold (docstring)
+    obliques = params.muscles != RECTI
     if method == "nlp":
         start = None
         for k in range(n):  # consecutive lines of sight (a ray of the motility grid) seed each other
+            if obliques and hold.holdable[k]:
+                start = np.append(N[k], 0.0)
+                continue
             listing = (bool(hold.holdable[k]), hold.drives[k])
             s, N[k], tau[k], u[k], gaps[k] = _nlp_case(params, g2[k], uL[k], listing, bounds, least_effort, start)
             if s == "holdable" and not least_effort and not _least_stiffness(
@@ -278,6 +300,7 @@ def fixation_drives(params: PlantParams, gaze: ArrayLike, *, bounds: DriveBounds
             status[k] = s
             start = np.append(N[k], tau[k]) if s == "holdable" else None
     ok = status == "holdable"
+    m = params.n_muscles
     u = np.where(ok[:, None], u, np.nan)
     N = np.where(ok[:, None], N, np.nan)
     f = np.where(ok[:, None], rest_tension(build_plant(params, bounds.muscle), np.nan_to_num(u), np.nan_to_num(N)),
@@ -289,8 +312,8 @@ def fixation_drives(params: PlantParams, gaze: ArrayLike, *, bounds: DriveBounds
     status[ok & ~stable] = "unstable"
     bad = [x for x in ("not converged", "not holdable", "unstable") if np.any(status == x)]
     overall = bad[0] if bad else "holdable"
-    return Fixation(gaze=g, rotation_vector=u.reshape(shape + (3,)), torsion=np.where(ok, tau, np.nan).reshape(shape),
-                    drives=N.reshape(shape + (4,)), forces=f.reshape(shape + (4,)), holdable=ok.reshape(shape),
+    return Fixation(gaze=g, rotation_vector=u.reshape(shape + (3,)), torsion=np.where(ok, tau + T, np.nan).reshape(shape),
+                    drives=N.reshape(shape + (m,)), forces=f.reshape(shape + (m,)), holdable=ok.reshape(shape),
                     stable=stable.reshape(shape), min_stiffness=least.reshape(shape),
                     case_status=status.astype(str).reshape(shape), residuals=gaps.reshape(shape),
                     residual=float(np.nanmax(gaps, initial=0.0)) if ok.any() else math.nan, method=method,

@@ -5,12 +5,14 @@ The fixing eye looks at each chart point in turn, at least effort
 drives hold only at a saddle of the potential is not fixed (``unstable
 fixation``: the eye would drift off it), and is marked as one the fixing eye
 cannot hold.  By Hering's law its
-yoke muscles in the other eye receive the same innervation.  With the four
-recti of this model the yoke pairs are one eye's lateral rectus with the other
-eye's medial rectus, and superior with superior, inferior with inferior.  That
-is an approximation: the true vertical yokes are each superior rectus with the
-other eye's inferior oblique and each inferior rectus with the other eye's
-superior oblique, and the obliques are not in the model.  The other eye, with
+yoke muscles in the other eye receive the same innervation (:func:`yokes`).
+With six muscles the yoke pairs are Hering's: each lateral rectus with the
+other eye's medial rectus, each superior rectus with the other eye's inferior
+oblique, and each inferior rectus with the other eye's superior oblique
+(RLR-LMR, RMR-LLR, RSR-LIO, RIO-LSR, RIR-LSO, RSO-LIR).  The paper's plant
+has the four recti only; there the vertical yokes are taken as superior with
+superior and inferior with inferior, an approximation that only a plant with
+the obliques (``--preset upat``) removes.  The other eye, with
 its own palsies and surgeries, then settles where those drives hold it: its
 drive-level direct problem (:func:`~eyecontrol.clinical.statics.drive_equilibrium`):
 a stable equilibrium, the one reached as the drives rise from zero (Newton
@@ -60,18 +62,22 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..binocular.head import EYES, Head, rotvec_to_head_frame, to_eye_frame
 from ..binocular.targets import check_targets, lines_of_sight, target_from_version
 from ..errors import InvalidInput
 from ..geometry import listing_from_gaze, listing_rotvec, matrix_to_rotvec, rotvec_to_matrix
 from ..limits import check
+from ..inverse.torsion import COUNTER_ROLL_GAIN
+from ..names import RECTI
 from ..results import SolveResult
 from .fixation import fixation_drives
 from .pathology import Pathology, affected_eyes, apply_pathologies, normalise
 from .statics import DriveBounds, drive_bounds, drive_equilibrium
 
-__all__ = ["GRIDS", "YOKE", "FIXING", "DEVIATION_AXES", "STATUS_REASONS", "HessField", "HessChart", "chart_points",
+__all__ = ["GRIDS", "YOKE", "HERING", "yokes", "DeviationTable", "deviation_table", "prism_dioptres",
+           "BIELSCHOWSKY_TILT_DEG", "FIXING", "DEVIATION_AXES", "STATUS_REASONS", "HessField", "HessChart", "chart_points",
            "deviation", "hess_chart"]
 
 # The standard chart positions [deg]: the inner field (9 points, +-15 deg) and with the outer one (25, +-30 deg).
@@ -79,6 +85,25 @@ GRIDS = {9: (15.0, 0.0, -15.0), 25: (30.0, 15.0, 0.0, -15.0, -30.0)}
 # Hering's yokes with four recti: the other eye's (lateral, superior, medial, inferior) take this eye's
 # (medial, superior, lateral, inferior) drives.
 YOKE = (2, 1, 0, 3)
+# Hering's yoke of each muscle in the other eye (exact with the obliques)
+HERING = {"lateral_rectus": "medial_rectus", "medial_rectus": "lateral_rectus",
+          "superior_rectus": "inferior_oblique", "inferior_oblique": "superior_rectus",
+          "inferior_rectus": "superior_oblique", "superior_oblique": "inferior_rectus"}
+
+
+def yokes(muscles: tuple[str, ...]) -> tuple[int, ...]:
+    """For each muscle of the deviating eye, the index of its yoke in the fixing eye (module docstring).
+
+    Hering's pairs when the plant has the obliques; for the four recti alone, :data:`YOKE`.
+    """
+    if set(muscles) == set(RECTI):
+        swap = {"lateral_rectus": "medial_rectus", "medial_rectus": "lateral_rectus"}
+        return tuple(muscles.index(swap.get(m, m)) for m in muscles)
+    missing = [m for m in muscles if m not in HERING or HERING[m] not in muscles]
+    if missing:
+        raise InvalidInput(f"Hering's law needs each muscle's yoke in the other eye; {', '.join(missing)} has none "
+                           f"in this plant ({', '.join(muscles)})")
+    return tuple(muscles.index(HERING[m]) for m in muscles)
 FIXING = ("left", "right", "both")
 DEVIATION_AXES = ("horizontal (+ eso)", "vertical (+ hyper)", "torsion (+ incyclo)")
 # Why a chart point is not solved, per HessField.case_status other than "ok".
@@ -141,7 +166,7 @@ class HessField:
         drives hold the deviating eye only at a saddle, or on a branch that ends in a fold), "out of
         range" (the deviating eye settles beyond the supported 50 deg).
     saturated : (P,) a yoked drive was clipped to its range.
-    drives_fixing, drives_deviating : (P, 4) [N] (the fixing eye's also at an unstable fixation).
+    drives_fixing, drives_deviating : (P, N) [N] (the fixing eye's also at an unstable fixation).
     rotation_vector_fixing, rotation_vector_deviating, reference : (P, 3) [rad] head frame.
     residual : (P,) the deviating eye's equilibrium torque residual [N m].
     """
@@ -174,6 +199,7 @@ class HessChart(SolveResult):
     pathology : the normalised pathologies; paretic : the eyes they change.
     fields : the chart per fixing eye, ``{"left": HessField, ...}``.
     bounds : the drive bounds; residual : the largest equilibrium residual [N m].
+    head_tilt : the head tilt [rad] the chart was taken at (positive right ear down).
     """
 
     points: np.ndarray
@@ -184,6 +210,7 @@ class HessChart(SolveResult):
     paretic: tuple[str, ...]
     fields: dict[str, HessField]
     bounds: DriveBounds
+    head_tilt: float = 0.0
 
     def role(self, fixing: str) -> str | None:
         """``"primary"`` (the healthy eye fixing) or ``"secondary"`` deviation; None unless one eye is paretic."""
@@ -207,17 +234,18 @@ def _listing(gaze: np.ndarray) -> np.ndarray:
 
 
 def _field(fixing: str, healthy: Head, sick: Head, sight: dict[str, np.ndarray], bounds: DriveBounds,
-           primary: int) -> HessField:
+           primary: int, roll: dict[str, float] | None = None) -> HessField:
     dev = "right" if fixing == "left" else "left"
+    roll = roll or {"left": 0.0, "right": 0.0}
     P = sight[fixing].shape[0]
-    yoke = list(YOKE)
-    healthy_fix = fixation_drives(healthy.params(fixing), sight[fixing], bounds=bounds)
-    healthy_dev = fixation_drives(healthy.params(dev), sight[dev], bounds=bounds)
+    yoke = list(yokes(healthy.params(dev).muscles))
+    healthy_fix = fixation_drives(healthy.params(fixing), sight[fixing], bounds=bounds, torsion=roll[fixing])
+    healthy_dev = fixation_drives(healthy.params(dev), sight[dev], bounds=bounds, torsion=roll[dev])
     # the healthy model's deviating eye at the point (with mirror pulleys, the Listing orientation)
     ref = np.where(healthy_dev.stable[:, None], healthy_dev.rotation_vector, _listing(sight[dev]))
     vergence = healthy_dev.drives - healthy_fix.drives[:, yoke]
     fix = healthy_fix if sick.params(fixing) == healthy.params(fixing) else fixation_drives(
-        sick.params(fixing), sight[fixing], bounds=bounds)
+        sick.params(fixing), sight[fixing], bounds=bounds, torsion=roll[fixing])
     want = fix.drives[:, yoke] + vergence
     drives = np.clip(want, 0.0, np.array(bounds.nmax))  # innervation may fall below the resting tone, not below 0
     saturated = np.any(np.abs(drives - want) > 1e-12, -1)
@@ -248,7 +276,8 @@ def _field(fixing: str, healthy: Head, sick: Head, sight: dict[str, np.ndarray],
 
 
 def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None, fixing: str = "both",
-               grid: int = 9, distance: float = math.inf, bounds: DriveBounds | None = None) -> HessChart:
+               grid: int = 9, distance: float = math.inf, bounds: DriveBounds | None = None,
+               head_tilt: float = 0.0, counter_roll_gain: float = COUNTER_ROLL_GAIN) -> HessChart:
     """The Hess chart of ``pathology`` (module docstring), with ``fixing`` eye(s) fixing in turn.
 
     Parameters
@@ -259,6 +288,10 @@ def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None,
     grid : 9 (+-15 deg) or 25 (+-15 and +-30 deg) chart points.
     distance : the chart distance [m] from the head origin; ``inf`` (default) is optical infinity.
     bounds : the drive bounds (:func:`~eyecontrol.clinical.statics.drive_bounds`).
+    head_tilt : head tilt [rad], positive right ear down: the healthy eyes counter-roll against it
+        (the right eye intorts on a right tilt) by ``counter_roll_gain * head_tilt`` (0.1, Collewijn et
+        al. 1985), and the fixing eye holds its counter-roll.  With Hering's yokes the counter-roll's
+        torsional innervation is conjugate, so a palsied oblique shows on one tilt (Bielschowsky's test).
 
     A point that the fixing eye cannot hold, or holds only at a saddle, is kept,
     marked ``holdable = False`` (status "not holdable" or "unstable fixation")
@@ -267,21 +300,84 @@ def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None,
     if fixing not in FIXING:
         raise InvalidInput(f"fixing must be one of {', '.join(FIXING)}, got {fixing!r}")
     distance = math.inf if distance == math.inf else check("chart_distance", distance, "chart distance [m]")
-    bounds = bounds or drive_bounds()
     pathology = normalise(pathology)
     head = head or Head()
+    bounds = bounds or drive_bounds(params=head.left)
     sick = apply_pathologies(head, pathology)
+    tilt = math.radians(check("head_tilt", math.degrees(float(head_tilt)), "head_tilt"))
+    gain = check("counter_roll_gain", counter_roll_gain, "counter_roll_gain")
+    roll = {"left": -gain * tilt, "right": gain * tilt}  # the eye frames' intorsion (binocular.rules)
     points = chart_points(grid)
     primary = int(np.flatnonzero(np.all(points == 0.0, axis=-1))[0])
     t0 = time.perf_counter()
     sight = _sight(head, points, distance)
-    fields = {eye: _field(eye, head, sick, sight, bounds, primary) for eye in (EYES if fixing == "both" else (fixing,))}
+    fields = {eye: _field(eye, head, sick, sight, bounds, primary, roll)
+              for eye in (EYES if fixing == "both" else (fixing,))}
     solved = np.concatenate([f.solved for f in fields.values()])
     gaps = np.concatenate([f.residual for f in fields.values()])
     return HessChart(points=points, primary_index=primary, grid=grid, distance=distance, pathology=pathology,
-                     paretic=affected_eyes(pathology), fields=fields, bounds=bounds,
+                     paretic=affected_eyes(pathology), fields=fields, bounds=bounds, head_tilt=tilt,
                      status="ok" if solved.all() else ("partial" if solved.any() else "not holdable"),
                      converged=bool(solved.all()), solver="fixation by least effort, Hering's law, drive-level "
                      "direct problem", solve_time_s=time.perf_counter() - t0,
                      residual=float(np.nanmax(gaps, initial=0.0)) if solved.any() else math.nan)
 
+
+
+BIELSCHOWSKY_TILT_DEG = 25.0  # the head-tilt test's tilt to either side
+
+
+def prism_dioptres(angle: ArrayLike) -> np.ndarray:
+    """Prism dioptres of deviations [rad]: ``100 tan(angle)`` (a prism dioptre deflects 1 cm at 1 m)."""
+    return 100.0 * np.tan(np.asarray(angle, dtype=float))
+
+
+@dataclass(frozen=True)
+class DeviationTable:
+    """The nine-gaze deviation table of one eye fixing, with the head-tilt (Bielschowsky) rows.
+
+    Attributes
+    ----------
+    fixing, deviating : the eyes.
+    gaze : (9, 2) versions [rad] (azimuth towards the subject's left, elevation), reading order.
+    deviation : (9, 3) [rad] horizontal (+ eso), vertical (+ hyper), torsion (+ incyclo).
+    tilts : (2,) the head tilts [rad] of the head-tilt rows (right ear down, then left).
+    tilt_deviation : (2, 3) [rad] the primary-position deviation at each tilt.
+    """
+
+    fixing: str
+    deviating: str
+    gaze: np.ndarray
+    deviation: np.ndarray
+    tilts: np.ndarray
+    tilt_deviation: np.ndarray
+
+    def rows(self) -> list[dict]:
+        """One dict per row, degrees and prism dioptres (torsion in degrees only, as clinicians measure it)."""
+        out = []
+        for label, tilt, gaze, d in [*(("gaze", 0.0, g, d) for g, d in zip(self.gaze, self.deviation)),
+                                     *(("head tilt", t, np.zeros(2), d)
+                                       for t, d in zip(self.tilts, self.tilt_deviation))]:
+            h, v, t = d
+            out.append({"row": label, "azimuth_deg": float(np.degrees(gaze[0])),
+                        "elevation_deg": float(np.degrees(gaze[1])), "head_tilt_deg": float(np.degrees(tilt)),
+                        "horizontal_deg": float(np.degrees(h)), "vertical_deg": float(np.degrees(v)),
+                        "torsion_deg": float(np.degrees(t)), "horizontal_pd": float(prism_dioptres(h)),
+                        "vertical_pd": float(prism_dioptres(v))})
+        return out
+
+
+def deviation_table(pathology: Iterable[Pathology] = (), *, head: Head | None = None, fixing: str = "left",
+                    bounds: DriveBounds | None = None, tilt_deg: float = BIELSCHOWSKY_TILT_DEG,
+                    counter_roll_gain: float = COUNTER_ROLL_GAIN) -> DeviationTable:
+    """The nine-gaze deviations with ``fixing`` fixing, and the head-tilt test's rows at ``+-tilt_deg``."""
+    if fixing not in EYES:
+        raise InvalidInput(f"fixing must be 'left' or 'right', got {fixing!r}")
+    tilt = check("head_tilt", tilt_deg, "the head-tilt test's tilt [deg]")
+    kw = dict(head=head, fixing=fixing, grid=9, bounds=bounds, counter_roll_gain=counter_roll_gain)
+    chart = hess_chart(pathology, **kw)
+    field = chart.fields[fixing]
+    tilts = np.radians([tilt, -tilt])
+    tilted = [hess_chart(pathology, head_tilt=t, **kw) for t in tilts]
+    return DeviationTable(fixing=fixing, deviating=field.deviating, gaze=chart.points, deviation=field.deviation,
+                          tilts=tilts, tilt_deviation=np.array([c.fields[fixing].primary_deviation for c in tilted]))

@@ -36,6 +36,7 @@ import numpy as np
 from ..binocular.head import EYES, Head, to_eye_frame
 from ..errors import InvalidInput
 from ..geometry import quat_multiply, quat_to_rotvec
+from ..inverse.torsion import COUNTER_ROLL_GAIN
 from ..limits import THETA_MAX_DEG, check, check_int
 from ..params import PlantParams
 from ..results import SolveResult
@@ -95,9 +96,10 @@ def _gaze(eye: str, phi: np.ndarray, eps: np.ndarray) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def _reach_nlp(params: PlantParams, muscle: str) -> ca.Function:
-    """max epsilon over ``x = (N (4), tau, epsilon)``, ``p = (cos phi, sin phi, pinned (4))`` (model-frame phi)."""
-    N, tau, eps = ca.SX.sym("N", 4), ca.SX.sym("tau"), ca.SX.sym("eps")
-    c, s, pin = ca.SX.sym("c"), ca.SX.sym("s"), ca.SX.sym("pin", 4)
+    """max epsilon over ``x = (N (n), tau, epsilon)``, ``p = (cos phi, sin phi, pinned (n))`` (model-frame phi)."""
+    n = params.n_muscles
+    N, tau, eps = ca.SX.sym("N", n), ca.SX.sym("tau"), ca.SX.sym("eps")
+    c, s, pin = ca.SX.sym("c"), ca.SX.sym("s"), ca.SX.sym("pin", n)
     g = ca.vertcat(ca.sin(eps) * c, ca.sin(eps) * s, ca.cos(eps))
     qL = ca.vertcat(ca.cos(eps / 2), ca.sin(eps / 2) * ca.vertcat(-s, c, 0))  # the Listing turn h3 -> g
     eq, taut = equilibrium_constraints(params, muscle, twisted(g, tau, qL), N, pin)
@@ -117,10 +119,11 @@ def _reach(params: PlantParams, eye: str, phi: float, lo: float, hi: float, star
     lbx = np.concatenate([floor, [-lim, lo]])
     ubx = np.concatenate([np.where(pin > 0, floor, nmax), [lim, hi]])
     nlp = _reach_nlp(params, bounds.muscle)
+    n = params.n_muscles
     sol = nlp(x0=np.clip(np.append(start, lo), lbx, ubx), p=np.concatenate([[cp, sp], pin]), lbx=lbx, ubx=ubx,
-              lbg=np.zeros(7), ubg=np.concatenate([np.zeros(3), np.full(4, np.inf)]))
+              lbg=np.zeros(3 + n), ubg=np.concatenate([np.zeros(3), np.full(n, np.inf)]))
     x = np.array(sol["x"]).ravel()
-    N, tau, e = x[:4], x[4], x[5]
+    N, tau, e = x[:n], x[n], x[n + 1]
     g = np.array([math.sin(e) * cp, math.sin(e) * sp, math.cos(e)])
     qL = np.concatenate([[math.cos(e / 2)], math.sin(e / 2) * np.array([-sp, cp, 0.0])])
     u = quat_to_rotvec(quat_multiply(np.concatenate([[math.cos(tau / 2)], math.sin(tau / 2) * g]), qL))
@@ -133,11 +136,16 @@ def _reach(params: PlantParams, eye: str, phi: float, lo: float, hi: float, star
 
 
 def motility_field(params: PlantParams, eye: str = "left", *, bounds: DriveBounds | None = None,
-                   directions: int = DIRECTIONS_DEFAULT, step_deg: float = STEP_DEG_DEFAULT) -> MotilityField:
-    """The motility field of the eye ``params`` (its model frame) seated as ``eye`` (module docstring)."""
+                   directions: int = DIRECTIONS_DEFAULT, step_deg: float = STEP_DEG_DEFAULT,
+                   torsion: float = 0.0) -> MotilityField:
+    """The motility field of the eye ``params`` (its model frame) seated as ``eye`` (module docstring).
+
+    ``torsion`` [rad] (positive intorsion) is added to Listing's at every line of sight: the counter-roll
+    of a head tilt.
+    """
     if eye not in EYES:
         raise InvalidInput(f"eye must be 'left' or 'right', got {eye!r}")
-    bounds = bounds or drive_bounds()
+    bounds = bounds or drive_bounds(params=params)
     n_dir = check_int("directions", directions, "directions")
     step = check("motility_step", step_deg, "step_deg")
     t0 = time.perf_counter()
@@ -146,10 +154,10 @@ def motility_field(params: PlantParams, eye: str = "left", *, bounds: DriveBound
     P, E = np.meshgrid(phi, eps, indexing="ij")
 
     def holdable(p: np.ndarray, e: np.ndarray) -> np.ndarray:
-        return fixation_drives(params, _gaze(eye, p, e), bounds=bounds, least_effort=False).stable
+        return fixation_drives(params, _gaze(eye, p, e), bounds=bounds, least_effort=False, torsion=torsion).stable
 
-    method = "listing" if params.is_mirror else "nlp"
-    fix = fixation_drives(params, _gaze(eye, P, E), bounds=bounds, least_effort=False)
+    method = "listing" if params.is_mirror and torsion == 0.0 else "nlp"
+    fix = fixation_drives(params, _gaze(eye, P, E), bounds=bounds, least_effort=False, torsion=torsion)
     grid = fix.stable
     largest = np.full(n_dir, np.nan)
     any_held = grid.any(1)
@@ -175,13 +183,22 @@ def motility_field(params: PlantParams, eye: str = "left", *, bounds: DriveBound
 
 
 def motility(pathology: Iterable[Pathology] = (), *, head: Head | None = None, bounds: DriveBounds | None = None,
-             directions: int = DIRECTIONS_DEFAULT, step_deg: float = STEP_DEG_DEFAULT) -> Motility:
-    """Both eyes' motility fields with ``pathology`` applied to the healthy ``head`` (the paper's by default)."""
+             directions: int = DIRECTIONS_DEFAULT, step_deg: float = STEP_DEG_DEFAULT, head_tilt: float = 0.0,
+             counter_roll_gain: float = COUNTER_ROLL_GAIN) -> Motility:
+    """Both eyes' motility fields with ``pathology`` applied to the healthy ``head`` (the paper's by default).
+
+    A ``head_tilt`` [rad] (positive right ear down) makes each eye hold its counter-roll,
+    ``counter_roll_gain * head_tilt`` against the tilt (:func:`eyecontrol.binocular.rules.fixation_orientations`).
+    """
     pathology = normalise(pathology)
-    bounds = bounds or drive_bounds()
-    sick = apply_pathologies(head or Head(), pathology)
+    head = head or Head()
+    bounds = bounds or drive_bounds(params=head.left)
+    sick = apply_pathologies(head, pathology)
+    tilt = math.radians(check("head_tilt", math.degrees(float(head_tilt)), "head_tilt"))
+    roll = check("counter_roll_gain", counter_roll_gain, "counter_roll_gain") * tilt
     t0 = time.perf_counter()
-    fields = {eye: motility_field(sick.params(eye), eye, bounds=bounds, directions=directions, step_deg=step_deg)
+    fields = {eye: motility_field(sick.params(eye), eye, bounds=bounds, directions=directions, step_deg=step_deg,
+                                  torsion=-roll if eye == "left" else roll)
               for eye in EYES}
     return Motility(left=fields["left"], right=fields["right"], pathology=pathology, paretic=affected_eyes(pathology),
                     bounds=bounds, status="ok", converged=True, solver=", ".join(f.solver for f in fields.values()),

@@ -59,7 +59,9 @@ from ..binocular.head import EYES, Head, check_eye, to_eye_frame
 from ..errors import InvalidInput
 from ..geometry import MUSCLES, insertion_points, pulley_points, rotvec_to_matrix
 from ..limits import THETA_MAX_DEG, check, fmt
+from ..names import OBLIQUES, SHORT_NAMES, SIX_MUSCLES, canonical_name
 from ..params import PlantParams
+from ..paths import path_state
 
 __all__ = [
     "Palsy",
@@ -79,18 +81,31 @@ __all__ = [
 ]
 
 LIMBUS_RADIUS_M = 5.85e-3  # half the mean horizontal corneal diameter, 11.7 mm (Rüfer et al. 2005)
-# Clinical abbreviations: LR, SR, MR, IR for the lateral, superior, medial and inferior rectus.
-MUSCLE_ALIASES = {"lr": "lateral", "sr": "superior", "mr": "medial", "ir": "inferior"}
+# Clinical abbreviations: LR, SR, MR, IR for the lateral, superior, medial and inferior rectus, SO and IO for
+# the superior and inferior oblique.
+MUSCLE_ALIASES = {"lr": "lateral", "sr": "superior", "mr": "medial", "ir": "inferior", "so": "superior_oblique",
+                  "io": "inferior_oblique"}
 _H3 = np.array([0.0, 0.0, 1.0])
 
 
 def _muscle(name: str) -> str:
-    key = str(name).strip().lower()
-    key = MUSCLE_ALIASES.get(key, key)
-    if key not in MUSCLES:
-        raise InvalidInput(f"unknown muscle {name!r}; expected one of {', '.join(MUSCLES)} "
-                           f"(or {', '.join(a.upper() for a in MUSCLE_ALIASES)})")
-    return key
+    """A rectus by the paper's short name (``lateral``), an oblique by its anatomical name (``superior_oblique``)."""
+    key = canonical_name(str(name)) if str(name).strip() else ""
+    if key in SHORT_NAMES:
+        return SHORT_NAMES[key]
+    if key in OBLIQUES:
+        return key
+    raise InvalidInput(f"unknown muscle {name!r}; expected one of {', '.join(MUSCLES + OBLIQUES)} "
+                       f"(or {', '.join(a.upper() for a in MUSCLE_ALIASES)})")
+
+
+def muscle_label(muscle: str) -> str:
+    """``lateral rectus``, ``superior oblique``: how messages name a muscle."""
+    return f"{muscle} rectus" if muscle in MUSCLES else muscle.replace("_", " ")
+
+
+def _order(muscle: str) -> int:
+    return SIX_MUSCLES.index(canonical_name(muscle))
 
 
 def _eye(name: str) -> str:
@@ -111,8 +126,8 @@ class Palsy:
     def __post_init__(self) -> None:
         object.__setattr__(self, "eye", _eye(self.eye))
         object.__setattr__(self, "muscle", _muscle(self.muscle))
-        object.__setattr__(self, "factor", check("palsy_factor", self.factor, f"the {self.eye} {self.muscle} "
-                                                 "rectus palsy factor"))
+        object.__setattr__(self, "factor", check("palsy_factor", self.factor, f"the {self.eye} "
+                                                 f"{muscle_label(self.muscle)} palsy factor"))
 
     def to_dict(self) -> dict[str, Any]:
         return {"eye": self.eye, "muscle": self.muscle, "factor": self.factor}
@@ -129,6 +144,9 @@ class Recession:
     def __post_init__(self) -> None:
         object.__setattr__(self, "eye", _eye(self.eye))
         object.__setattr__(self, "muscle", _muscle(self.muscle))
+        if self.muscle in OBLIQUES:
+            raise InvalidInput(f"a recession of the {muscle_label(self.muscle)} is not modelled: recessions and "
+                               "resections move a rectus insertion along its meridian")
         object.__setattr__(self, "mm", check("recession_mm", self.mm, f"the {self.eye} {self.muscle} "
                                              "rectus recession [mm]"))
 
@@ -153,7 +171,7 @@ class PulleyShift:
             raise InvalidInput(f"a pulley shift must be three numbers dx,dy,dz [mm], got {self.shift_mm!r}") from None
         if len(d) != 3 or not all(math.isfinite(x) for x in d):
             raise InvalidInput(f"a pulley shift must be three finite numbers dx,dy,dz [mm], got {self.shift_mm!r}")
-        check("pulley_shift_mm", math.sqrt(sum(x * x for x in d)), f"the {self.eye} {self.muscle} rectus "
+        check("pulley_shift_mm", math.sqrt(sum(x * x for x in d)), f"the {self.eye} {muscle_label(self.muscle)} "
               "pulley shift's length [mm]")
         object.__setattr__(self, "shift_mm", d)
 
@@ -215,9 +233,9 @@ def normalise(pathologies: Iterable[Pathology]) -> tuple[Pathology, ...]:
     for p in items:
         key = (type(p), p.eye, p.muscle)
         if key in seen:
-            raise InvalidInput(f"two {_PLURAL[type(p)]} of the {p.eye} {p.muscle} rectus; give one")
+            raise InvalidInput(f"two {_PLURAL[type(p)]} of the {p.eye} {muscle_label(p.muscle)}; give one")
         seen.add(key)
-    return tuple(sorted(items, key=lambda p: (_ORDER.index(type(p)), EYES.index(p.eye), MUSCLES.index(p.muscle))))
+    return tuple(sorted(items, key=lambda p: (_ORDER.index(type(p)), EYES.index(p.eye), _order(p.muscle))))
 
 
 def pathology_dict(pathologies: Iterable[Pathology]) -> dict[str, list[dict[str, Any]]]:
@@ -268,21 +286,26 @@ def _check_wrap(params: PlantParams, eye: str, what: str) -> None:
     bad = phi <= math.radians(THETA_MAX_DEG)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise InvalidInput(f"{what}: the {eye} {MUSCLES[i]} rectus insertion would be "
+        raise InvalidInput(f"{what}: the {eye} {muscle_label(_label(params, i))} insertion would be "
                            f"{fmt(round(math.degrees(phi[i]), 3))} deg from its pulley's direction, within the "
                            f"supported {fmt(THETA_MAX_DEG)} deg range; the pulley model (eq. 5) would lose its "
                            "torque direction there")
     inside = np.linalg.norm(pulley_points(params), axis=1) <= params.radius
     if np.any(inside):
         i = int(np.argmax(inside))
-        raise InvalidInput(f"{what}: the {eye} {MUSCLES[i]} rectus pulley would lie inside the globe")
+        raise InvalidInput(f"{what}: the {eye} {muscle_label(_label(params, i))} pulley would lie inside the globe")
+
+
+def _label(params: PlantParams, i: int) -> str:
+    name = params.muscles[i]
+    return SHORT_NAMES.get(name, name)
 
 
 def _shift_pulley(params: PlantParams, p: PulleyShift) -> PlantParams:
     if _is_identity(p):
         return params
     pts = pulley_points(params)  # includes any pulley_shift, which the explicit pulleys then replace
-    pts[MUSCLES.index(p.muscle)] += to_eye_frame(p.eye, np.array(p.shift_mm) * 1e-3)
+    pts[params.index(p.muscle)] += to_eye_frame(p.eye, np.array(p.shift_mm) * 1e-3)
     out = params.replace(pulleys=tuple(map(tuple, pts)), pulley_shift=(0.0, 0.0, 0.0))
     _check_wrap(out, p.eye, f"a pulley shift of {fmt(float(np.linalg.norm(p.shift_mm)))} mm")
     return out
@@ -291,7 +314,7 @@ def _shift_pulley(params: PlantParams, p: PulleyShift) -> PlantParams:
 def _move_insertion(params: PlantParams, p: Recession) -> PlantParams:
     if _is_identity(p):
         return params
-    i = MUSCLES.index(p.muscle)
+    i = params.index(p.muscle)
     back, forward = recession_limits_mm(params)
     if p.mm > back[i] or -p.mm > forward[i]:
         word, limit, why = (("recession", back[i], f"further back its insertion would come within "
@@ -308,7 +331,10 @@ def _move_insertion(params: PlantParams, p: Recession) -> PlantParams:
     moved = params.replace(insertions=tuple(map(tuple, c)))
     # the rest length stays: the path is shorter by the arc the wrap lost, and that is the slack
     slack = np.array(params.slack)
-    slack[i] += params.radius * (before - _wrap_angles(moved)[i])
+    if params.path == "arc":
+        slack[i] += params.radius * (before - _wrap_angles(moved)[i])
+    else:  # the path's own length at primary (eyecontrol.paths)
+        slack[i] += path_state(np.eye(3), params).lengths[i] - path_state(np.eye(3), moved).lengths[i]
     return moved.replace(slack=tuple(slack))
 
 
@@ -316,7 +342,7 @@ def _weaken(params: PlantParams, p: Palsy) -> PlantParams:
     if _is_identity(p):
         return params
     strength = np.array(params.strength)
-    strength[MUSCLES.index(p.muscle)] *= p.factor
+    strength[params.index(p.muscle)] *= p.factor
     return params.replace(strength=tuple(strength))
 
 

@@ -80,7 +80,9 @@ from ..errors import Infeasible, InvalidInput, NotConverged
 from ..geometry import casadi_geometry, listing_rotvec, rotvec_to_quat, skew
 from ..limits import MAX_FORCE_N, check, fmt
 from ..muscles import MUSCLE_MODELS
+from ..names import labels
 from ..params import PlantParams
+from ..paths import ca_elastic_torque, elastic_torque
 from ..plant import Plant, build_plant
 from ..results import SolveResult
 from ..saccade.holding import REST_TONE_N, _affine_tension, least_effort_state
@@ -93,6 +95,7 @@ __all__ = [
     "DriveHolding",
     "DriveEquilibrium",
     "drive_bounds",
+    "default_nmax",
     "rest_tension",
     "hold_drives",
     "drive_equilibrium",
@@ -119,25 +122,31 @@ _MIN_STEP = 2.0 ** -12  # the smallest continuation step in t before the branch 
 
 @dataclass(frozen=True)
 class DriveBounds:
-    """Each muscle's drive range [N]: ``floor`` (4,) and ``nmax`` (4,), and the muscle model."""
+    """Each muscle's drive range [N]: ``floor`` (N,) and ``nmax`` (N,), and the muscle model."""
 
     muscle: str
-    floor: tuple[float, float, float, float]
-    nmax: tuple[float, float, float, float]
+    floor: tuple[float, ...]
+    nmax: tuple[float, ...]
 
 
 def drive_bounds(muscle: str = "linear", floor: ArrayLike = DRIVE_FLOOR_N,
-                 nmax: ArrayLike | None = None) -> DriveBounds:
-    """Validated drive bounds: ``floor`` and ``nmax`` one number or one per muscle, ``0 <= floor < nmax``."""
+                 nmax: ArrayLike | None = None, params: PlantParams | None = None) -> DriveBounds:
+    """Validated drive bounds: ``floor`` and ``nmax`` one number or one per muscle, ``0 <= floor < nmax``.
+
+    ``params`` sets the number of muscles (four, the paper's, by default) and the default ``nmax``
+    (:func:`default_nmax`).
+    """
     if muscle not in MUSCLE_MODELS:
         raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {', '.join(MUSCLE_MODELS)}")
+    params = check_params(params)
+    n = params.n_muscles
     out = []
-    for name, value, key in (("floor", floor, "fmin"), ("nmax", NMAX_DEFAULT_N[muscle] if nmax is None else nmax,
-                                                       "nmax")):
+    for name, value, key in (("floor", floor, "fmin"), ("nmax", default_nmax(params, muscle) if nmax is None
+                                                       else nmax, "nmax")):
         try:
-            v = np.broadcast_to(np.asarray(value, dtype=float), (4,))
+            v = np.broadcast_to(np.asarray(value, dtype=float), (n,))
         except (TypeError, ValueError):
-            raise InvalidInput(f"{name} must be one drive [N] or four (one per muscle), got {value!r}") from None
+            raise InvalidInput(f"{name} must be one drive [N] or {n} (one per muscle), got {value!r}") from None
         out.append(tuple(check(key, x, name) for x in v))
     if any(lo >= hi for lo, hi in zip(*out)):
         raise InvalidInput(f"every floor must lie below its nmax, got floor {fmt(max(out[0]))} N and nmax "
@@ -145,14 +154,29 @@ def drive_bounds(muscle: str = "linear", floor: ArrayLike = DRIVE_FLOOR_N,
     return DriveBounds(muscle, out[0], out[1])
 
 
+def default_nmax(params: PlantParams | None, muscle: str = "linear") -> float:
+    """The default largest drive [N] of the plant's muscles: :data:`NMAX_DEFAULT_N` for the paper's eye;
+    for another plant :func:`calibrate_nmax` (once per plant, then cached)."""
+    params = check_params(params)
+    if params.muscles == PlantParams().muscles and params.path == "arc":
+        return NMAX_DEFAULT_N[muscle]
+    return _calibrated_nmax(params.replace(strength=None, slack=None), muscle)
+
+
+@lru_cache(maxsize=16)
+def _calibrated_nmax(params: PlantParams, muscle: str) -> float:
+    return math.ceil(calibrate_nmax(params, muscle=muscle, directions=72, tol=1e-4) * 100) / 100
+
+
 def rest_tension(plant: Plant, rotation_vector: ArrayLike, drives: ArrayLike) -> np.ndarray:
-    """Tendon tensions ``max(a N + c(u), 0)`` [N] at rest, (..., 4), from the plant's muscle model."""
+    """Tendon tensions ``max(a N + c(u), 0)`` [N] at rest, (..., N), from the plant's muscle model."""
     u = np.asarray(rotation_vector, dtype=float)
     shape = u.shape[:-1]
     u2 = u.reshape(-1, 3)
     a, c = _affine_tension(plant, rotvec_to_quat(u2), np.zeros_like(u2))
-    N = np.broadcast_to(np.asarray(drives, dtype=float), shape + (4,)).reshape(-1, 4)
-    return np.maximum(a * N + c, 0.0).reshape(shape + (4,))
+    m = plant.nu
+    N = np.broadcast_to(np.asarray(drives, dtype=float), shape + (m,)).reshape(-1, m)
+    return np.maximum(a * N + c, 0.0).reshape(shape + (m,))
 
 
 def check_angles(value: ArrayLike, name: str,
@@ -178,7 +202,7 @@ class DriveHolding(SolveResult):
     Attributes
     ----------
     rotation_vector : (..., 3) the held orientations [rad], model frame.
-    drives : (..., 4) drives [N] (NaN where not holdable); forces : (..., 4) their tensions [N].
+    drives : (..., N) drives [N] (NaN where not holdable); forces : (..., N) their tensions [N].
     holdable : (...) True where drives within the bounds hold the orientation.
     residuals : (...) torque residual ``|sum f_i r m_i - K u|`` [N m] (NaN where not holdable).
     residual : the largest residual [N m]; bounds : the drive bounds used.
@@ -204,7 +228,8 @@ def hold_drives(params: PlantParams, rotation_vector: ArrayLike, *, bounds: Driv
     Infeasible
         (``strict`` only) an orientation that no drives within the bounds hold.
     """
-    bounds = bounds or drive_bounds()
+    bounds = bounds or drive_bounds(params=params)
+    _check_bounds(bounds, params)
     u = check_angles(rotation_vector, "rotation_vector")
     t0 = time.perf_counter()
     plant = build_plant(params, bounds.muscle)
@@ -212,7 +237,8 @@ def hold_drives(params: PlantParams, rotation_vector: ArrayLike, *, bounds: Driv
                               rows="pulley", strict=False)
     ok = ~np.isnan(N).any(-1)
     # an independent check, on the numpy geometry: the drives' tensions hold u
-    gap = np.linalg.norm(pulley_torque(u, np.where(ok[..., None], f, 0.0), params) - params.K * u, axis=-1)
+    gap = np.linalg.norm(pulley_torque(u, np.where(ok[..., None], f, 0.0), params) - elastic_torque(u, params),
+                         axis=-1)
     ok &= gap <= _TORQUE_TOL_NM
     gap = np.where(ok, gap, np.nan)
     res = DriveHolding(rotation_vector=u, drives=np.where(ok[..., None], N, np.nan),
@@ -232,7 +258,7 @@ class DriveEquilibrium(SolveResult):
 
     Attributes
     ----------
-    drives : (..., 4) the drives [N]; forces : (..., 4) the tensions at the equilibrium [N].
+    drives : (..., N) the drives [N]; forces : (..., N) the tensions at the equilibrium [N].
     rotation_vector : (..., 3) the equilibrium [rad], model frame; theta, torsion : (...) its angle and ``u_z``.
     converged_mask : (...) per case: found, stable and within range.
     case_status : (...) "converged", "not_converged", "unstable" (only a saddle, or a branch that ends in a
@@ -260,13 +286,16 @@ class DriveEquilibrium(SolveResult):
 
 
 def _rest_torque(params: PlantParams, muscle: str) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """Symbols ``u`` (3), ``N`` (4) and the net restoring torque ``tau = K u - r M(u) max(f(N, u), 0)`` [N m]."""
+    """Symbols ``u`` (3), ``N`` (N) and the net restoring torque ``tau = K u - r M(u) max(f(N, u), 0)`` [N m]."""
     plant = build_plant(params, muscle)
     geo = casadi_geometry(params)
-    u, N = ca.SX.sym("u", 3), ca.SX.sym("N", 4)
+    n = params.n_muscles
+    u, N = ca.SX.sym("u", 3), ca.SX.sym("N", n)
     q = geo.rotvec_to_quat(u)
-    f = ca.fmax(plant.tension(ca.vertcat(q, ca.DM.zeros(3), N), ca.DM.zeros(4)), 0.0)  # a tendon cannot push
-    return u, N, params.K * u - params.radius * (geo.torque_directions(q) @ f)
+    f = ca.fmax(plant.tension(ca.vertcat(q, ca.DM.zeros(3), N), ca.DM.zeros(n)), 0.0)  # a tendon cannot push
+    if params.path == "arc" and params.K3 == 0.0:
+        return u, N, params.K * u - params.radius * (geo.torque_directions(q) @ f)
+    return u, N, ca_elastic_torque(u, params) - geo.moment_arms(q) @ f
 
 
 @lru_cache(maxsize=32)
@@ -298,14 +327,22 @@ def _rate_matrix(u: np.ndarray) -> np.ndarray:
     return np.eye(3) + a * S + b * (S @ S)
 
 
-def _check_drives(drives: ArrayLike) -> np.ndarray:
+def _check_bounds(bounds: DriveBounds, params: PlantParams) -> None:
+    if len(bounds.floor) != params.n_muscles:
+        raise InvalidInput(f"the drive bounds are for {len(bounds.floor)} muscles, the plant has {params.n_muscles}: "
+                           "build them with drive_bounds(..., params=params)")
+
+
+def _check_drives(drives: ArrayLike, params: PlantParams | None = None) -> np.ndarray:
+    params = check_params(params)
+    n = params.n_muscles
     try:
         N = np.asarray(drives, dtype=float)
     except (TypeError, ValueError):
         raise InvalidInput(f"drives must be numbers [N], got {drives!r}") from None
-    if N.ndim == 0 or N.shape[-1] != 4 or not np.all(np.isfinite(N)) or np.any(N < 0) or np.any(N > MAX_FORCE_N):
-        raise InvalidInput(f"drives must be (..., 4) finite numbers in [0, {fmt(MAX_FORCE_N)}] N (lateral, superior, "
-                           f"medial, inferior), got shape {N.shape}")
+    if N.ndim == 0 or N.shape[-1] != n or not np.all(np.isfinite(N)) or np.any(N < 0) or np.any(N > MAX_FORCE_N):
+        raise InvalidInput(f"drives must be (..., {n}) finite numbers in [0, {fmt(MAX_FORCE_N)}] N "
+                           f"({', '.join(labels(params.muscles))}), got shape {N.shape}")
     return N
 
 
@@ -322,9 +359,10 @@ def stiffness(params: PlantParams, rotation_vector: ArrayLike, drives: ArrayLike
     u = check_angles(rotation_vector, "rotation_vector", theta=lambda a: np.zeros(a.shape[:-1]))
     shape = u.shape[:-1]
     u2 = u.reshape(-1, 3)
-    N = _check_drives(drives)
+    N = _check_drives(drives, params)
+    m = params.n_muscles
     try:
-        N = np.broadcast_to(N, shape + (4,)).reshape(-1, 4)
+        N = np.broadcast_to(N, shape + (m,)).reshape(-1, m)
     except ValueError:
         raise InvalidInput(f"drives of shape {np.shape(drives)} do not match rotation vectors of shape "
                            f"{u.shape}") from None
@@ -341,7 +379,7 @@ def _min_stiffness(params: PlantParams, muscle: str, u: np.ndarray, N: np.ndarra
 
 
 def _continue(rf: ca.Function, ok_of: Callable[[np.ndarray, np.ndarray], np.ndarray], N: np.ndarray) -> np.ndarray:
-    """The stable equilibrium of ``N`` (4,) reached from primary as the drives rise as ``t N``; NaN past a fold."""
+    """The stable equilibrium of ``N`` (N,) reached from primary as the drives rise as ``t N``; NaN past a fold."""
     u, t, h = np.zeros(3), 0.0, 0.25
     while t < 1.0:
         t1 = min(1.0, t + h)
@@ -363,7 +401,7 @@ def _solve(rf: ca.Function, u0: np.ndarray, N: np.ndarray) -> np.ndarray:
 
 def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "linear", guess: ArrayLike | None = None,
                       tol: float = 1e-12, max_iter: int = 50, strict: bool = True) -> DriveEquilibrium:
-    """The orientation that ``drives`` (..., 4) [N] hold at rest: the drive-level direct problem.
+    """The orientation that ``drives`` (..., N) [N] hold at rest: the drive-level direct problem.
 
     Parameters
     ----------
@@ -383,11 +421,12 @@ def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "
     """
     if muscle not in MUSCLE_MODELS:
         raise InvalidInput(f"unknown muscle model {muscle!r}; expected one of {', '.join(MUSCLE_MODELS)}")
-    N = _check_drives(drives)
+    N = _check_drives(drives, params)
     tol = check("tol", tol, "tol")
     max_iter = int(check("max_iter", max_iter, "max_iter"))
     shape = N.shape[:-1]
-    flat = N.reshape(-1, 4)
+    m = params.n_muscles
+    flat = N.reshape(-1, m)
     u0 = np.zeros((flat.shape[0], 3)) if guess is None else np.broadcast_to(
         check_angles(guess, "guess"), shape + (3,)).reshape(-1, 3)
     t0 = time.perf_counter()
@@ -398,7 +437,8 @@ def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "
     def gap_of(u_: np.ndarray, N_: np.ndarray) -> np.ndarray:
         finite = np.all(np.isfinite(u_), -1)
         u_ = np.where(finite[:, None], u_, 0.0)
-        gap_ = np.linalg.norm(pulley_torque(u_, rest_tension(plant, u_, N_), params) - params.K * u_, axis=-1)
+        gap_ = np.linalg.norm(pulley_torque(u_, rest_tension(plant, u_, N_), params) - elastic_torque(u_, params),
+                              axis=-1)
         return np.where(finite, gap_, np.nan)
 
     def ok_of(u_: np.ndarray, N_: np.ndarray) -> np.ndarray:  # found (an independent residual) and stable
@@ -430,7 +470,7 @@ def drive_equilibrium(params: PlantParams, drives: ArrayLike, *, muscle: str = "
     f = rest_tension(plant, np.where(np.isfinite(u), u, 0.0), flat)
     bad = [x for x in ("out_of_range", "unstable", "not_converged") if np.any(status == x)]
     overall = "converged" if good.all() else bad[0]
-    res = DriveEquilibrium(drives=N, forces=f.reshape(shape + (4,)), rotation_vector=u.reshape(shape + (3,)),
+    res = DriveEquilibrium(drives=N, forces=f.reshape(shape + (m,)), rotation_vector=u.reshape(shape + (3,)),
                            theta=theta.reshape(shape), torsion=u[:, 2].reshape(shape),
                            converged_mask=good.reshape(shape), case_status=status.reshape(shape),
                            stable=stable.reshape(shape), min_stiffness=least.reshape(shape),
@@ -465,12 +505,12 @@ def calibrate_nmax(params: PlantParams | None = None, *, muscle: str = "linear",
     alpha = np.linspace(0.0, 2 * math.pi, int(directions), endpoint=False)
     u = listing_rotvec(alpha, np.full_like(alpha, math.radians(check("theta", reach_deg, "reach_deg"))))
     lo, hi = floor, MAX_FORCE_N
-    if not hold_drives(params, u, bounds=drive_bounds(muscle, floor, hi), strict=False).holdable.all():
+    if not hold_drives(params, u, bounds=drive_bounds(muscle, floor, hi, params), strict=False).holdable.all():
         raise Infeasible(f"the eye cannot hold {fmt(reach_deg)} deg in every direction with drives up to "
                          f"{fmt(MAX_FORCE_N)} N")
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        ok = hold_drives(params, u, bounds=drive_bounds(muscle, floor, mid), strict=False).holdable.all()
+        ok = hold_drives(params, u, bounds=drive_bounds(muscle, floor, mid, params), strict=False).holdable.all()
         lo, hi = (lo, mid) if ok else (mid, hi)
     return hi
 

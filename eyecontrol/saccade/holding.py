@@ -36,9 +36,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, InvalidInput
-from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat, torque_directions
+from ..geometry import listing_axis, listing_from_rotvec, n_omega, rotvec_to_quat
 from ..inverse import closed_form_forces, equilibrium_matrix
 from ..inverse.exact import _solve_rows, check_qp_settings, range_rows, solve_range_qp
+from ..inverse.pulley import _exact, _ranked_rows, pulley_equilibrium
 from ..limits import THETA_MAX_LIMIT_DEG, check
 from ..plant import Plant
 from ..validation import check_choice, check_vectors
@@ -60,7 +61,7 @@ TORQUE_ROWS = ("half-angle", "pulley")
 
 def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray | None = None,
                          tone: float = 0.0, radius: float = 1.0) -> np.ndarray:
-    """``argmin 1/2 |N - tone|^2 s.t. A N = b, lo <= N <= hi`` for (n, k, 4) rows [m], (n, k) [N m], (n, 4) [N].
+    """``argmin 1/2 |N - tone|^2 s.t. A N = b, lo <= N <= hi`` for (n, k, M) rows [m], (n, k) [N m], (n, M) [N].
 
     The rows are divided by the radius, as the force QP's are, so that the
     solvers' absolute tolerances are in newtons.  Both the two rows of the
@@ -78,8 +79,11 @@ def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.nd
         sol, _ = _solve_rows(np.ascontiguousarray(A[:, 0].T), np.ascontiguousarray(A[:, 1].T), b[:, 0], b[:, 1],
                              float(tone), np.ascontiguousarray(lo.T), np.ascontiguousarray(upper.T))
         N, ok = sol.f, sol.feasible
-    else:
+    elif A.shape[-1] == 4:
         N, ok = solve_range_qp(*range_rows(A, b), float(tone), lo, upper)
+    else:  # any other number of muscles: the N-variable exact solver on the rows' range
+        N, ok = _exact(*_ranked_rows(A, b), float(tone), lo, upper)
+    if k != 2:
         # a rank-2 reduction meets two rotated rows only: the third must hold too
         res = np.linalg.norm(np.einsum("nij,nj->ni", A, np.nan_to_num(N)) - b, axis=-1)
         scale = 1.0 + np.abs(b).sum(-1) + np.abs(A).sum((-1, -2)) * np.abs(np.nan_to_num(N)).sum(-1)
@@ -90,28 +94,27 @@ def _least_effort_drives(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.nd
 
 
 def _affine_tension(plant: Plant, q: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(a, c)`` with tension ``f = a F + c`` in the active state ``F``, per node (n, 4) each.
+    """``(a, c)`` with tension ``f = a F + c`` in the active state ``F``, per node (n, N) each.
 
     Both muscle models are affine in ``F`` at a given orientation and velocity.
     """
-    n = q.shape[0]
+    n, m = q.shape[0], plant.nu
     tension = plant.steady_tension.map(n)  # a series element at its steady length
-    rest = np.zeros((n, plant.nx - 11))  # the contractile elements', which the steady tension ignores
-    x0 = np.concatenate([q, omega, np.zeros((n, 4)), rest], axis=1).T
-    x1 = np.concatenate([q, omega, np.ones((n, 4)), rest], axis=1).T
-    c = np.array(tension(x0, np.zeros((4, n)))).T
-    return np.array(tension(x1, np.zeros((4, n)))).T - c, c
+    rest = np.zeros((n, plant.nx - 7 - m))  # the contractile elements', which the steady tension ignores
+    x0 = np.concatenate([q, omega, np.zeros((n, m)), rest], axis=1).T
+    x1 = np.concatenate([q, omega, np.ones((n, m)), rest], axis=1).T
+    c = np.array(tension(x0, np.zeros((m, n)))).T
+    return np.array(tension(x1, np.zeros((m, n)))).T - c, c
 
 
 def _torque_rows(plant: Plant, u2: np.ndarray, torque: np.ndarray | None,
                  rows: str) -> tuple[np.ndarray, np.ndarray]:
-    """Equilibrium rows ``A f = b`` (n, k, 4) [m] and (n, k) [N m] of rest at ``u2`` (n, 3), or of ``torque``."""
+    """Equilibrium rows ``A f = b`` (n, k, N) [m] and (n, k) [N m] of rest at ``u2`` (n, 3), or of ``torque``."""
     n = u2.shape[0]
     p = plant.params
-    if rows == "pulley":  # eq. (5): tau = sum_i f_i r m_i(u), all three components
-        A = p.radius * np.swapaxes(torque_directions(u2, p), -1, -2)
-        b = p.K * u2 if torque is None else np.asarray(torque, dtype=float).reshape(n, 3)
-        return A, b
+    if rows == "pulley":  # eq. (5): tau = sum_i f_i r m_i(u), all three components (a_i m_i on wrapping paths)
+        A, b = pulley_equilibrium(u2, p)
+        return A, b if torque is None else np.asarray(torque, dtype=float).reshape(n, 3)
     alpha, theta, _ = listing_from_rotvec(u2)
     A, b = equilibrium_matrix(alpha, theta, p)
     A, b = A.reshape(n, 2, 4), b.reshape(n, 2).copy()
@@ -123,14 +126,14 @@ def _torque_rows(plant: Plant, u2: np.ndarray, torque: np.ndarray | None,
     return A, b
 
 
-def _bounds(value: ArrayLike, name: str, n: int, upper: bool) -> np.ndarray:
-    """A drive bound [N], scalar or per muscle (4,), as (n, 4): finite and >= 0 (``inf`` allowed above)."""
+def _bounds(value: ArrayLike, name: str, n: int, upper: bool, m: int = 4) -> np.ndarray:
+    """A drive bound [N], scalar or per muscle (m,), as (n, m): finite and >= 0 (``inf`` allowed above)."""
     x = np.asarray(value, dtype=float)
-    if x.shape not in ((), (4,)) or np.any(np.isnan(x)) or np.any(x < 0) or np.any(x == -np.inf) or (
+    if x.shape not in ((), (m,)) or np.any(np.isnan(x)) or np.any(x < 0) or np.any(x == -np.inf) or (
             not upper and not np.all(np.isfinite(x))):
         raise InvalidInput(f"{name} must be a drive >= 0 N{' or inf' if upper else ''}, one number or one per "
-                           f"muscle (4), got {value!r}")
-    return np.broadcast_to(x, (n, 4))
+                           f"muscle ({m}), got {value!r}")
+    return np.broadcast_to(x, (n, m))
 
 
 def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = None,
@@ -159,7 +162,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
 
     Returns
     -------
-    f, F : (..., 4) tensions and active states [N]; NaN where infeasible when not ``strict``.
+    f, F : (..., N) tensions and active states [N]; NaN where infeasible when not ``strict``.
 
     Raises
     ------
@@ -173,7 +176,11 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
     shape = u.shape[:-1]
     u2 = u.reshape(-1, 3)
     n = u2.shape[0]
-    lo, hi = _bounds(floor, "floor", n, False), _bounds(ceiling, "ceiling", n, True)
+    m = plant.nu
+    if rows == "half-angle" and not plant.params.is_paper_set:
+        raise InvalidInput("the half-angle rows (eq. 24) are the paper's four recti's; use rows='pulley' for "
+                           f"a plant of {plant.params.n_muscles} muscles ({', '.join(plant.params.muscles)})")
+    lo, hi = _bounds(floor, "floor", n, False, m), _bounds(ceiling, "ceiling", n, True, m)
     if np.any(lo > hi):
         raise InvalidInput(f"floor {floor!r} N is above ceiling {ceiling!r} N; expected floor <= ceiling")
     w = np.zeros((n, 3)) if omega is None else np.asarray(omega, dtype=float).reshape(n, 3)
@@ -196,7 +203,7 @@ def least_effort_state(plant: Plant, u: np.ndarray, omega: np.ndarray | None = N
         raise Infeasible("no non-negative drives hold this orientation at rest (taut tendons, N >= 0"
                          + (", N <= ceiling)" if bounded else ")"))
     f = np.clip(a_eff * F + c_eff, fmin, fmax)
-    return f.reshape(shape + (4,)), F.reshape(shape + (4,))
+    return f.reshape(shape + (m,)), F.reshape(shape + (m,))
 
 
 def holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort",
