@@ -52,8 +52,8 @@ class SimulationResult(SolveResult):
     ----------
     t : (T,) time [s].
     quaternion : (..., T, 4); rotation_vector : (..., T, 3) [rad];
-    angular_velocity : (..., T, 3) [rad/s]; forces : (..., T, 4) muscle tensions [N];
-    active_state : (..., T, 4) [N] with a muscle model, else None.
+    angular_velocity : (..., T, 3) [rad/s]; forces : (..., T, N) muscle tensions [N];
+    active_state : (..., T, N) [N] with a muscle model, else None.
     final_rotation_vector : (..., 3) [rad]; max_torsion : (...,) [rad], the
         largest |u_z| over the run, the departure from Listing's plane.
     muscle : the muscle model, or None for tension inputs.
@@ -91,7 +91,7 @@ def _start(u0: object, n: int) -> np.ndarray:
 
 
 def _sample_times(times: object, inputs: np.ndarray) -> np.ndarray:
-    """Validated sample times (T,) for inputs (..., T, 4): finite, strictly increasing, within 60 s."""
+    """Validated sample times (T,) for inputs (..., T, N): finite, strictly increasing, within 60 s."""
     try:
         t = np.asarray(times, dtype=float)
     except (TypeError, ValueError):
@@ -107,7 +107,8 @@ def _sample_times(times: object, inputs: np.ndarray) -> np.ndarray:
     if not t[-1] - t[0] <= MAX_DURATION_S:
         raise InvalidInput(f"the samples span {t[-1] - t[0]:g} s; at most {MAX_DURATION_S:g} s can be simulated")
     if inputs.ndim < 2 or inputs.shape[-2] != t.size:
-        raise InvalidInput(f"sampled inputs must have shape (..., {t.size}, 4), one row per sample time, "
+        raise InvalidInput(f"sampled inputs must have shape (..., {t.size}, {inputs.shape[-1]}), one row per sample "
+                           "time, "
                            f"got {inputs.shape}")
     return t
 
@@ -166,11 +167,11 @@ def simulate(
 
     Parameters
     ----------
-    forces : (..., 4) constant muscle tensions [N], or (..., T, 4) samples at
+    forces : (..., N) constant muscle tensions [N], one per muscle of ``params``, or (..., T, N) samples at
         ``times``; the plant has no muscle dynamics then.  Exactly one of
         ``forces`` and ``drive`` is given.
-    drive : (..., 4) constant neural drives [N] through ``muscle``, or
-        (..., T, 4) samples at ``times``.
+    drive : (..., N) constant neural drives [N] through ``muscle``, or
+        (..., T, N) samples at ``times``.
     duration : simulated time [s], in ``RANGES["sim_duration"]`` (0, 60] (constant
         inputs; with ``times`` the samples set it).
     muscle : "linear" or "hill", with ``drive``.
@@ -178,7 +179,7 @@ def simulate(
         80 deg of primary (``RANGES["start_theta"]``); primary position by default.
     initial_angular_velocity : (3,) or (..., 3) start angular velocity in the
         head frame [rad/s]; at rest by default.
-    initial_active_state : (..., 4) active-state tensions at the start [N]; by
+    initial_active_state : (..., N) active-state tensions at the start [N]; by
         default equal to the first drive (muscles already activated).
     times : (T,) strictly increasing sample times [s] of sampled inputs,
         interpolated piecewise linearly (module docstring); the output grid is
@@ -210,7 +211,9 @@ def simulate(
     n_points = check_int("points", n_points, "n_points")
     rtol, atol = check("tol", rtol, "rtol"), check("tol", atol, "atol")
     params = check_params(params)
-    inputs = check_forces(forces if forces is not None else drive, "forces" if forces is not None else "drive")
+    m = params.n_muscles
+    inputs = check_forces(forces if forces is not None else drive, "forces" if forces is not None else "drive",
+                          params)
     if inputs.size == 0:
         raise InvalidInput("forces or drive must hold at least one case, got an empty batch")
     if drive is not None:
@@ -220,12 +223,12 @@ def simulate(
     if times is None:
         t = np.linspace(0.0, float(duration), int(n_points))
         batch = inputs.shape[:-1]
-        U = inputs.reshape(-1, 4)
+        U = inputs.reshape(-1, m)
         first = U
     else:
         t = _sample_times(times, inputs)
         batch = inputs.shape[:-2]
-        U = inputs.reshape(-1, t.size, 4)
+        U = inputs.reshape(-1, t.size, m)
         first = U[:, 0]
     n = U.shape[0]
     Om = None if frame_velocity is None else _frame_velocity(frame_velocity, None if times is None else t, n)
@@ -235,11 +238,11 @@ def simulate(
         if initial_active_state is None:
             F0 = first
         else:
-            F0 = check_forces(initial_active_state, "initial_active_state")
+            F0 = check_forces(initial_active_state, "initial_active_state", params)
             try:
-                F0 = np.broadcast_to(F0.reshape(-1, 4) if F0.ndim > 1 else F0, first.shape)
+                F0 = np.broadcast_to(F0.reshape(-1, m) if F0.ndim > 1 else F0, first.shape)
             except ValueError:
-                raise InvalidInput(f"initial_active_state must be one (4,) set or one per case ({n}), got shape "
+                raise InvalidInput(f"initial_active_state must be one ({m},) set or one per case ({n}), got shape "
                                    f"{F0.shape}") from None
         X0 = np.concatenate([X0, F0], axis=1)
     elif initial_active_state is not None:
@@ -248,20 +251,21 @@ def simulate(
     t0 = time.perf_counter()
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000, "disable_internal_warnings": True}
     if times is None:
-        x, p = ca.MX.sym("x", plant.nx), ca.MX.sym("p", 4)
+        x, p = ca.MX.sym("x", plant.nx), ca.MX.sym("p", m)
         integ = ca.integrator("plant", "cvodes", {"x": x, "p": p, "ode": plant.ode(x, p)}, 0.0, t[1:], opts)
         controls = {"p": U.T}
     elif Om is None:
         # the input on [t_k, t_k+1] is u_k + slope_k (t - t_k): value, slope and t_k are the interval's control
-        x, w, tt = ca.SX.sym("x", plant.nx), ca.SX.sym("w", 9), ca.SX.sym("t")
-        dae = {"x": x, "u": w, "t": tt, "ode": plant.ode(x, w[0:4] + w[4:8] * (tt - w[8]))}
+        x, w, tt = ca.SX.sym("x", plant.nx), ca.SX.sym("w", 2 * m + 1), ca.SX.sym("t")
+        dae = {"x": x, "u": w, "t": tt, "ode": plant.ode(x, w[0:m] + w[m:2 * m] * (tt - w[2 * m]))}
         integ = ca.integrator("plant", "cvodes", dae, float(t[0]), t[1:], opts)
         controls = {"u": _interval_controls(U, t)}
     else:
         # inputs and the frame's angular velocity side by side: [u_k, Omega_k, their slopes, t_k]
-        x, w, tt = ca.SX.sym("x", plant.nx), ca.SX.sym("w", 15), ca.SX.sym("t")
-        value = w[0:7] + w[7:14] * (tt - w[14])
-        dae = {"x": x, "u": w, "t": tt, "ode": plant.frame_ode(x, value[0:4], value[4:7], w[11:14])}
+        k = m + 3
+        x, w, tt = ca.SX.sym("x", plant.nx), ca.SX.sym("w", 2 * k + 1), ca.SX.sym("t")
+        value = w[0:k] + w[k:2 * k] * (tt - w[2 * k])
+        dae = {"x": x, "u": w, "t": tt, "ode": plant.frame_ode(x, value[0:m], value[m:k], w[k + m:2 * k])}
         integ = ca.integrator("plant", "cvodes", dae, float(t[0]), t[1:], opts)
         controls = {"u": _interval_controls(np.concatenate([U, Om], axis=-1), t)}
     mapped = integ.map(n) if n > 1 else integ
@@ -291,8 +295,8 @@ def simulate(
             "where the pulley geometry holds; reduce the forces",
             status="out_of_range",
         )
-    U_t = np.repeat(U, len(t), axis=0) if times is None else U.reshape(-1, 4)  # the input at each output time
-    tension = np.array(plant.tension.map(n * len(t))(X.reshape(-1, plant.nx).T, U_t.T)).T.reshape(n, len(t), 4)
+    U_t = np.repeat(U, len(t), axis=0) if times is None else U.reshape(-1, m)  # the input at each output time
+    tension = np.array(plant.tension.map(n * len(t))(X.reshape(-1, plant.nx).T, U_t.T)).T.reshape(n, len(t), m)
     shape = batch + (len(t),)
     # the independent check: the integrated quaternion keeps its unit norm to the integrator's accuracy
     drift = float(np.max(np.abs(np.linalg.norm(X[..., :4], axis=-1) - 1.0)))
@@ -309,8 +313,8 @@ def simulate(
         quaternion=quat.reshape(shape + (4,)),
         rotation_vector=rv.reshape(shape + (3,)),
         angular_velocity=X[..., 4:7].reshape(shape + (3,)),
-        forces=tension.reshape(shape + (4,)),
-        active_state=None if plant.muscle is None else X[..., 7:11].reshape(shape + (4,)),
+        forces=tension.reshape(shape + (m,)),
+        active_state=None if plant.muscle is None else X[..., 7:7 + m].reshape(shape + (m,)),
         final_rotation_vector=rv[:, -1].reshape(batch + (3,)),
         max_torsion=np.max(np.abs(rv[..., 2]), axis=-1).reshape(batch),
         muscle=plant.muscle,

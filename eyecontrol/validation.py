@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 
 from .errors import InvalidInput
 from .limits import MAX_FORCE_N, RANGES, THETA_MAX_DEG, THETA_MAX_LIMIT_DEG, Range, fmt
+from .names import labels
 from .params import PlantParams
 
 __all__ = [
@@ -164,8 +165,9 @@ def finite_angles(alpha: Any, theta: Any) -> tuple[np.ndarray, np.ndarray]:
     return a, t
 
 
-def check_forces(forces: Any, what: str = "forces") -> np.ndarray:
-    """Forces as a float array ``(..., 4)`` [N]: finite, non-negative, at most ``MAX_FORCE_N``.
+def check_forces(forces: Any, what: str = "forces", params: PlantParams | None = None) -> np.ndarray:
+    """Forces as a float array ``(..., N)`` [N], one per muscle of ``params`` (the paper's four by default):
+    finite, non-negative, at most ``MAX_FORCE_N``.
 
     Raises
     ------
@@ -174,12 +176,13 @@ def check_forces(forces: Any, what: str = "forces") -> np.ndarray:
         beyond ``MAX_FORCE_N``; the message names the first offending entry.
     """
     f = float_array(what, forces, " [N]")
+    n = 4 if params is None else params.n_muscles
     # one pass for the common, valid case: a NaN or inf makes the sum non-finite
-    if f.ndim and f.shape[-1] == 4 and f.size and math.isfinite(f.sum()) and f.min() >= 0 and f.max() <= MAX_FORCE_N:
+    if f.ndim and f.shape[-1] == n and f.size and math.isfinite(f.sum()) and f.min() >= 0 and f.max() <= MAX_FORCE_N:
         return f
-    if f.ndim == 0 or f.shape[-1] != 4:
-        raise InvalidInput(f"{what} must have shape (..., 4) (lateral, superior, medial, inferior) [N], "
-                           f"got shape {f.shape}")
+    if f.ndim == 0 or f.shape[-1] != n:
+        names = "lateral, superior, medial, inferior" if params is None else ", ".join(labels(params.muscles))
+        raise InvalidInput(f"{what} must have shape (..., {n}) ({names}) [N], got shape {f.shape}")
     if f.size == 0:
         return f
     _check_finite(what, f, " [N]")

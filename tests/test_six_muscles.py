@@ -375,3 +375,46 @@ def test_cli_fixate_head_tilt_needs_six_muscles(capsys):
     assert code == 3 and "not holdable" in err
     code, _, err = run(capsys, "fixate", "--target", "0", "0", "0.5", "--counter-roll-gain", "0.1")
     assert code == 2 and "add --head-tilt" in err
+
+
+# --------------------------------------------------------------------------- direct problem and simulation
+from eyecontrol.direct import direct_newton  # noqa: E402
+from eyecontrol.simulate import simulate  # noqa: E402
+
+# Newton stops at |g| <= 1e-12 rad; the round trip through the QP's forces is then exact to ~1e-11 deg.
+SIX_ROUND_TRIP_DEG = 1e-8
+# 12 s of the orbit's time constant B/K = 0.9 s leaves e^-13 ~ 2e-6 of a 20 deg step, within CVODES' 1e-10.
+SETTLED_DEG = 1e-3
+
+
+@pytest.mark.parametrize("torsion_deg", [0.0, 2.0])
+def test_six_muscle_forces_hold_what_the_inverse_asked(torsion_deg):
+    a, t = np.radians([30.0, 200.0]), np.radians([20.0, 25.0])
+    u = torsion_rotvec(a, t, math.radians(torsion_deg))
+    f = pulley_forces(u, UPAT, solver="exact").forces
+    r = direct_newton(f, UPAT, model="pulley", guess=u)
+    assert_allclose(np.degrees(r.rotation_vector), np.degrees(u), atol=SIX_ROUND_TRIP_DEG)
+
+
+def test_the_simulated_eye_settles_where_the_forces_hold_it():
+    u = torsion_rotvec(math.radians(30), math.radians(20), 0.0)
+    f = pulley_forces(u, UPAT, solver="exact").forces
+    r = simulate(forces=f, params=UPAT, duration=12.0, n_points=5)
+    assert_allclose(np.degrees(r.final_rotation_vector), np.degrees(u), atol=SETTLED_DEG)
+    assert r.forces.shape == (5, 6)
+
+
+def test_the_listing_direct_model_is_the_papers():
+    with pytest.raises(InvalidInput, match="Listing model of the direct problem .* 6 muscles"):
+        direct_newton(np.full(6, 0.1), UPAT)
+    with pytest.raises(InvalidInput, match=r"shape \(\.\.\., 6\)"):
+        direct_newton(np.full(4, 0.1), UPAT, model="pulley")
+
+
+def test_cli_direct_and_simulate_take_six_forces(capsys):
+    code, out, _ = run(capsys, "direct", "--preset", "upat", "--forces", "0.05", "0.05", "0.05", "0.05", "0.05",
+                       "0.06", "--json")
+    payload = json.loads(out)
+    assert code == 0 and payload["model"] == "pulley" and payload["muscles"] == list(SIX_MUSCLES)
+    code, _, err = run(capsys, "simulate", "--preset", "upat", "--forces", "0.1", "0.1", "0.1", "0.1")
+    assert code == 2 and "--forces needs 6 forces (LR SR MR IR SO IO)" in err

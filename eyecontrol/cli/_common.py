@@ -19,6 +19,7 @@ from ..errors import InvalidInput
 from ..fileio import atomic_write, check_output_path, csv_cell, same_file
 from ..limits import RANGES, Range, check, check_int
 from ..params import PRESETS, PlantParams, preset
+from ..names import abbreviation
 from ..plantfile import load_plant
 from ..results import to_jsonable
 from . import _signals
@@ -247,11 +248,15 @@ def plant_label(args: argparse.Namespace) -> str:
     return f"file:{path}" if path else getattr(args, "preset", "paper")
 
 
-def check_forces(values: Sequence[float], what: str = "--forces") -> np.ndarray:
-    """Four forces [N]: the count here, every other rule the API's (:func:`eyecontrol.validation.check_forces`)."""
-    if len(values) != 4:
-        raise CliError(f"{what} needs 4 forces (lateral superior medial inferior) in N, got {len(values)}")
-    return validation.check_forces(values, what)
+def check_forces(values: Sequence[float], what: str = "--forces", params: PlantParams | None = None) -> np.ndarray:
+    """One force [N] per muscle of ``params`` (the paper's four by default): the count here, every other rule
+    the API's (:func:`eyecontrol.validation.check_forces`)."""
+    n = 4 if params is None else params.n_muscles
+    if len(values) != n:
+        names = "lateral superior medial inferior" if params is None or params.is_paper_set else \
+            " ".join(abbreviation(m) for m in params.muscles)
+        raise CliError(f"{what} needs {n} forces ({names}) in N, got {len(values)}")
+    return validation.check_forces(values, what, params)
 
 
 def require_finite(what: str, value: Any) -> None:

@@ -12,6 +12,8 @@ from ..direct import METHODS, MODELS, SOLVERS, DirectResult, solve_direct
 from ..errors import Infeasible, NotConverged
 from ..geometry import MUSCLES
 from ..limits import check
+from ..names import force_columns, labels
+from ..params import PlantParams
 from ._direct_binocular import add_binocular, binocular_handler, binocular_requested
 from ._common import (
     CliError,
@@ -43,13 +45,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "Newton rootfind of the Listing model (eq. 16) or of the 3-D pulley model (eq. 5).")
     src = p.add_mutually_exclusive_group()  # one of --forces, --input, --binocular: checked by handler
     add_number(src, "--forces", limit="force", nargs="+", metavar="F",
-               help="four forces in N: lateral superior medial inferior")
+               help="one force per muscle in N, in the plant's order (the paper's: lateral superior medial "
+               "inferior; upat: LR SR MR IR SO IO)")
     src.add_argument("--input", metavar="CSV", help=f"batch input with columns {','.join(FORCE_COLUMNS)}")
     p.add_argument("--output", metavar="CSV", help="batch output: the input columns plus the orientation")
     p.add_argument("--method", default="newton", choices=METHODS, help="solver (default newton)")
-    p.add_argument("--model", default="listing", choices=MODELS,
-                   help="listing: eq. (16), 2 unknowns; pulley: 3-D equilibrium with eq. (5), "
-                   "no Listing assumption (newton only). Default listing")
+    p.add_argument("--model", default=None, choices=MODELS,
+                   help="listing: eq. (16), 2 unknowns (the paper's four recti); pulley: 3-D equilibrium with "
+                   "eq. (5), no Listing assumption (newton only). Default listing for the paper's four recti, "
+                   "pulley for any other plant")
     p.add_argument("--solver", default="newton", choices=SOLVERS, help="CasADi rootfinder for --method newton")
     add_number(p, "--tol", limit="tol", default=1e-12, help="stopping tolerance (default 1e-12)")
     add_number(p, "--max-iter", limit="max_iter", integer=True, default=None,
@@ -59,6 +63,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_binocular(p)
     add_common(p)
     p.set_defaults(func=handler)
+
+
+def _plant(args: argparse.Namespace) -> PlantParams:
+    """The plant, and ``args.model`` settled: listing for the paper's four recti, pulley for any other plant."""
+    params = plant_from_args(args, any_plant=True)
+    if args.model is None:
+        args.model = "listing" if params.is_paper_set else "pulley"
+    return params
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
@@ -73,10 +85,10 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
     return opts
 
 
-def _payload(r: DirectResult) -> dict[str, Any]:
+def _payload(r: DirectResult, params: PlantParams | None = None) -> dict[str, Any]:
     """The JSON object of one solve, in degrees."""
     out: dict[str, Any] = {
-        "forces_N": r.forces, "method": r.method, "model": r.model, "solver": r.solver,
+        "forces_N": r.forces, "muscles": labels((params or PlantParams()).muscles), "method": r.method, "model": r.model, "solver": r.solver,
         "theta_deg": np.degrees(r.theta), "axis": r.axis, "alpha_deg": np.degrees(r.alpha),
         "rotation_vector_deg": np.degrees(r.rotation_vector), "torsion_deg": np.degrees(r.torsion),
         "iterations": r.iterations, "converged": r.converged, "status": r.status,
@@ -96,13 +108,14 @@ def _rows(r: DirectResult) -> list[list[Any]]:
 
 
 def _single(args: argparse.Namespace) -> int:
-    forces = check_forces(args.forces)
+    params = _plant(args)
+    forces = check_forces(args.forces, params=params)
     opts = _options(args)
     try:
-        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model, **opts)
+        r = solve_direct(forces, params, method=args.method, model=args.model, **opts)
     except (NotConverged, Infeasible) as exc:
         return fail(str(exc), exc.exit_code, args, status=exc.status,
-                    result=_payload(exc.result) if exc.result is not None else None)
+                    result=_payload(exc.result, params) if exc.result is not None else None)
     require_finite("the equilibrium's residual torque", r.residual)
     require_finite("the orientation", r.rotation_vector)
     deg = np.degrees
@@ -113,26 +126,28 @@ def _single(args: argparse.Namespace) -> int:
          ["rotation_vector_deg", " ".join(f"{a:.6g}" for a in deg(r.rotation_vector))],
          ["torsion_deg", float(deg(r.torsion))], ["iterations", r.iterations],
          ["residual_torque_Nm", r.residual], ["status", r.status], ["method", f"{r.method} / {r.model}"]])
-    emit(args, _payload(r), table)
+    emit(args, _payload(r, params), table)
     return 0
 
 
 def _batch(args: argparse.Namespace) -> int:
     check_outputs({"--output": args.output}, {"--input": args.input})
+    params = _plant(args)
     opts = _options(args)
-    forces, lines = read_csv(args.input, FORCE_COLUMNS, with_lines=True)
+    columns = force_columns(params.muscles)
+    forces, lines = read_csv(args.input, columns, with_lines=True)
     for line, row in zip(lines, forces):
         if np.any(row < 0):
             raise CliError(f"{args.input}: line {line}: forces must be non-negative (muscles only pull), "
                            f"got {row.tolist()}")
-        for name, x in zip(FORCE_COLUMNS, row):
+        for name, x in zip(columns, row):
             try:
                 check("force", x, name)
             except ValueError as exc:
                 raise CliError(f"{args.input}: line {line}: {exc}") from None
     failure = None
     try:
-        r = solve_direct(forces, plant_from_args(args), method=args.method, model=args.model, **opts)
+        r = solve_direct(forces, params, method=args.method, model=args.model, **opts)
     except (NotConverged, Infeasible) as exc:
         if exc.result is None:
             raise
@@ -140,10 +155,11 @@ def _batch(args: argparse.Namespace) -> int:
     if failure is None:
         require_finite("the equilibria's residual torques", r.residual_torque_Nm)
     rows = [list(f) + row for f, row in zip(forces.tolist(), _rows(r))]
-    header = list(FORCE_COLUMNS) + list(RESULT_COLUMNS)
+    header = list(columns) + list(RESULT_COLUMNS)
     if args.output:
         write_csv(args.output, header, rows)
     payload = {"method": r.method, "model": r.model, "solver": r.solver, "n": len(rows),
+               "muscles": labels(params.muscles),
                "converged": r.converged, "status": r.status, "residual": r.residual,
                "rows": [dict(zip(header, row)) for row in rows]}
     if failure is not None:

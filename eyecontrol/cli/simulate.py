@@ -6,7 +6,8 @@ import argparse
 
 import numpy as np
 
-from ..geometry import MUSCLES, listing_from_rotvec, listing_rotvec
+from ..geometry import listing_from_rotvec, listing_rotvec
+from ..names import labels
 from ..muscles import MUSCLE_MODELS
 from ..simulate import simulate
 from . import _signals
@@ -28,8 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "(--forces) or constant neural drives through a muscle model (--drives).")
     src = p.add_mutually_exclusive_group(required=True)
     add_number(src, "--forces", limit="force", nargs="+", metavar="F",
-               help="4 tensions [N]: lateral superior medial inferior")
-    add_number(src, "--drives", limit="force", nargs="+", metavar="N", help="4 neural drives [N] through --muscle")
+               help="one tension [N] per muscle, in the plant's order (the paper's: lateral superior medial inferior)")
+    add_number(src, "--drives", limit="force", nargs="+", metavar="N",
+               help="one neural drive [N] per muscle through --muscle")
     p.add_argument("--muscle", default="linear", choices=MUSCLE_MODELS, help="muscle model for --drives")
     add_number(p, "--duration", limit="sim_duration", default=3.0, help="simulated time [s] (default 3)")
     add_number(p, "--points", limit="points", integer=True, default=301, help="output samples (default 301)")
@@ -41,12 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    params = plant_from_args(args, any_plant=True)
     values = check_forces(args.forces if args.forces is not None else args.drives,
-                          "--forces" if args.forces is not None else "--drives")
+                          "--forces" if args.forces is not None else "--drives", params)
     check_outputs({"--plot": args.plot})
     u0 = listing_rotvec(np.deg2rad(args.from_alpha), np.deg2rad(args.from_theta))
     kw = {"forces": values} if args.forces is not None else {"drive": values, "muscle": args.muscle}
-    res = simulate(**kw, duration=args.duration, params=plant_from_args(args),
+    res = simulate(**kw, duration=args.duration, params=params,
                    initial_rotation_vector=u0, n_points=args.points)
     require_finite("the simulated orientation", res.rotation_vector)
     alpha, theta, _ = listing_from_rotvec(res.final_rotation_vector)
@@ -70,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
         "rotation_vector_deg": np.rad2deg(res.rotation_vector),
         "angular_velocity_deg_s": np.rad2deg(res.angular_velocity),
         "forces_N": res.forces,
+        "muscles": labels(params.muscles),
     }
     if res.active_state is not None:
         payload["active_state_N"] = res.active_state
@@ -82,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
             ["final theta [deg]", f"{np.rad2deg(theta):.6f}"],
             ["final alpha [deg]", f"{np.rad2deg(alpha):.6f}"],
             ["max torsion [deg]", f"{np.rad2deg(res.max_torsion):.3e}"],
-            ["final tensions [N] (" + ", ".join(MUSCLES) + ")", " ".join(f"{x:.4f}" for x in res.forces[-1])]]
+            ["final tensions [N] (" + ", ".join(labels(params.muscles)) + ")",
+             " ".join(f"{x:.4f}" for x in res.forces[-1])]]
     emit(args, payload, format_table(["quantity", "value"], rows))
     return 0

@@ -55,7 +55,8 @@ from ..errors import InvalidInput, SolverNotFound
 from ..geometry import casadi_geometry, insertion_points, n_omega_R_parts
 from ..limits import RANGES, check_int
 from ..params import PlantParams
-from ..validation import check_choice, check_forces, check_params, check_vectors
+from ..paths import ca_elastic_torque
+from ..validation import check_choice, check_forces, check_params, check_vectors, require_paper_muscles
 from ._result import (NOT_REPORTED, RESIDUAL_TOL_FACTOR, THETA_MAX_DEFAULT, DirectResult, check_settings,
                       finish)
 
@@ -74,7 +75,7 @@ _BUFFERS_PER_THREAD = 16  # buffers kept per thread: each batch size has its own
 def _residual(params: PlantParams, model: str) -> ca.Function:
     """``(x, f) -> (g, gap)``: the scaled residual g [rad] and the torque gap ``K u - tau`` [N m]."""
     G = casadi_geometry(params)
-    f = ca.SX.sym("f", 4)
+    f = ca.SX.sym("f", params.n_muscles)
     scale = params.radius / params.K
     if model == "listing":
         x = ca.SX.sym("x", 2)
@@ -86,11 +87,16 @@ def _residual(params: PlantParams, model: str) -> ca.Function:
         u = ca.vertcat(x, 0)
         rhs = ca.cross(nR, C @ gamma)
         g = x - rhs[:2]
-    else:
+    elif params.path == "arc" and params.K3 == 0.0:
         x = ca.SX.sym("x", 3)
         m = G.torque_directions(G.rotvec_to_quat(x))  # eq. (5), 3 x 4
         u, rhs = x, scale * (m @ f)
         g = x - rhs
+    else:  # any plant: the moment arms of eyecontrol.paths, the elastic torque with its cubic term
+        x = ca.SX.sym("x", 3)
+        u = x
+        gap = ca_elastic_torque(x, params) - G.moment_arms(G.rotvec_to_quat(x)) @ f
+        return ca.Function(f"residual_{model}", [x, f], [gap / params.K, gap], ["x", "f"], ["g", "gap"])
     return ca.Function(f"residual_{model}", [x, f], [g, params.K * (u - rhs)], ["x", "f"], ["g", "gap"])
 
 
@@ -98,7 +104,7 @@ def _residual(params: PlantParams, model: str) -> ca.Function:
 def _gap(params: PlantParams, model: str, compiled: bool) -> ca.Function:
     """``(x, f) -> K u - tau(u)`` [N m] alone: the check of a returned ``x``, native code when ``compiled``."""
     n = _N_UNKNOWNS[model]
-    x, f = ca.MX.sym("x", n), ca.MX.sym("f", 4)
+    x, f = ca.MX.sym("x", n), ca.MX.sym("f", params.n_muscles)
     fn = ca.Function(f"direct_gap_{model}", [x, f], [_residual(params, model)(x, f)[1]], ["x", "f"], ["gap"])
     if compiled:
         try:
@@ -128,7 +134,7 @@ def _rootfinder(params: PlantParams, model: str, solver: str, tol: float, max_it
     if not jit:
         return rf
     n = _N_UNKNOWNS[model]
-    x0, f = ca.MX.sym("x0", n), ca.MX.sym("f", 4)
+    x0, f = ca.MX.sym("x0", n), ca.MX.sym("f", params.n_muscles)
     try:
         # compiled once, then loaded from the on-disk cache by later processes
         return compile_function(ca.Function(f"direct_{model}_{solver}_tol{tol:.0e}_it{max_iter}".replace("-", "m")
@@ -258,13 +264,14 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
     Parameters
     ----------
     forces
-        (..., 4) muscle forces [N].  A batch is solved by one mapped rootfinder.
+        (..., N) muscle forces [N], one per muscle of ``params``.  A batch is solved by one mapped rootfinder.
     params
         Plant parameters; pulley positions (``pulley_shift``, ``pulleys``)
         matter to the ``pulley`` model only.
     model
-        ``"listing"``: eq. (16), 2 unknowns.  ``"pulley"``: the 3-D
-        equilibrium ``tau(u) = sum f_i r m_i(u) = K u`` with eq. (5).
+        ``"listing"``: eq. (16), 2 unknowns (the paper's four recti only).  ``"pulley"``: the 3-D
+        equilibrium ``tau(u) = sum f_i r m_i(u) = K u`` with eq. (5), for any plant (with the moment
+        arms of :mod:`eyecontrol.paths` and the cubic orbit where the plant has them).
     tol
         Stop when the scaled residual ``|g|_inf`` [rad] is below ``tol``; in ``RANGES["tol"]``.
     max_iter
@@ -302,14 +309,19 @@ def direct_newton(forces: object, params: PlantParams | None = None, *, model: s
         As :func:`direct_recursive`; ``result=`` holds the last iterate.
     """
     params = check_params(params)
-    f = check_forces(forces)
+    if model == "listing":
+        require_paper_muscles(params, "the Listing model of the direct problem (eq. 16)")
+    f = check_forces(forces, params=params)
     tol, max_iter, theta_max = check_settings(tol, max_iter, theta_max)
     _check_model(model, solver)
     if jit is not None and not isinstance(jit, (bool, np.bool_)):
         raise InvalidInput(f"jit must be True, False or None, got {jit!r}")
     shape = f.shape[:-1]
-    flat = f.reshape(-1, 4)
+    flat = f.reshape(-1, params.n_muscles)
     n_unknowns = _N_UNKNOWNS[model]
+    if isinstance(guess, str) and guess == "recursive" and not params.is_paper_set:
+        raise InvalidInput("guess='recursive' is one step of the paper's recursive algorithm (eqs. 17-19), a "
+                           "four-recti method; use guess='primary' or rotation vectors for this plant")
     x0 = _initial_guess(guess, flat, params, n_unknowns)
     if flat.shape[0] == 0:
         return finish(u=np.zeros(shape + (3,)), forces=f, diverged=np.zeros(shape, bool),
@@ -346,12 +358,14 @@ def newton_iterates(forces: object, params: PlantParams | None = None, *, model:
     ``RANGES["newton_steps"]``.
     """
     params = check_params(params)
-    f = check_forces(forces)
+    if model == "listing":
+        require_paper_muscles(params, "the Listing model of the direct problem (eq. 16)")
+    f = check_forces(forces, params=params)
     _check_model(model, solver)
     steps = check_int("newton_steps", steps, "steps")
     if solver == "auto":
         raise InvalidInput("newton_iterates needs one rootfinder, not 'auto'; use 'newton' or 'fast_newton'")
-    flat = f.reshape(-1, 4)
+    flat = f.reshape(-1, params.n_muscles)
     n_unknowns = _N_UNKNOWNS[model]
     out = [np.zeros(flat.shape[:1] + (3,))]
     for k in range(1, steps + 1):
