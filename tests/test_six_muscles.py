@@ -418,3 +418,16 @@ def test_cli_direct_and_simulate_take_six_forces(capsys):
     assert code == 0 and payload["model"] == "pulley" and payload["muscles"] == list(SIX_MUSCLES)
     code, _, err = run(capsys, "simulate", "--preset", "upat", "--forces", "0.1", "0.1", "0.1", "0.1")
     assert code == 2 and "--forces needs 6 forces (LR SR MR IR SO IO)" in err
+
+
+def test_cli_free_torsion_reports_the_plane_and_the_plot(capsys, tmp_path):
+    png, csv = tmp_path / "ft.png", tmp_path / "ft.csv"
+    code, out, _ = run(capsys, "free-torsion", "--range", "20", "--step", "10", "--plot", str(png), "--csv", str(csv),
+                       "--json")
+    payload = json.loads(out)
+    assert code == 0 and png.stat().st_size > 10_000 and len(csv.read_text().splitlines()) == 1 + 25
+    u3 = np.array(payload["u3_deg"])
+    assert payload["listing_plane_rms_deg"] == pytest.approx(np.sqrt(np.mean(u3 ** 2)))
+    assert payload["residual_torque_Nm"] <= 1e-9
+    saved = np.array(payload["effort_saved_percent"], dtype=float)
+    assert np.all(saved[np.isfinite(saved)] >= -1e-9)  # free torsion never costs more than Listing's
