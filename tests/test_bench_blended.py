@@ -42,5 +42,7 @@ def test_a_reference_that_misses_when_re_integrated_is_not_converged(monkeypatch
     from eyecontrol.bench import baselines
 
     monkeypatch.setattr(baselines, "BLENDED_RESIDUAL", 1e-12)
-    with pytest.raises(NotConverged, match="misses the target by .* when re-integrated"):
-        blended_plant_saccade(20 * DEG, 90 * DEG, 0.065, 30, blend=MOCO_ACTIVATION_BLEND_N, f_max=DEGROOTE_MAX_FORCE_N)
+    # 50 intervals keep RK4 stable on the stiff viscous mode (h |lambda| = 2.3 < 2.79; at 30 intervals the sweep
+    # overflows), so what is refused is the real ~1e-8 miss, not an overflow
+    with pytest.raises(NotConverged, match="misses the target by [0-9.e-]+ when re-integrated"):
+        blended_plant_saccade(20 * DEG, 90 * DEG, 0.065, 50, blend=MOCO_ACTIVATION_BLEND_N, f_max=DEGROOTE_MAX_FORCE_N)

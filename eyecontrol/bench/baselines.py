@@ -207,8 +207,15 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
     Xg, Ug = guess_trajectory(plant, K, M, u0, u1, T_guess)  # the OCP's guess, its drives as the controls
     opti.set_initial(Xs, (Xg[::M] / scale).T)
     opti.set_initial(U, np.array([np.asarray(split_drive(Xg[k * M], Ug[k])).ravel() for k in range(K)]).T)
-    plugin = {k.removeprefix("ipopt."): v for k, v in _ipopt_options(False, robust=True).items()
-              if k.startswith("ipopt.")}
+    # the barrier update as in opti_saccade: monotone at a fixed duration, the OCP's adaptive one with free time.
+    # With the adaptive one the 0.05 N blend (eq. 15's switch, nearly a kink) cycles between full steps at
+    # mu = 1e-9 (inf_pr ~0.1 after 300 iterations with casadi 3.8.2's IPOPT 3.14.19 and MUMPS 5.8.2; 3.7.2's
+    # 3.14.11 and 5.4.1 got out of the same cycle after 78); with the monotone one it takes 23.
+    opts = _ipopt_options(False, robust=True)
+    if duration is not None:
+        opts.pop("ipopt.adaptive_mu_globalization")
+        opts["ipopt.mu_strategy"] = "monotone"
+    plugin = {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}
     plugin["acceptable_iter"] = 0
     sol, solve = _solve(opti, plugin, "the blended-plant reference")
     Xv, Uv, T_opt = np.array(sol.value(X)).T, np.atleast_2d(sol.value(U)), float(sol.value(T))
@@ -218,8 +225,8 @@ def blended_plant_saccade(amplitude: float, direction: float, duration: float | 
         for _ in range(M):
             xk = rk4_step(rate, xk, Uv[:, k], h_opt)
     xk = np.asarray(xk).ravel()
-    residual = max(float(np.max(np.abs(xk[1:4] - q1[1:]))), float(np.max(np.abs(xk[4:7]))) * T_REF_S)
-    if residual > BLENDED_RESIDUAL:
+    residual = float(np.max(np.r_[np.abs(xk[1:4] - q1[1:]), np.abs(xk[4:7]) * T_REF_S]))  # NaN if any is
+    if not residual <= BLENDED_RESIDUAL:  # a NaN (a sweep that overflowed) misses too
         raise NotConverged(f"the blended-plant reference misses the target by {residual:.2g} when re-integrated",
                            status="residual")
     _, peak = peak_of(np.linspace(0.0, T_opt, K + 1), np.linalg.norm(Xv[:, 4:7], axis=1))
