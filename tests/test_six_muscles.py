@@ -431,3 +431,25 @@ def test_cli_free_torsion_reports_the_plane_and_the_plot(capsys, tmp_path):
     assert payload["residual_torque_Nm"] <= 1e-9
     saved = np.array(payload["effort_saved_percent"], dtype=float)
     assert np.all(saved[np.isfinite(saved)] >= -1e-9)  # free torsion never costs more than Listing's
+
+
+# --------------------------------------------------------------------------- pursuit with six muscles
+from eyecontrol.pursuit import pursue, pursue_binocular  # noqa: E402
+from eyecontrol.pursuit.paths import cyclopean_target_path, sine_path  # noqa: E402
+
+# The replayed pursuit follows its path to 1e-4 deg (the paper plant's tracking at 100 Hz drive samples is 4e-5 deg)
+PURSUIT_TRACK_DEG = 1e-4
+
+
+def test_six_muscles_pursue_a_listing_path_holding_its_torsion():
+    r = pursue(sine_path(math.radians(10), 0.5, math.radians(45), duration=2.0), UPAT)
+    s = r.summary()
+    assert s["status"] == "tracked" and s["muscles"] == list(SIX_MUSCLES)
+    assert s["max_tracking_error_deg"] < PURSUIT_TRACK_DEG and s["max_torsion_deg"] < PURSUIT_TRACK_DEG
+    assert s["max_torque_residual_Nm"] < 1e-12 and s["min_drive_N"] >= 0
+
+
+def test_both_eyes_pursue_under_l2_on_fixed_pulleys_with_six_muscles():
+    target = cyclopean_target_path(sine_path(math.radians(10), 0.5, math.radians(90), duration=2.0), 0.4)
+    r = pursue_binocular(target, Head.symmetric(UPAT), rule="l2", pulleys="fixed")
+    assert r.feasible and r.summary()["max_tracking_error_deg"] < PURSUIT_TRACK_DEG

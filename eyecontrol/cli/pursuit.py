@@ -10,7 +10,6 @@ import numpy as np
 
 from ..binocular.head import EYES, Head
 from ..binocular.rules import L2_GAIN_DEFAULT, RULES
-from ..geometry import MUSCLES
 from ..limits import check
 from ..muscles import MUSCLE_MODELS
 from ..pursuit import (
@@ -141,8 +140,9 @@ def _sampled(args: argparse.Namespace):
 
 
 def _rows(summary: dict[str, Any], prefix: str = "") -> tuple[list[str], list[np.ndarray]]:
-    cols = [f"{prefix}{c}_deg" for c in ("u1", "u2", "u3")] + [f"{prefix}{m}_N" for m in MUSCLES] \
-        + [f"{prefix}{m}_drive_N" for m in MUSCLES]
+    muscles = summary["muscles"]
+    cols = [f"{prefix}{c}_deg" for c in ("u1", "u2", "u3")] + [f"{prefix}{m}_N" for m in muscles] \
+        + [f"{prefix}{m}_drive_N" for m in muscles]
     return cols, [np.asarray(summary["rotation_vector_deg"]), np.asarray(summary["forces_N"]),
                   np.asarray(summary["drive"])]
 
@@ -174,7 +174,7 @@ def run(args: argparse.Namespace) -> int:
     check("rate", args.rate, "--rate")
     options = muscle_options(args)
     options.update(rate=args.rate, allow_saturation=args.allow_saturation)
-    params = plant_from_args(args)
+    params = plant_from_args(args, any_plant=True)
     if not args.binocular:
         for option in ("distance", "ipd", "pulleys", "l2_gain"):
             if getattr(args, option) is not None:

@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     frequencies = sorted(set(args.frequencies))
     check_outputs({"--plot": args.plot, "--csv": args.csv})
     options = muscle_options(args)
-    settings = BandwidthSweep(math.radians(args.amplitude), math.radians(args.direction), plant_from_args(args),
+    settings = BandwidthSweep(math.radians(args.amplitude), math.radians(args.direction), plant_from_args(args, any_plant=True),
                               **options)
     saved = {"command": "pursuit-bandwidth", "amplitude_deg": args.amplitude, "direction_deg": args.direction,
              "preset": args.preset, **{k: v if math.isfinite(v) else None for k, v in options.items()

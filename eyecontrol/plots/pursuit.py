@@ -7,7 +7,7 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..geometry import MUSCLES
+from ..names import labels
 from ..pursuit.bandwidth import BandwidthResult
 from ..pursuit.binocular import BinocularPursuit
 from ..pursuit.dynamic import PursuitResult
@@ -35,7 +35,7 @@ def _eye_columns(axes: np.ndarray, result: PursuitResult, title: str) -> None:
         ax.semilogy(t, np.maximum(np.degrees(result.tracking.error), 1e-12), color="k")
         ax.set_title(f"largest tracking error {np.degrees(result.tracking.max_error):.2g} deg", fontsize=9)
     ax.set_ylabel("tracking error [deg]")
-    for k, name in enumerate(MUSCLES):
+    for k, name in enumerate(labels(result.params.muscles)):
         axes[2].plot(t, result.forces[:, k], label=name)
         axes[3].plot(t, result.drive[:, k], label=name)
     axes[2].set_ylabel("tension [N]")

@@ -56,9 +56,10 @@ import numpy as np
 
 from ..binocular.head import rotvec_to_head_frame
 from ..errors import Infeasible, InvalidInput
-from ..geometry import MUSCLES, casadi_geometry, quat_to_rotvec, rotvec_to_quat, torque_directions
+from ..geometry import MUSCLES, casadi_geometry, moment_arms, quat_to_rotvec, rotvec_to_quat
 from ..limits import check
 from ..muscles import MUSCLE_MODELS
+from ..names import labels
 from ..params import PlantParams
 from ..plant import Plant, build_plant
 from ..results import SolveResult, to_jsonable
@@ -92,14 +93,14 @@ class PursuitResult(SolveResult):
     t : (T,) [s].
     rotation_vector, angular_velocity, angular_acceleration, torque : (T, 3) the path's
         ``u`` [rad], ``w`` [rad/s], ``w'`` [rad/s^2] and eq. (10)'s ``tau`` [N m].
-    forces : (T, 4) tensions [N]; active_state : (T, 4) ``F`` [N]; active_state_rate : (T, 4) [N/s].
-    drive : (T, 4) the neural drives [N] to command: ``required_drive``, clipped into its bounds when
+    forces : (T, N) tensions [N]; active_state : (T, N) ``F`` [N]; active_state_rate : (T, N) [N/s].
+    drive : (T, N) the neural drives [N] to command: ``required_drive``, clipped into its bounds when
         saturation is allowed; between samples the plant is driven by their linear interpolation.
-    required_drive : (T, 4) the drives eq. (15) needs to follow the path [N], unclipped.
+    required_drive : (T, N) the drives eq. (15) needs to follow the path [N], unclipped.
     torque_residual : (T,) ``|sum f_i r m_i(u) - tau|`` with eq. (5)'s directions [N m].
     out_of_plane_torque : (T,) ``|n . tau|``, the torque out of the half-angle plane [N m].
     velocity_plane_angle : (T,) the angle of ``w`` to the half-angle plane [rad] (0 where ``w = 0``).
-    face : (T, 4) int8, where each muscle's active state sits: 0 free, 1 at its lower bound (the floor,
+    face : (T, N) int8, where each muscle's active state sits: 0 free, 1 at its lower bound (the floor,
         or ``fmin`` of its tension), 2 at its upper bound; the drive jumps where this changes.
     feasible : the drives lie within ``[0, drive_max]``; violation : what broke them first, and
         violation_time : when [s], else None.
@@ -195,6 +196,7 @@ class PursuitResult(SolveResult):
         u, w, tau = self.eye_frame()
         out = {
             "t": self.t,
+            "muscles": labels(self.params.muscles),
             "rotation_vector_deg": deg(head(u)),
             "angular_velocity_deg_s": deg(head(w)),
             "torque_Nm": head(tau),
@@ -242,15 +244,21 @@ def _problem_data(plant: Plant) -> ca.Function:
     q, w, tau = ca.SX.sym("q", 4), ca.SX.sym("w", 3), ca.SX.sym("tau", 3)
     dq, dw, dtau = ca.SX.sym("dq", 4), ca.SX.sym("dw", 3), ca.SX.sym("dtau", 3)
     r = plant.params.radius
-    c = plant.tension(ca.vertcat(q, w, ca.DM.zeros(4)), ca.DM.zeros(4))
-    a = plant.tension(ca.vertcat(q, w, ca.DM.ones(4)), ca.DM.zeros(4)) - c
-    M = r * casadi_geometry(plant.params).torque_directions(q / ca.norm_2(q))  # 3 x 4, eq. (5)
-    h1, h3 = ca.DM([1.0, 0.0, 0.0]), ca.DM([0.0, 0.0, 1.0])
-    n = q[0] * h3 - ca.cross(h3, q[1:4])
-    n = n / ca.norm_2(n)
-    e1 = h1 - n[0] * n
-    e1 = e1 / ca.norm_2(e1)
-    E = ca.horzcat(e1, ca.cross(n, e1)).T  # 2 x 3
+    m = plant.nu
+    rest = ca.DM.zeros(plant.nx - 7 - m)
+    c = plant.tension(ca.vertcat(q, w, ca.DM.zeros(m), rest), ca.DM.zeros(m))
+    a = plant.tension(ca.vertcat(q, w, ca.DM.ones(m), rest), ca.DM.zeros(m)) - c
+    if plant.params.is_paper_set:
+        M = r * casadi_geometry(plant.params).torque_directions(q / ca.norm_2(q))  # 3 x 4, eq. (5)
+        h1, h3 = ca.DM([1.0, 0.0, 0.0]), ca.DM([0.0, 0.0, 1.0])
+        n = q[0] * h3 - ca.cross(h3, q[1:4])
+        n = n / ca.norm_2(n)
+        e1 = h1 - n[0] * n
+        e1 = e1 / ca.norm_2(e1)
+        E = ca.horzcat(e1, ca.cross(n, e1)).T  # 2 x 3
+    else:  # the obliques hold the torsion too: all three rows of eq. (5), with the paths' moment arms
+        M = casadi_geometry(plant.params).moment_arms(q / ca.norm_2(q))  # 3 x N
+        E = ca.DM.eye(3)
     A = (E @ M) @ ca.diag(a)
     b = E @ (tau - M @ c)
     values = ca.vertcat(ca.vec(A), b, a, c)
@@ -259,10 +267,12 @@ def _problem_data(plant: Plant) -> ca.Function:
     return ca.Function("pursuit_qp_data", [q, w, tau, dq, dw, dtau], [values, rates], {"cse": True})
 
 
-def _split(values: np.ndarray) -> tuple[np.ndarray, ...]:
-    """(T, 18) -> A (T, 2, 4), b (T, 2), a (T, 4), c (T, 4)."""
-    return (values[:, :8].reshape(-1, 4, 2).transpose(0, 2, 1), values[:, 8:10], values[:, 10:14],
-            values[:, 14:18])
+def _split(values: np.ndarray, m: int = 4, rows: int = 2) -> tuple[np.ndarray, ...]:
+    """(T, rows m + rows + 2 m) -> A (T, rows, m), b (T, rows), a (T, m), c (T, m); ``A`` was stored column by
+    column."""
+    k = rows * m
+    return (values[:, :k].reshape(-1, m, rows).transpose(0, 2, 1), values[:, k:k + rows],
+            values[:, k + rows:k + rows + m], values[:, k + rows + m:k + rows + 2 * m])
 
 
 def _at(t: np.ndarray, k: int, eye: str | None) -> str:
@@ -278,29 +288,40 @@ def _first_infeasible(plant: Plant, kin: EyeKinematics, sl: slice, floor: float,
         mid = (lo + hi) // 2
         try:
             least_effort_state(plant, kin.rotation_vector[lo:mid], kin.angular_velocity[lo:mid], kin.torque[lo:mid],
-                               floor, tone=tone, fmin=fmin, fmax=fmax)
+                               floor, tone=tone, fmin=fmin, fmax=fmax, rows=_rows(plant))
             lo = mid
         except Infeasible:
             hi = mid
     return lo
 
 
+def _rows(plant: Plant) -> str:
+    """The torque rows of the per-instant problem: the half-angle plane's two for the paper's recti, else eq. (5)'s."""
+    return "half-angle" if plant.params.is_paper_set else "pulley"
+
+
+def _muscle(params: PlantParams, i: int) -> str:
+    """``lateral rectus``, ``superior oblique``: muscle ``i`` of the plant, for messages."""
+    name = params.muscles[i]
+    return f"{MUSCLES[i]} rectus" if params.is_paper_set else name.replace("_", " ")
+
+
 def _least_effort(plant: Plant, kin: EyeKinematics, floor: float, tone: float, fmin: float, fmax: float,
                   eye: str | None) -> tuple[np.ndarray, np.ndarray]:
-    n = kin.t.size
-    f, F = np.empty((n, 4)), np.empty((n, 4))
+    n, m, rows = kin.t.size, plant.nu, _rows(plant)
+    f, F = np.empty((n, m)), np.empty((n, m))
     for start in range(0, n, _CHUNK):
         sl = slice(start, min(start + _CHUNK, n))
         try:
             f[sl], F[sl] = least_effort_state(plant, kin.rotation_vector[sl], kin.angular_velocity[sl],
-                                              kin.torque[sl], floor, tone=tone, fmin=fmin, fmax=fmax)
+                                              kin.torque[sl], floor, tone=tone, fmin=fmin, fmax=fmax, rows=rows)
         except Infeasible:
             k = _first_infeasible(plant, kin, sl, floor, tone, fmin, fmax)
             # fmin alone never binds (co-contraction lifts every muscle); name the muscle that fmax stops
             free, _ = least_effort_state(plant, kin.rotation_vector[k:k + 1], kin.angular_velocity[k:k + 1],
-                                         kin.torque[k:k + 1], floor, tone=tone, fmin=fmin)
+                                         kin.torque[k:k + 1], floor, tone=tone, fmin=fmin, rows=rows)
             i = int(np.argmax(free[0]))
-            raise Infeasible(f"{_at(kin.t, k, eye)} {MUSCLES[i]} rectus needs a tension of {free[0, i]:.4g} N, "
+            raise Infeasible(f"{_at(kin.t, k, eye)} {_muscle(plant.params, i)} needs a tension of {free[0, i]:.4g} N, "
                              f"above fmax = {fmax:g} N: no tensions within [fmin, fmax] produce the path's torque; "
                              "raise fmax or slow the path", status="infeasible") from None
     return f, F
@@ -326,7 +347,9 @@ def _rate_of_optimum(A: np.ndarray, b_rate: np.ndarray, A_rate: np.ndarray, F: n
     """``dF/dt`` of the least-effort optimum on its face (module docstring), vectorised over samples."""
     Af = A * free[:, None, :]
     dAf = A_rate * free[:, None, :]
-    Gi = _pinv2(Af @ np.swapaxes(Af, -1, -2))
+    G = Af @ np.swapaxes(Af, -1, -2)
+    # two rows: the closed form; three (the obliques' plant): numpy's pseudo-inverse, same rank rule
+    Gi = _pinv2(G) if G.shape[-1] == 2 else np.linalg.pinv(G, rcond=1e-7, hermitian=True)
     lam = np.einsum("tij,tj->ti", Gi, np.einsum("tij,tj->ti", Af, F - tone))
     fixed_rate = F_fixed_rate * (1.0 - free)
     rhs = (b_rate - np.einsum("tij,tj->ti", A_rate, F) - np.einsum("tij,tj->ti", A, fixed_rate)
@@ -351,8 +374,8 @@ def _bounds(a: np.ndarray, c: np.ndarray, a_rate: np.ndarray, c_rate: np.ndarray
     return lo, lo_rate, hi, hi_rate
 
 
-def _first_violation(t: np.ndarray, N: np.ndarray, drive_max: float,
-                     eye: str | None) -> tuple[str | None, float | None]:
+def _first_violation(t: np.ndarray, N: np.ndarray, drive_max: float, eye: str | None,
+                     params: PlantParams) -> tuple[str | None, float | None]:
     below, above = N < 0.0, N > drive_max
     bad = below | above
     if not np.any(bad):
@@ -363,7 +386,7 @@ def _first_violation(t: np.ndarray, N: np.ndarray, drive_max: float,
                "(eq. 15)")
     else:
         why = f"above the {drive_max:g} N bound"
-    return f"{_at(t, k, eye)} {MUSCLES[i]} rectus needs a drive of {N[k, i]:.4g} N, {why}", float(t[k])
+    return f"{_at(t, k, eye)} {_muscle(params, i)} needs a drive of {N[k, i]:.4g} N, {why}", float(t[k])
 
 
 def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float = REST_TONE_N, tone: float = 0.0,
@@ -403,12 +426,13 @@ def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float 
     mp = params.linear if muscle == "linear" else params.hill
     values, rates = evaluate(_problem_data(plant), kin.quaternion, kin.angular_velocity, kin.torque,
                              kin.quaternion_rate, kin.angular_acceleration, kin.torque_rate)
-    A, b, a, c = _split(values)
-    A_rate, b_rate, a_rate, c_rate = _split(rates)
+    layout = (plant.nu, 2 if params.is_paper_set else 3)
+    A, b, a, c = _split(values, *layout)
+    A_rate, b_rate, a_rate, c_rate = _split(rates, *layout)
     weak = a <= _A_MIN
     if np.any(weak):
         k, i = (int(x) for x in np.argwhere(weak)[0])
-        raise Infeasible(f"{_at(kin.t, k, eye)} {MUSCLES[i]} rectus shortens faster than the Hill muscle's "
+        raise Infeasible(f"{_at(kin.t, k, eye)} {_muscle(params, i)} shortens faster than the Hill muscle's "
                          f"maximum speed v_max l_opt = {mp.v_max * mp.l_opt:g} m/s: its tension no longer depends on "
                          "its active state, so no drive produces it", status="infeasible")
     f, F = _least_effort(plant, kin, floor, tone, fmin, fmax, eye)
@@ -419,7 +443,7 @@ def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float 
     F_rate = _rate_of_optimum(A, b_rate, A_rate, F, np.where(at_hi, hi_rate, lo_rate), free, tone)
     N = drive_for_rate(F, F_rate, mp.tau_act, mp.tau_deact)
 
-    M = params.radius * torque_directions(kin.rotation_vector, params)  # (T, 4, 3), eq. (5): an independent path
+    M = moment_arms(kin.rotation_vector, params)  # (T, N, 3), eq. (5) (r m_i on arcs): an independent path
     normal = kin.half_angle_normal
     producible = kin.torque
     frame_out = None
@@ -432,7 +456,7 @@ def dynamic_inverse(kin: EyeKinematics, *, muscle: str = "linear", floor: float 
     speed = np.linalg.norm(kin.angular_velocity, axis=-1)
     plane_angle = np.where(speed > 0, np.arcsin(np.minimum(
         np.abs(np.sum(normal * kin.angular_velocity, -1)) / np.where(speed > 0, speed, 1.0), 1.0)), 0.0)
-    violation, violation_time = _first_violation(kin.t, N, drive_max, eye)
+    violation, violation_time = _first_violation(kin.t, N, drive_max, eye, params)
     result = PursuitResult(
         status="ok" if violation is None else "saturated", converged=violation is None, solver="exact",
         solve_time_s=time.perf_counter() - t0, residual=float(np.max(residual)),

@@ -87,7 +87,8 @@ class EyeKinematics:
     rotation_vector, rotation_vector_rate : (T, 3) ``u`` [rad] and ``u'`` [rad/s].
     quaternion, quaternion_rate : (T, 4) ``q`` and ``q'`` (scalar first).
     angular_velocity, angular_acceleration, angular_jerk : (T, 3) ``w, w', w''`` in the head frame.
-    torque, torque_rate : (T, 3) ``tau = J w' + B w + K u`` [N m] (eq. 10) and ``tau'`` [N m/s].
+    torque, torque_rate : (T, 3) ``tau = J w' + B w + K u`` [N m] (eq. 10; ``+ K3 |u|^2 u`` with a cubic
+        orbit) and ``tau'`` [N m/s].
     params : the eye's plant parameters.
     """
 
@@ -180,9 +181,15 @@ def listing_kinematics(t: np.ndarray, jet: np.ndarray, params: PlantParams | Non
     w1 = 2.0 * quat_multiply(q2, qc)[:, 1:]
     w2 = 2.0 * (quat_multiply(q3, qc) + quat_multiply(q2, _conj(q1)))[:, 1:]
     J, B, K = params.J, params.B, params.K
+    elastic, elastic_rate = K * jet[0], K * jet[1]
+    if params.K3:  # the cubic orbit (K + K3 |u|^2) u and its rate
+        uu = np.sum(jet[0] * jet[0], -1, keepdims=True)
+        elastic = elastic + params.K3 * uu * jet[0]
+        elastic_rate = elastic_rate + params.K3 * (uu * jet[1] + 2 * np.sum(jet[0] * jet[1], -1, keepdims=True)
+                                                   * jet[0])
     return EyeKinematics(t=t, rotation_vector=jet[0], rotation_vector_rate=jet[1], quaternion=q, quaternion_rate=q1,
                          angular_velocity=w, angular_acceleration=w1, angular_jerk=w2,
-                         torque=J * w1 + B * w + K * jet[0], torque_rate=J * w2 + B * w1 + K * jet[1],
+                         torque=J * w1 + B * w + elastic, torque_rate=J * w2 + B * w1 + elastic_rate,
                          params=params)
 
 
