@@ -44,7 +44,7 @@ import numpy as np
 
 from .params import PlantParams
 
-__all__ = ["PathState", "path_state", "ca_path", "elastic_torque", "ca_elastic_torque", "wrap_onset"]
+__all__ = ["PathState", "path_state", "moment_arm_rows", "ca_path", "elastic_torque", "ca_elastic_torque", "wrap_onset"]
 
 _TINY = 1e-30  # [m^2] keeps unit(R c x p) finite where an insertion meets its origin's direction
 
@@ -91,23 +91,53 @@ def path_state(R: np.ndarray, params: PlantParams) -> PathState:
     """The paths of every muscle for rotation matrices ``R`` (..., 3, 3), eqs. (5)-(6) (module docstring)."""
     C, P, rho = _geometry(params)
     r = params.radius
-    Rc = np.einsum("...jk,ik->...ij", R, C)
-    cross = np.cross(Rc, P)
-    sin_phi_P = np.linalg.norm(cross, axis=-1)  # |p| sin(phi)
-    m = cross / sin_phi_P[..., None]  # as geometry.torque_directions, to the digit
-    Pn = np.linalg.norm(P, axis=-1)
-    cos_phi = np.einsum("...ij,ij->...i", Rc, P) / Pn
-    phi = np.arctan2(sin_phi_P / Pn, cos_phi)
     if params.path == "arc":
-        arms = np.full(phi.shape, r)
-        return PathState(r * m, m, arms, r * phi, np.ones(phi.shape, dtype=bool), phi)
+        Rc = np.einsum("...jk,ik->...ij", R, C)
+        cross = np.cross(Rc, P)
+        sin_phi_P = np.linalg.norm(cross, axis=-1)  # |p| sin(phi)
+        m = cross / sin_phi_P[..., None]  # as geometry.torque_directions, to the digit
+        Pn = np.linalg.norm(P, axis=-1)
+        phi = np.arctan2(sin_phi_P / Pn, np.einsum("...ij,ij->...i", Rc, P) / Pn)
+        return PathState(r * m, m, np.full(phi.shape, r), r * phi, np.ones(phi.shape, dtype=bool), phi)
+    cx, cy, cz, arms, lengths, wrapped, phi = _wrap_components(R, params)
+    inv = 1.0 / np.sqrt(cx * cx + cy * cy + cz * cz)
+    m = np.stack([cx * inv, cy * inv, cz * inv], -1)
+    return PathState(arms[..., None] * m, m, arms, lengths, wrapped, phi)
+
+
+def _wrap_components(R: np.ndarray, params: PlantParams) -> tuple[np.ndarray, ...]:
+    """``R c_i x p_i`` by components, the arms, lengths, wrap flags and angles of ``"wrap"`` paths, each (..., N).
+
+    Contiguous (..., N) component arrays: a third of the work of the (..., N, 3) form for large batches.
+    """
+    C, P, rho = _geometry(params)
+    r = params.radius
+    R = np.asarray(R, dtype=float)
+    x, y, z = (R[..., k, :] @ C.T for k in range(3))
+    px, py, pz = P.T
+    cx, cy, cz = y * pz - z * py, z * px - x * pz, x * py - y * px
+    s = np.sqrt(cx * cx + cy * cy + cz * cz)  # |p| sin(phi)
+    dot = x * px + y * py + z * pz  # |p| cos(phi)
+    Pn = np.linalg.norm(P, axis=-1)
+    phi = np.arctan2(s, dot)
     onset = wrap_onset(params)
     wrapped = phi > onset
-    straight = np.sqrt(np.maximum(rho**2 + Pn**2 - 2 * rho * Pn * cos_phi, _TINY))
+    straight = np.sqrt(np.maximum(rho**2 + Pn**2 - 2 * rho * dot, _TINY))
     on_globe = np.sqrt(Pn**2 - r**2) + np.sqrt(np.maximum(rho**2 - r**2, 0.0)) + r * (phi - onset)
-    arms = np.where(wrapped, r, rho * sin_phi_P / straight)
-    lengths = np.where(wrapped, on_globe, straight)
-    return PathState(arms[..., None] * m, m, arms, lengths, wrapped, phi)
+    arms = np.where(wrapped, r, rho * s / straight)
+    return cx, cy, cz, arms, np.where(wrapped, on_globe, straight), wrapped, phi
+
+
+def moment_arm_rows(R: np.ndarray, params: PlantParams) -> np.ndarray:
+    """The torque rows ``[a_1 m_1 .. a_N m_N]`` (..., 3, N) [m] for rotation matrices ``R`` (..., 3, 3).
+
+    The transpose of :attr:`PathState.moment_arms`, built in the layout of the equilibrium ``A f = b``.
+    """
+    if params.path == "arc":
+        return np.swapaxes(path_state(R, params).moment_arms, -1, -2)
+    cx, cy, cz, arms, *_ = _wrap_components(R, params)
+    scale = arms / np.sqrt(cx * cx + cy * cy + cz * cz)
+    return np.stack([cx * scale, cy * scale, cz * scale], -2)
 
 
 def ca_path(Rc: ca.SX, params: PlantParams) -> tuple[ca.SX, ca.SX, ca.SX]:

@@ -40,10 +40,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import Infeasible, InvalidInput, NotConverged
-from ..geometry import moment_arms, torque_directions
+from ..geometry import rotvec_to_matrix, torque_directions
 from ..limits import THETA_MAX_DEG, fmt
 from ..params import PlantParams
-from ..paths import elastic_torque
+from ..paths import elastic_torque, moment_arm_rows
 from ..results import SolveResult
 from .boxqp import solve_box_qp_n
 from .exact import RANK_RTOL, check_qp_settings, range_rows, solve_range_qp
@@ -138,7 +138,7 @@ def pulley_equilibrium(u: ArrayLike, params: PlantParams | None = None) -> tuple
     if params.path == "arc":
         A = params.radius * np.swapaxes(torque_directions(u, params), -1, -2)
     else:
-        A = np.swapaxes(moment_arms(u, params), -1, -2)
+        A = moment_arm_rows(rotvec_to_matrix(u), params)
     return A, elastic_torque(u, params)
 
 
@@ -175,12 +175,28 @@ def _backend(name: str, rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np
 
 
 def _ranked_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`range_rows` for four muscles; for N muscles the same rotation, with no single null direction."""
+    """:func:`range_rows` for four muscles; for N muscles the same rotation, with no single null direction.
+
+    With N muscles the rotation only matters where the rows are rank-deficient: cases whose Gram
+    determinant proves rank 3 (``det(A A^T) > RANK_RTOL^2 tr(A A^T)^3`` implies ``s3 > RANK_RTOL s1``)
+    keep their rows as they are, and only the others pay for an SVD.
+    """
     if A.shape[-1] == 4:
         return range_rows(A, b)
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
-    rank = np.where(s[:, 2] > RANK_RTOL * s[:, 0], 3, np.where(s[:, 1] > RANK_RTOL * s[:, 0], 2, 1))
-    return s[:, :, None] * Vt, np.einsum("nji,nj->ni", U, b), rank, np.zeros(A.shape[:1] + (0,))
+    G = A @ np.swapaxes(A, -1, -2)
+    g = [[G[:, i, j] for j in range(3)] for i in range(3)]
+    tr = g[0][0] + g[1][1] + g[2][2]
+    det = (g[0][0] * (g[1][1] * g[2][2] - g[1][2] * g[2][1]) - g[0][1] * (g[1][0] * g[2][2] - g[1][2] * g[2][0])
+           + g[0][2] * (g[1][0] * g[2][1] - g[1][1] * g[2][0]))
+    full = det > RANK_RTOL**2 * tr**3
+    rows, c = A.copy(), b.copy()
+    rank = np.full(A.shape[0], 3)
+    low = np.flatnonzero(~full)
+    if low.size:
+        U, sv, Vt = np.linalg.svd(A[low], full_matrices=False)
+        rank[low] = np.where(sv[:, 2] > RANK_RTOL * sv[:, 0], 3, np.where(sv[:, 1] > RANK_RTOL * sv[:, 0], 2, 1))
+        rows[low], c[low] = sv[:, :, None] * Vt, np.einsum("nji,nj->ni", U, b[low])
+    return rows, c, rank, np.zeros(A.shape[:1] + (0,))
 
 
 def _exact(rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np.ndarray, tone: float, lo: float,
