@@ -20,6 +20,12 @@ Rows
   same orientations (matrix building not timed, which favours the loop).
   ``found`` counts answers within 1e-8 N of the exact solver, ``max_error`` is
   the largest deviation [N].
+- ``six/batch`` (``exact-six``): :func:`eyecontrol.inverse.pulley_forces` with ``solver="exact"`` on the
+  six-muscle UPAT plant (``preset("upat")``): orientations with gaze up to 45 deg and torsion within +-3 deg,
+  all three torque rows, the moment arms and the N-variable exact solver included.  ``found`` counts answers
+  whose residual, recomputed through eq. (5) by the result, is within the holding tolerance; the
+  throughput goal (``SIX_THROUGHPUT_GOAL``, orientations/s) is a note.  ``six/loop`` (``osqp-six``): the
+  same QP through qpsolvers' OSQP in a loop on a subsample, checked against the batch to 1e-8 N.
 - ``osqp/latency``: OSQP per call, a fresh setup through qpsolvers against one
   reused ``osqp.OSQP`` workspace updated with each orientation's data
   (:class:`eyecontrol.inverse.OSQPSession`); checked like the loops.
@@ -49,11 +55,12 @@ from .core import BenchRow, Ratio, Suite, summarize, time_call
 __all__ = ["run", "BACKENDS", "SOLVERS", "sample_orientations", "solve_each"]
 
 BACKENDS = ("osqp", "daqp", "proxqp", "quadprog", "clarabel", "highs")
-SOLVERS = ("closed-form", "exact", *BACKENDS, "osqp-fresh", "osqp-reused")
+SOLVERS = ("closed-form", "exact", *BACKENDS, "osqp-fresh", "osqp-reused", "exact-six", "osqp-six")
 AGREE_N = 1e-8
 RESIDUAL_NM = 1e-12
 KKT_N = 1e-10
 THROUGHPUT_GOAL = 1e6
+SIX_THROUGHPUT_GOAL = 5e5  # orientations/s, six muscles, three rows, on one core
 LOOP_GOAL = 100.0
 
 
@@ -163,6 +170,41 @@ def _latency(suite: Suite, alpha: np.ndarray, theta: np.ndarray, ref: np.ndarray
     return fresh, reused
 
 
+def _six(suite: Suite, n: int, n_loop: int, budget: float) -> None:
+    """The six-muscle rows (module docstring)."""
+    from ..inverse import pulley_forces
+    from ..inverse.torsion import torsion_rotvec
+    from ..params import preset
+
+    upat = preset("upat")
+    alpha, theta = sample_orientations(n, seed=1)
+    torsion = np.radians(np.random.default_rng(2).uniform(-3.0, 3.0, n))
+    u = torsion_rotvec(alpha, theta, torsion)
+    times, r = time_call(lambda: pulley_forces(u, upat, solver="exact"), budget_s=budget)
+    med, p95, total = summarize(times)
+    batch = BenchRow("inverse", "six/batch", "exact-six", "UPAT, 3 rows, moment arms and rank included", n, med,
+                     p95, total, 0.0, int(np.sum(r.holdable)), float(r.residual), "N m")
+    suite.rows.append(batch)
+    rate = n / med
+    suite.notes.append(f"six-muscle exact throughput: {rate:,.0f} orientations/s (goal >= "
+                       f"{SIX_THROUGHPUT_GOAL:,.0f}: {'met' if rate >= SIX_THROUGHPUT_GOAL else 'NOT met'})")
+    step = n // n_loop
+    sub = u[::step][:n_loop]
+    ref = r.forces[::step][:n_loop]
+
+    def loop() -> np.ndarray:
+        return np.stack([pulley_forces(uk, upat, solver="osqp").forces for uk in sub])
+
+    times, x = time_call(loop, budget_s=budget)
+    err = np.max(np.abs(x - ref), axis=-1)
+    med, p95, total = summarize(times)
+    row = BenchRow("inverse", "six/loop", "osqp-six", "pulley_forces per orientation", len(sub), med, p95, total,
+                   0.0, int(np.sum(err <= AGREE_N)), float(err.max()), "N")
+    suite.rows.append(row)
+    suite.ratios.append(Ratio.between("six muscles, per-orientation time, OSQP loop / exact batched", row, batch,
+                                      slow_label="osqp-six", fast_label="exact-six"))
+
+
 def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     """Time the inverse solvers; see the module docstring for the rows and ratios.
 
@@ -210,4 +252,6 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
                                           slow_label="osqp-fresh", fast_label="osqp-reused"))
     elif "osqp" not in installed and (wanted is None or {"osqp", "osqp-fresh", "osqp-reused"} & wanted):
         suite.notes.append("osqp latency: skipped, osqp not installed")
+    if wanted is None or {"exact-six", "osqp-six"} & wanted:
+        _six(suite, n_batch, n_loop // 4, budget)
     return suite

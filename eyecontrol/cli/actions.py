@@ -46,10 +46,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         verticals = args.vertical or [0.0]
         gazes = np.array([(h, v) for v in verticals for h in DEFAULT_HORIZONTAL])
-    if args.plot:
-        from ..plots._save import plot_format
-
-        plot_format(args.plot)
     params = plant_from_args(args, any_plant=True)
     result = muscle_actions(params, np.radians(gazes), math.radians(args.torsion_deg))
     columns = ["horizontal_gaze_deg", "vertical_gaze_deg", "muscle", *(f"{a}_action_mm" for a in ACTION_NAMES)]

@@ -37,10 +37,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_outputs({"--csv": args.csv, "--plot": args.plot})
-    if args.plot:
-        from ..plots._save import plot_format
-
-        plot_format(args.plot)
     params = plant_from_args(args, any_plant=True)
     levels = np.arange(-args.range, args.range + 1e-9, args.step)
     H, V = (x.ravel() for x in np.meshgrid(levels, levels))

@@ -189,9 +189,9 @@ def _ranked_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     det = (g[0][0] * (g[1][1] * g[2][2] - g[1][2] * g[2][1]) - g[0][1] * (g[1][0] * g[2][2] - g[1][2] * g[2][0])
            + g[0][2] * (g[1][0] * g[2][1] - g[1][1] * g[2][0]))
     full = det > RANK_RTOL**2 * tr**3
-    rows, c = A.copy(), b.copy()
     rank = np.full(A.shape[0], 3)
     low = np.flatnonzero(~full)
+    rows, c = (A.copy(), b.copy()) if low.size else (A, b)
     if low.size:
         U, sv, Vt = np.linalg.svd(A[low], full_matrices=False)
         rank[low] = np.where(sv[:, 2] > RANK_RTOL * sv[:, 0], 3, np.where(sv[:, 1] > RANK_RTOL * sv[:, 0], 2, 1))
@@ -204,8 +204,10 @@ def _exact(rows: np.ndarray, c: np.ndarray, rank: np.ndarray, n: np.ndarray, ton
     """The exact solver on the rotated rows: four muscles as before, N muscles by :func:`solve_box_qp_n`."""
     if rows.shape[-1] == 4:
         return solve_range_qp(rows, c, rank, n, tone, lo, hi)
-    keep = np.arange(3)[None, :] < rank[:, None]  # rows past the rank hold 0 = round-off: drop them
-    sol = solve_box_qp_n(rows * keep[..., None], c * keep, tone, lo, hi)
+    if np.any(rank < 3):  # rows past the rank hold 0 = round-off: drop them
+        keep = np.arange(3)[None, :] < rank[:, None]
+        rows, c = rows * keep[..., None], c * keep
+    sol = solve_box_qp_n(rows, c, tone, lo, hi)
     return sol.f, sol.feasible
 
 
