@@ -179,10 +179,10 @@ def test_the_paper_methods_refuse_another_muscle_set():
         qp_forces(0.3, 0.2, UPAT)
 
 
-def test_commands_not_built_for_six_muscles_refuse_them(capsys):
-    code = main(["saccade", "--preset", "upat", "--amplitude", "10"])
+def test_commands_of_the_papers_methods_refuse_six_muscles(capsys):
+    code = main(["compare", "--preset", "upat"])
     assert code == 2
-    assert "saccade works with the paper's four recti only; --preset upat has 6 muscles" in capsys.readouterr().err
+    assert "compare works with the paper's four recti only; --preset upat has 6 muscles" in capsys.readouterr().err
 
 
 def test_the_upat_toml_names_its_muscles_in_order():
