@@ -7,24 +7,29 @@ import os
 
 from ..fileio import atomic_path
 from ..limits import check
+from ..names import RECTI
 from ..opensim.export import write_model
 from ..opensim.model import ACTUATORS, DEFAULT_IPD_M, DEGROOTE_MAX_FORCE_N, WRAPS, model_spec
 from ..opensim.runtime import require_opensim
-from ._common import CliError, add_common, add_number, check_outputs, emit, format_table, plant_from_args
+from ._common import (CliError, add_common, add_number, check_outputs, emit, format_table, plant_from_args,
+                      plant_label)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("export-osim", help="write the plant as an OpenSim model (.osim)",
                        description="Write the plant as an OpenSim 4 model: the globe on a gimbal joint with the "
-                       "orbit's exact elastic and viscous torques, and the four recti routed origin -> pulley -> "
-                       "insertion, wrapped on the globe. Needs OpenSim (pip install \"eyecontrol[opensim]\").")
+                       "orbit's exact elastic (cubic too, where the plant has K3) and viscous torques, and every "
+                       "muscle of the plant, named by its anatomical name, routed origin -> pulley (trochlea) -> "
+                       "insertion and wrapped on the globe. Needs OpenSim (pip install \"eyecontrol[opensim]\").")
     p.add_argument("--output", required=True, metavar="PATH", help="the .osim file to write")
     p.add_argument("--actuator", default="path-actuator", choices=ACTUATORS,
                    help="path-actuator (control = tension [N], default) or degroote (the linear muscle with "
                    "activation dynamics; control = drive / f_max)")
-    p.add_argument("--wrap", default="via-point", choices=WRAPS,
-                   help="via-point (moment arm r, as eq. 6; default) or exact (pulleys at the paper's distance)")
-    p.add_argument("--binocular", action="store_true", help="two eyes: the paper's left eye and its mirror image")
+    p.add_argument("--wrap", default=None, choices=WRAPS,
+                   help="via-point (moment arm r, as eq. 6; the default for the paper's great-circle paths) or exact "
+                   "(no via point: pulleys where the plant has them; the only layout, and the default, for 'wrap' "
+                   "plants such as --preset upat)")
+    p.add_argument("--binocular", action="store_true", help="two eyes: the plant's (left) eye and its mirror image")
     add_number(p, "--ipd", limit="ipd", default=None, metavar="M",
                    help=f"interpupillary distance [m] with --binocular (default {DEFAULT_IPD_M:g})")
     add_common(p)
@@ -42,28 +47,36 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("--ipd applies to two eyes; add --binocular")
     ipd = check("ipd", DEFAULT_IPD_M if args.ipd is None else args.ipd, "--ipd")
     check_outputs({"--output": args.output})
+    params = plant_from_args(args, any_plant=True)
+    # the specification checks the plant and the options before OpenSim is needed
+    spec = model_spec(params, actuator=args.actuator, wrap=args.wrap, binocular=args.binocular, ipd=ipd)
     require_opensim()
-    spec = model_spec(plant_from_args(args), actuator=args.actuator, wrap=args.wrap, binocular=args.binocular,
-                      ipd=ipd)
     summary = _write_atomically(spec, args.output)
-    controls = "tension [N]" if args.actuator == "path-actuator" else f"drive / {DEGROOTE_MAX_FORCE_N:g} N"
+    if args.actuator == "path-actuator":
+        controls = "tension [N]"
+    elif params.f_max is None:
+        controls = f"drive / {DEGROOTE_MAX_FORCE_N:g} N"
+    else:
+        controls = "drive / f_max (" + ", ".join(f"{f:g}" for f in params.f_max) + " N)"
     coordinates = [c for eye in spec["eyes"] for c in eye["coordinates"]]
-    recti = [r["name"] for eye in spec["eyes"] for r in eye["recti"]]
+    muscles = [m["name"] for eye in spec["eyes"] for m in eye["muscles"]]
     payload = {
         "output": os.path.abspath(args.output),
         "preset": args.preset,
+        "plant": plant_label(args),
         "actuator": args.actuator,
-        "wrap": args.wrap,
+        "wrap": spec["wrap"],
         "binocular": args.binocular,
         "ipd_m": ipd if args.binocular else None,
         "controls": controls,
         "coordinates": coordinates,
-        "recti": recti,
-        "bodies": summary["bodies"],
-        "forces": summary["forces"],
     }
+    if params.muscles == RECTI:
+        payload["recti"] = muscles  # the four-recti key, kept for the paper's plant
+    payload.update({"muscles": muscles, "bodies": summary["bodies"], "forces": summary["forces"]})
     rows = [["file", payload["output"]], ["eyes", "left and right" if args.binocular else "one (left)"],
-            ["actuator", args.actuator], ["wrapping", args.wrap], ["controls", controls],
+            ["muscles", " ".join(m["muscle"] for m in spec["eyes"][0]["muscles"])],
+            ["actuator", args.actuator], ["wrapping", spec["wrap"]], ["controls", controls],
             ["coordinates", " ".join(coordinates)], ["forces", summary["forces"]]]
     emit(args, payload, format_table(["quantity", "value"], rows))
     return 0

@@ -8,36 +8,42 @@ from __future__ import annotations
 
 import opensim as osim
 
-__all__ = ["build_model", "rectus_forces"]
+__all__ = ["build_model", "eye_muscles", "muscle_forces"]
 
 
 def _vec3(x) -> osim.Vec3:
     return osim.Vec3(*(float(v) for v in x))
 
 
-def _route(path, rectus: dict, frames: dict, sphere) -> None:
-    """The rectus' path points in order, wrapped on the globe's sphere over its last segment only."""
-    for label, frame, x in rectus["points"]:
-        path.appendNewPathPoint(f"{rectus['path_name']}_{label}", frames[frame], _vec3(x))
+def eye_muscles(eye: dict) -> list[dict]:
+    """An eye's muscles in the specification's order (``recti`` in a specification of the four-recti bridge)."""
+    return eye["muscles"] if "muscles" in eye else eye["recti"]
+
+
+def _route(path, entry: dict, frames: dict, sphere) -> None:
+    """The muscle's path points in order, wrapped on the globe's sphere over its last segment only."""
+    for label, frame, x in entry["points"]:
+        path.appendNewPathPoint(f"{entry['path_name']}_{label}", frames[frame], _vec3(x))
     path.addPathWrap(sphere)
     wrap = path.updWrapSet().get(0)
-    n = len(rectus["points"])
+    n = len(entry["points"])
     wrap.set_range(0, n - 1)  # 1-based point indices
     wrap.set_range(1, n)
 
 
-def _actuator(spec: dict, rectus: dict):
+def _actuator(spec: dict, entry: dict):
     act_spec = spec["actuator"]
     if act_spec["type"] == "path-actuator":
         act = osim.PathActuator()
         act.set_optimal_force(act_spec["optimal_force"])
     else:
         act = osim.DeGrooteFregly2016Muscle()
-        for name, value in act_spec["properties"].items():
+        # the muscle's own properties (its f_max, l_opt, tendon slack) over the shared ones
+        for name, value in dict(act_spec["properties"], **entry.get("properties", {})).items():
             getattr(act, f"set_{name}")(value)
-        act.set_default_activation(rectus["default_activation"])
-    act.setMinControl(act_spec["min_control"])
-    act.setMaxControl(act_spec["max_control"])
+        act.set_default_activation(entry["default_activation"])
+    act.setMinControl(entry.get("min_control", act_spec["min_control"]))
+    act.setMaxControl(entry.get("max_control", act_spec["max_control"]))
     return act
 
 
@@ -76,44 +82,48 @@ def _add_eye(model: osim.Model, head: osim.Body, spec: dict, eye: dict) -> None:
         model.addForce(damper)
 
     frames = {"head": head, "globe": globe}
-    for rectus in eye["recti"]:
-        act = _actuator(spec, rectus)
-        act.setName(rectus["name"])
-        _route(act.updGeometryPath(), rectus, frames, sphere)
+    for entry in eye_muscles(eye):
+        act = _actuator(spec, entry)
+        act.setName(entry["name"])
+        _route(act.updGeometryPath(), entry, frames, sphere)
         model.addForce(act)
-        passive_spec = rectus.get("passive")
+        passive_spec = entry.get("passive")
         if passive_spec is not None:
             passive = osim.ExpressionBasedPathForce()
             passive.setName(passive_spec["name"])
             passive.setClampStretch(False)
             passive.setExpression(passive_spec["expression"])
             passive.set_path(osim.GeometryPath())  # set_path copies: route the force's own copy
-            _route(osim.GeometryPath.safeDownCast(passive.updPath()), dict(rectus, path_name=passive_spec["name"]),
+            _route(osim.GeometryPath.safeDownCast(passive.updPath()), dict(entry, path_name=passive_spec["name"]),
                    frames, sphere)
             model.addForce(passive)
 
 
-def rectus_forces(model: osim.Model, spec: dict) -> list[tuple[dict, object, object]]:
-    """``(rectus spec, actuator, passive force or None)`` for every rectus of every eye, in spec order."""
+def muscle_forces(model: osim.Model, spec: dict) -> list[tuple[dict, object, object]]:
+    """``(muscle spec, actuator, passive force or None)`` for every muscle of every eye, in spec order."""
     out = []
     forces = model.updForceSet()
     for eye in spec["eyes"]:
-        for rectus in eye["recti"]:
-            passive = rectus.get("passive")
-            out.append((rectus, osim.PathActuator.safeDownCast(forces.get(rectus["name"])),
+        for entry in eye_muscles(eye):
+            passive = entry.get("passive")
+            out.append((entry, osim.PathActuator.safeDownCast(forces.get(entry["name"])),
                         None if passive is None else osim.ExpressionBasedPathForce.safeDownCast(
                             forces.get(passive["name"]))))
     return out
 
 
 def _rest_lengths(model: osim.Model, spec: dict) -> None:
-    """Tendon slack and passive rest lengths from the paths at primary position (all coordinates zero)."""
+    """Passive rest lengths, and tendon slack where the muscle has none of its own, from the paths at primary
+    position (all coordinates zero): the fibre is then at its optimal length there."""
     state = model.initSystem()
     model.realizePosition(state)
-    for rectus, act, passive in rectus_forces(model, spec):
+    shared = spec["actuator"]["properties"]
+    for entry, act, passive in muscle_forces(model, spec):
         muscle = osim.DeGrooteFregly2016Muscle.safeDownCast(act)
         length = muscle.getGeometryPath().getLength(state)
-        muscle.set_tendon_slack_length(length - spec["actuator"]["properties"]["optimal_fiber_length"])
+        own = entry.get("properties", {})
+        if "tendon_slack_length" not in own:
+            muscle.set_tendon_slack_length(length - own.get("optimal_fiber_length", shared["optimal_fiber_length"]))
         passive.set_resting_length(length)
 
 

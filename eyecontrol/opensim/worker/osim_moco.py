@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import opensim as osim
 
-from osim_build import build_model
+from osim_build import build_model, eye_muscles
 
 __all__ = ["solve"]
 
@@ -41,8 +41,8 @@ def _problem(study: osim.MocoStudy, task: dict) -> None:
         problem.setStateInfo(f"{path}/speed", osim.MocoBounds(-speed, speed), osim.MocoInitialBounds(0.0),
                              osim.MocoFinalBounds(0.0))
     amax = task["control_bound"]
-    for rectus, a0, a1 in zip(eye["recti"], task["a0"], task["a1"]):
-        path = f"/forceset/{rectus['name']}"
+    for entry, a0, a1 in zip(eye_muscles(eye), task["a0"], task["a1"]):
+        path = f"/forceset/{entry['name']}"
         problem.setStateInfo(f"{path}/activation", osim.MocoBounds(0.0, amax), osim.MocoInitialBounds(a0),
                              osim.MocoFinalBounds(a1))
         problem.setControlInfo(path, osim.MocoBounds(0.0, amax))

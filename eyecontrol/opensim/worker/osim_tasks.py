@@ -3,7 +3,7 @@
 Each task takes the task's JSON (a dict) and returns a JSON-ready dict.
 States are set through the model's coordinates in the order the
 specification lists them (every eye's ``coordinates``); controls in the
-order of its recti.
+order of its muscles (every eye's ``muscles``).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import opensim as osim
 
-from osim_build import build_model, rectus_forces
+from osim_build import build_model, muscle_forces
 
 __all__ = ["TASKS"]
 
@@ -58,14 +58,14 @@ def load(task: dict) -> dict:
 
 
 def points(task: dict) -> dict:
-    """Every rectus path point's location in the head frame at primary position, by point name."""
+    """Every muscle path point's location in the head frame at primary position, by point name."""
     spec = task["spec"]
     model = build_model(spec)
     state = model.initSystem()
     model.realizePosition(state)
     head = model.getBodySet().get(spec["head"])
     out = {}
-    for _, act, _ in rectus_forces(model, spec):
+    for _, act, _ in muscle_forces(model, spec):
         path = act.getGeometryPath()
         pps = path.getPathPointSet()
         for i in range(pps.getSize()):
@@ -76,18 +76,18 @@ def points(task: dict) -> dict:
 
 
 def paths(task: dict) -> dict:
-    """Path length [m] and lengthening speed [m/s] of every rectus at each ``(q, qdot)`` of ``task["states"]``."""
+    """Path length [m] and lengthening speed [m/s] of every muscle at each ``(q, qdot)`` of ``task["states"]``."""
     spec = task["spec"]
     model = build_model(spec)
     state = model.initSystem()
     coords = _coordinates(model, spec)
-    recti = rectus_forces(model, spec)
+    muscles = muscle_forces(model, spec)
     lengths, speeds = [], []
     for q, qdot in zip(task["q"], task["qdot"]):
         _set_state(model, state, coords, q, qdot)
         model.realizeVelocity(state)
-        lengths.append([act.getGeometryPath().getLength(state) for _, act, _ in recti])
-        speeds.append([act.getGeometryPath().getLengtheningSpeed(state) for _, act, _ in recti])
+        lengths.append([act.getGeometryPath().getLength(state) for _, act, _ in muscles])
+        speeds.append([act.getGeometryPath().getLengtheningSpeed(state) for _, act, _ in muscles])
     return {"length": lengths, "lengthening_speed": speeds}
 
 
@@ -97,9 +97,9 @@ def _controlled(task: dict) -> tuple[osim.Model, object, list]:
     model = build_model(spec)
     controller = osim.PrescribedController()
     controller.setName("constant_controls")
-    for (rectus, act, _), value in zip(rectus_forces(model, spec), task["controls"]):
+    for (entry, act, _), value in zip(muscle_forces(model, spec), task["controls"]):
         controller.addActuator(act)
-        controller.prescribeControlForActuator(rectus["name"], osim.Constant(float(value)))
+        controller.prescribeControlForActuator(entry["name"], osim.Constant(float(value)))
     model.addController(controller)
     state = model.initSystem()
     return model, state, _coordinates(model, spec)
@@ -121,7 +121,7 @@ def simulate(task: dict) -> dict:
     spec = task["spec"]
     model, state, coords = _controlled(task)
     _set_state(model, state, coords, task["q0"], np.zeros(len(coords)))
-    muscles = [osim.DeGrooteFregly2016Muscle.safeDownCast(act) for _, act, _ in rectus_forces(model, spec)]
+    muscles = [osim.DeGrooteFregly2016Muscle.safeDownCast(act) for _, act, _ in muscle_forces(model, spec)]
     if task.get("activation0") is not None:
         for muscle, a in zip(muscles, task["activation0"]):
             muscle.setActivation(state, float(a))
