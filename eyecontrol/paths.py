@@ -113,7 +113,9 @@ def _wrap_components(R: np.ndarray, params: PlantParams) -> tuple[np.ndarray, ..
     C, P, rho = _geometry(params)
     r = params.radius
     R = np.asarray(R, dtype=float)
-    x, y, z = (R[..., k, :] @ C.T for k in range(3))
+    # R c_i by components: nine broadcast products (a BLAS call with an inner size of 3 is slower)
+    x, y, z = (R[..., k, 0, None] * C[:, 0] + R[..., k, 1, None] * C[:, 1] + R[..., k, 2, None] * C[:, 2]
+               for k in range(3))
     px, py, pz = P.T
     cx, cy, cz = y * pz - z * py, z * px - x * pz, x * py - y * px
     s = np.sqrt(cx * cx + cy * cy + cz * cz)  # |p| sin(phi)
@@ -137,7 +139,10 @@ def moment_arm_rows(R: np.ndarray, params: PlantParams) -> np.ndarray:
         return np.swapaxes(path_state(R, params).moment_arms, -1, -2)
     cx, cy, cz, arms, *_ = _wrap_components(R, params)
     scale = arms / np.sqrt(cx * cx + cy * cy + cz * cz)
-    return np.stack([cx * scale, cy * scale, cz * scale], -2)
+    out = np.empty(cx.shape[:-1] + (3,) + cx.shape[-1:])
+    for k, c in enumerate((cx, cy, cz)):
+        np.multiply(c, scale, out=out[..., k, :])
+    return out
 
 
 def ca_path(Rc: ca.SX, params: PlantParams) -> tuple[ca.SX, ca.SX, ca.SX]:

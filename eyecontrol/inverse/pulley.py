@@ -183,11 +183,11 @@ def _ranked_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     """
     if A.shape[-1] == 4:
         return range_rows(A, b)
-    G = A @ np.swapaxes(A, -1, -2)
-    g = [[G[:, i, j] for j in range(3)] for i in range(3)]
-    tr = g[0][0] + g[1][1] + g[2][2]
-    det = (g[0][0] * (g[1][1] * g[2][2] - g[1][2] * g[2][1]) - g[0][1] * (g[1][0] * g[2][2] - g[1][2] * g[2][0])
-           + g[0][2] * (g[1][0] * g[2][1] - g[1][1] * g[2][0]))
+    a = np.ascontiguousarray(A.transpose(1, 2, 0))  # (3, N, cases): the Gram sums run over contiguous rows
+    g00, g11, g22 = ((x * x).sum(0) for x in a)
+    g01, g02, g12 = ((a[i] * a[j]).sum(0) for i, j in ((0, 1), (0, 2), (1, 2)))
+    tr = g00 + g11 + g22
+    det = g00 * (g11 * g22 - g12 * g12) - g01 * (g01 * g22 - g12 * g02) + g02 * (g01 * g12 - g11 * g02)
     full = det > RANK_RTOL**2 * tr**3
     rank = np.full(A.shape[0], 3)
     low = np.flatnonzero(~full)
