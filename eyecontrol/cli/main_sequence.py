@@ -5,7 +5,8 @@ Each amplitude is one case of :mod:`eyecontrol.sweep` (:mod:`eyecontrol.saccade.
 ``--csv`` the rows stream to ``<csv>.partial`` as the saccades finish and the file is renamed to
 ``<csv>`` when the sweep is done; a rerun with the same settings resumes from the ``.partial`` and
 solves only the amplitudes missing from it.  A saccade that fails keeps its row, with its status,
-and the command exits 3.
+and the command exits 3.  Any plant: ``--preset upat`` (six muscles) holds Listing's law in
+flight (:mod:`eyecontrol.saccade.ocp`).
 """
 
 from __future__ import annotations
@@ -52,8 +53,13 @@ def run(args: argparse.Namespace) -> int:
                 "muscle": args.muscle, "preset": args.preset}
     if cost != get_cost():  # the default cost's partial files stay those of every earlier build
         settings.update({"cost": cost.name, "cost_parameters": dict(cost.values)})
-    task = saccade_task(SaccadeSweep(plant_from_args(args), args.muscle, args.intervals, args.direction,
-                                     cost.name, tuple(sorted(cost.values.items()))))
+    params = plant_from_args(args, any_plant=True)
+    if getattr(args, "plant", None):  # a plant file: its parameters, so that another plant's rows are never resumed
+        settings["plant_parameters"] = repr(params)
+    # the parameters given, not the defaults: a default calibrated per plant (the effort's time weight for a plant
+    # other than the paper's, eyecontrol.saccade.solve.plant_time_weight) is then calibrated in each worker
+    given = tuple(sorted((k, cost.values[k]) for k in cost.given))
+    task = saccade_task(SaccadeSweep(params, args.muscle, args.intervals, args.direction, cost.name, given))
     result = run_cases(args, task, [{"amplitude_deg": a} for a in amplitudes], csv=args.csv, settings=settings,
                        describe=_describe)
     rows = result.rows

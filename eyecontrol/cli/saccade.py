@@ -1,4 +1,10 @@
-"""``eyecontrol saccade``: one optimal saccade (multiple-shooting OCP)."""
+"""``eyecontrol saccade``: one optimal saccade (multiple-shooting OCP).
+
+The single-eye saccade takes any plant (``--preset upat``'s six muscles, a
+``--plant`` file): its JSON names the muscles (``muscles``, the paper's short
+names for its four recti) in the order of the ``forces_N`` and ``drive``
+columns.  ``--binocular`` is the paper's four recti's (exit 2 for another set).
+"""
 
 from __future__ import annotations
 
@@ -88,6 +94,7 @@ def add_binocular_options(p: argparse.ArgumentParser) -> None:
 
 
 def head_from_args(args: argparse.Namespace) -> Head:
+    """Two eyes of the plant the options name; the paper's four recti only (exit 2 for another muscle set)."""
     return Head.symmetric(plant_from_args(args), ipd=args.ipd)
 
 
@@ -130,9 +137,13 @@ def run(args: argparse.Namespace) -> int:
                        "use --binocular --from X Y Z --to X Y Z for both eyes")
     start = {"from_alpha": np.radians(args.from_alpha), "from_theta": np.radians(args.from_theta)}
     saccade_endpoints(np.radians(args.amplitude), np.radians(args.direction), **start)  # the target, before any work
+    params = plant_from_args(args, any_plant=True)
+    if args.plot and not params.is_paper_set:
+        raise CliError(f"--plot draws the paper's four recti only; this plant has {params.n_muscles} muscles "
+                       f"({', '.join(params.muscles)}): use --json for its forces and drives")
     res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
                         duration=args.duration, intervals=args.intervals, muscle=args.muscle,
-                        params=plant_from_args(args), verbose=args.verbose, cost=cost)
+                        params=params, verbose=args.verbose, cost=cost)
     require_finite("the saccade's residual", res.residual)
     payload = res.summary()
     _signals.check()

@@ -7,8 +7,9 @@ free time): a single duration variable would be a dense column in the
 Jacobian and a dense row in the Hessian, and the sparse factorisation of the
 KKT system fills in and slows down by orders of magnitude.  CasADi
 would differentiate the mapped step through its MX graph; here each step's
-Jacobian (11 x 20 with one state per muscle) and the Hessian of its
-Lagrangian and effort (20 x 20, upper triangle) are small SX Functions,
+Jacobian (11 x 20 for the four recti with one state each; ``nx x (nx + 2 N + 1)``
+for N muscles) and the Hessian of its Lagrangian and effort (20 x 20, upper
+triangle) are small SX Functions,
 mapped over the steps and scattered into
 the global sparse matrices by a fixed index pattern.  Entries that several
 steps share (the drive of an interval and the duration) are summed with a

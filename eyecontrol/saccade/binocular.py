@@ -59,6 +59,16 @@ Torsion rules and pulleys
   coincide and the saccade is planned as under L1.
 
 Version of two moving lines of sight: :mod:`eyecontrol.binocular.motion`.
+
+Muscle sets
+-----------
+Binocular and depth saccades are the paper's four recti's: a head whose eyes
+are another muscle set (``preset("upat")``'s six muscles) is refused with an
+:class:`~eyecontrol.errors.InvalidInput` that names it (:func:`check_paper_eyes`).
+With obliques the torsion at the ends is the controls' to set, and the rules'
+torsion (L2's, on fixed pulleys) would have to be planned for, not refused as
+unholdable; the single-eye saccade (:func:`eyecontrol.saccade.solve_saccade`)
+takes any plant.
 """
 
 from __future__ import annotations
@@ -80,7 +90,8 @@ from ..limits import MAX_AMPLITUDE_DEG, MAX_ECCENTRICITY_DEG
 from .costs import SaccadeCost
 from .solve import _angle_between, solve_eyes
 
-__all__ = ["PULLEYS", "TIMINGS", "NOTHING_TO_PLAN_RAD", "binocular_endpoints", "solve_binocular_saccade"]
+__all__ = ["PULLEYS", "TIMINGS", "NOTHING_TO_PLAN_RAD", "binocular_endpoints", "check_paper_eyes",
+           "solve_binocular_saccade"]
 
 PULLEYS = ("fixed", "active")
 TIMINGS = ("shared", "independent")
@@ -97,6 +108,20 @@ def _pulleys(rule: str, pulleys: str | None) -> str:
     if pulleys not in PULLEYS:
         raise InvalidInput(f"unknown pulley model {pulleys!r}; expected one of {', '.join(PULLEYS)}")
     return pulleys
+
+
+def check_paper_eyes(head: Head) -> Head:
+    """``head`` when both eyes are the paper's four recti on its paths, else an :class:`InvalidInput` naming the
+    muscle set (see the module docstring)."""
+    if not isinstance(head, Head):
+        raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
+    for e in EYES:
+        p = head.params(e)
+        if not p.is_paper_set:
+            raise InvalidInput(f"binocular and depth saccades work with the paper's four recti only; the {e} eye "
+                               f"has {p.n_muscles} muscles ({', '.join(p.muscles)}) on {p.path!r} paths: plan "
+                               "each eye with solve_saccade(params=...) instead")
+    return head
 
 
 def _moves(ends: dict[str, tuple[np.ndarray, np.ndarray]]) -> dict[str, float]:
@@ -119,10 +144,11 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
     InvalidInput
         A bad rule, pulley model or target (named ``start`` or ``target``, and the
         eye when it is beyond its range), the same point twice, an eye turning
-        more than 40 deg.
+        more than 40 deg, eyes that are not the paper's four recti (:func:`check_paper_eyes`).
     Infeasible
         L2 orientations with torsion on fixed pulleys (status ``"not holdable"``).
     """
+    check_paper_eyes(head)
     check_rule(rule)
     pulleys = _pulleys(rule, pulleys)
     fix = {}
@@ -213,15 +239,14 @@ def solve_binocular_saccade(
     Raises
     ------
     InvalidInput
-        Bad points (see :func:`binocular_endpoints`), rule, pulleys, timing, intervals or duration.
+        Bad points (see :func:`binocular_endpoints`), rule, pulleys, timing, intervals or duration;
+        eyes other than the paper's four recti (:func:`check_paper_eyes`).
     Infeasible
         L2 torsion on fixed pulleys; a duration too short for the drive bounds.
     NotConverged
         IPOPT failed; ``.result`` holds the binocular last iterate.
     """
-    head = head if head is not None else Head()
-    if not isinstance(head, Head):
-        raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
+    head = check_paper_eyes(head if head is not None else Head())
     if timing not in TIMINGS:
         raise InvalidInput(f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}")
     check_int("intervals", intervals)

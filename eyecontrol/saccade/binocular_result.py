@@ -48,7 +48,8 @@ class EyeSaccade(SolveResult):
     start_rotation_vector, target_rotation_vector : (3,) the rule's orientations, head frame [rad].
     rotation_vector : (n, 3) head frame [rad]; angular_velocity : (n, 3) head frame [rad/s];
     speed : (n,) [rad/s]; gaze : (n, 3) unit lines of sight, head frame.
-    forces, drive, active_state : (n, 4) tensions, neural drives and active states [N].
+    forces, drive, active_state : (n, 4) tensions, neural drives and active states [N] of the four recti
+        (binocular saccades are the paper's plant's, :func:`eyecontrol.saccade.binocular.check_paper_eyes`).
     torsion : (n,) eye-frame ``u3`` [rad], positive for intorsion in either eye.
     rule_torsion : (n,) the rule's torsion for the same line of sight and vergence [rad].
     peak_velocity [rad/s], peak_time_s [s]; final_error : angle from the target orientation [rad];

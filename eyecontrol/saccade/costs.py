@@ -37,7 +37,7 @@ its parameters validated (against :data:`eyecontrol.limits.RANGES`).
   (Flash & Hogan, "The coordination of arm movements", J. Neurosci. 5:1688,
   1985), at the human duration, for comparison.  An effort term picks,
   among the drives that move the eye the same way, the least-effort ones
-  (the jerk depends on 3 of the 8 controls per interval; without it the
+  (the jerk depends on 3 of the 8 controls per interval of the four recti; without it the
   optimum is not unique).  At its default weight (1, about a fifth of the
   cost at 20 deg) the peak velocity stays within 2.5 % of the analytic
   minimum-jerk ``1.875 A / T`` at 5-40 deg and the peak at 0.49-0.50 of the
@@ -73,7 +73,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import casadi as ca
@@ -122,6 +122,11 @@ class CostTerms:
     def n_own(self, n_steps: int) -> int:
         """Entries of ``p`` that are each eye's own, for ``n_steps`` lifted steps."""
         return self.n_theta * n_steps
+
+    def for_muscles(self, n_muscles: int) -> "CostTerms":
+        """The same terms for a plant of ``n_muscles`` muscles: themselves, unless their per-step parameters
+        are per muscle (:class:`VarianceTerms`)."""
+        return self
 
     def n_params(self, n_steps: int, n_eyes: int = 1) -> int:
         """Length of the NLP's parameter vector ``p`` for ``n_steps`` lifted steps and ``n_eyes`` eyes."""
@@ -196,7 +201,8 @@ class VarianceTerms(CostTerms):
     time ``lambda Ts^e / (1 + b Ts)``; with ``jerk``, also ``nu int |d^2 omega / dt^2|^2 dt``.
 
     ``p = [lambda, b, e, theta_0, theta_1, ...]`` with, per step, ``theta =
-    [s (4), r (4), Ts0, mu, mu_F(, nu)]``: the noise weights of the drives at the duration
+    [s (N), r (N), Ts0, mu, mu_F(, nu)]`` for the plant's ``N`` muscles (``muscles``, 4
+    for the paper's recti): the noise weights of the drives at the duration
     ``Ts0`` and their logarithmic slopes in the duration
     (:func:`eyecontrol.saccade.variance.noise_weights`), in units of
     ``VARIANCE_REF_RAD2 / (N^2 T_REF)`` and ``1 / T_REF``, and the motor cost's
@@ -216,7 +222,7 @@ class VarianceTerms(CostTerms):
     its derivative in the duration at ``Ts0``, so a fixed point of the weights is
     stationary in the duration for the variance itself.  ``b = 0`` is a power of
     the duration (linear for ``e = 1``).  The active state ``F`` (eq. 15, the
-    states ``x[7:11]``) is linear in time over a step (the split controls are
+    states ``x[7:7+N]``) is linear in time over a step (the split controls are
     constant), so ``int_step F^2 dt`` is exact by Simpson's rule, as for the drives.
     """
 
@@ -225,17 +231,22 @@ class VarianceTerms(CostTerms):
     resolved: ClassVar[bool] = True
     mesh: ClassVar[str] = "landing"
     jerk: bool = False  # its own build: without it the NLP is exactly the one before the jerk term
+    muscles: int = 4  # the plant's muscles N: theta holds N noise weights and N slopes
 
     @property
     def n_theta(self) -> int:
-        return 12 if self.jerk else 11
+        return 2 * self.muscles + (4 if self.jerk else 3)
+
+    def for_muscles(self, n_muscles: int) -> "VarianceTerms":
+        return self if n_muscles == self.muscles else replace(self, muscles=int(n_muscles))
 
     def stage(self, s: StepSymbols) -> ca.SX:
-        w = s.theta[:4] * ca.exp(s.theta[4:8] * (s.Ts - s.theta[8])) + s.theta[9]
-        f0, f1 = s.x[7:11], s.x1[7:11]  # the active states at the step's ends
+        n = self.muscles  # with the four recti: theta[:4], theta[4:8], theta[8], ... as always
+        w = s.theta[:n] * ca.exp(s.theta[n:2 * n] * (s.Ts - s.theta[2 * n])) + s.theta[2 * n + 1]
+        f0, f1 = s.x[7:7 + n], s.x1[7:7 + n]  # the active states at the step's ends
         forces = s.h / (3 * s.t_ref) * ca.sum1(f0 * f0 + f0 * f1 + f1 * f1)
-        cost = ca.dot(w, s.drive_squares()) + s.theta[10] * forces
-        return cost + s.theta[11] * _mean_jerk_squared(s) if self.jerk else cost
+        cost = ca.dot(w, s.drive_squares()) + s.theta[2 * n + 2] * forces
+        return cost + s.theta[2 * n + 3] * _mean_jerk_squared(s) if self.jerk else cost
 
     def time_cost(self, Ts: ca.MX, p: ca.MX) -> tuple[ca.MX, ca.MX]:
         return _discounted_time_cost(Ts, p[0], p[1], p[2])
@@ -303,9 +314,14 @@ class SaccadeCost:
     Attributes
     ----------
     values : the parameters, validated; :attr:`parameters` lists them.
+    given : the names of the parameters that were given (:func:`get_cost`'s ``weights``), the
+        others being defaults; not part of the cost's identity (``==``).  A default that is
+        calibrated per plant (the effort's ``time_weight`` for a plant other than the paper's,
+        :func:`eyecontrol.saccade.solve.plant_time_weight`) is replaced only when not given.
     """
 
     values: Mapping[str, float] = field(default_factory=dict)
+    given: frozenset[str] = field(default=frozenset(), compare=False)
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     citation: ClassVar[str] = ""
@@ -539,7 +555,7 @@ class MinVarianceCost(SaccadeCost):
         if noise is None:
             raise InvalidInput(f"the {self.name} cost needs the noise weights of a trajectory")
         v = self.values
-        s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, 4)
+        s = noise.weights * t_ref / VARIANCE_REF_RAD2  # (S, N)
         r = noise.d_weights_dT / np.maximum(noise.weights, np.finfo(float).tiny) * t_ref
         ts0 = np.full((s.shape[0], 1), noise.duration_s / t_ref)
         mu = np.full((s.shape[0], 2), [v.get("effort_weight", 0.0), v.get("force_weight", 0.0)])
@@ -616,7 +632,8 @@ def get_cost(cost: str | SaccadeCost = DEFAULT_COST, weights: Mapping[str, float
     """The cost named ``cost`` (one of :data:`COSTS`) with its parameters ``weights`` validated.
 
     A :class:`SaccadeCost` is returned as it is when no ``weights`` are given,
-    else with them applied over its values.
+    else with them applied over its values.  The names in ``weights`` are recorded as the
+    cost's ``given`` parameters.
 
     Raises
     ------
@@ -627,8 +644,10 @@ def get_cost(cost: str | SaccadeCost = DEFAULT_COST, weights: Mapping[str, float
     if isinstance(cost, SaccadeCost):
         if not weights:
             return cost
-        return type(cost)(type(cost).validated({**cost.values, **weights}))
+        values = type(cost).validated({**cost.values, **weights})
+        return type(cost)(values, given=cost.given | frozenset(weights))
     if not isinstance(cost, str) or cost not in COSTS:
         raise InvalidInput(f"unknown cost {cost!r}; expected one of {', '.join(COSTS)}")
     cls = COSTS[cost]
-    return cls(cls.validated(weights))
+    values = cls.validated(weights)
+    return cls(values, given=frozenset(weights or ()))

@@ -26,12 +26,12 @@ from numpy.typing import ArrayLike
 from ..binocular.head import Head
 from ..binocular.rules import L2_GAIN_DEFAULT, check_rule
 from ..binocular.targets import check_targets
-from ..errors import InvalidInput, NotConverged
+from ..errors import NotConverged
 from ..limits import check, check_int
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
 from ..validation import check_choice
-from .binocular import _moves, _pulleys, binocular_endpoints, solve_binocular_saccade
+from .binocular import _moves, _pulleys, binocular_endpoints, check_paper_eyes, solve_binocular_saccade
 from .depth_sequence import COLUMNS, LABELS, row_of
 from .ocp import SaccadeProblem, build_problem, default_substeps
 from .solve import SUCCESS, free_duration_bounds
@@ -54,8 +54,7 @@ class DepthSweep:
     muscle: str = "linear"
 
     def __post_init__(self) -> None:  # checked here, before any worker builds anything
-        if not isinstance(self.head, Head):
-            raise InvalidInput(f"head must be a Head, got {type(self.head).__name__}")
+        check_paper_eyes(self.head)  # a Head of the paper's four recti (InvalidInput names another muscle set)
         object.__setattr__(self, "start", tuple(float(x) for x in check_targets(self.head, self.start, name="start")))
         check_rule(self.rule)
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))

@@ -36,7 +36,11 @@ Drive pattern, from the drives averaged over each control interval (exact:
 the active state is linear over an interval and the split controls constant):
 
 - the *agonist* is the muscle whose holding drive rises most from start to
-  target, the *antagonist* its opposite (lateral-medial, superior-inferior);
+  target, the *antagonist* its opposite (lateral-medial, superior-inferior,
+  superior-inferior oblique; a muscle without a named opposite, as an imported
+  model may have, has as antagonist the muscle whose holding drive falls most);
+  both are named by :func:`eyecontrol.names.labels` (the paper's short names
+  for its four recti);
 - ``pulse_ratio``: the agonist's largest drive over its holding drive at the
   target, and ``pulse_peak_fraction`` when it occurs (fraction of ``T``);
 - the *pulse* lasts from the start until the agonist's drive falls below
@@ -68,7 +72,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import InvalidInput
-from ..geometry import MUSCLES
+from ..names import labels
 from .result import SaccadeResult
 
 __all__ = ["PEAK_PROMINENCE", "LANDING_AT", "ProfileMeasures", "profile_measures", "count_peaks", "acceleration_jump",
@@ -76,7 +80,10 @@ __all__ = ["PEAK_PROMINENCE", "LANDING_AT", "ProfileMeasures", "profile_measures
 
 PEAK_PROMINENCE = 0.01  # of the peak speed
 LANDING_AT = 0.95  # of the duration: where landing_speed is read
-_OPPOSITE = (2, 3, 0, 1)  # lateral <-> medial, superior <-> inferior
+# each muscle's antagonist: lateral <-> medial, superior <-> inferior rectus, superior <-> inferior oblique
+_OPPOSITE = {"lateral_rectus": "medial_rectus", "medial_rectus": "lateral_rectus",
+             "superior_rectus": "inferior_rectus", "inferior_rectus": "superior_rectus",
+             "superior_oblique": "inferior_oblique", "inferior_oblique": "superior_oblique"}
 
 
 @dataclass(frozen=True)
@@ -142,7 +149,7 @@ def zigzag(drives: np.ndarray) -> float:
 
 
 def _interval_drives(result: SaccadeResult) -> tuple[np.ndarray, np.ndarray, float]:
-    """(K, 4) mean drive over each control interval, the drive at each interval's end, and ``drive_ramp``."""
+    """(K, N) mean drive over each control interval, the drive at each interval's end, and ``drive_ramp``."""
     M, F = result.substeps, result.active_state
     net = result.drive[:-1:M] - F[:-1:M]  # P+ - P- of each interval
     start, end = F[:-1:M], F[M::M]
@@ -167,8 +174,10 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
     jump, index, arrival = acceleration_jump(result.speed[::M], np.diff(result.t[::M]))
     mean, end, ramp = _interval_drives(result)
     F = result.active_state  # at rest (the first and last nodes) the active states are the holding drives
+    names = list(result.muscles)
     ag = int(np.argmax(F[-1] - F[0]))
-    an = _OPPOSITE[ag]
+    opposite = _OPPOSITE.get(names[ag])
+    an = names.index(opposite) if opposite in names else int(np.argmin(F[-1] - F[0]))
     hold_ag, hold_an0, hold_an1 = F[-1, ag], F[0, an], F[-1, an]
     t_mid = 0.5 * (edges[:-1] + edges[1:])
     k_peak = int(np.argmax(mean[:, ag]))
@@ -182,8 +191,8 @@ def profile_measures(result: SaccadeResult) -> ProfileMeasures:
         jerk_index=index,
         arrival_deceleration=arrival,
         landing_speed=float(np.interp(LANDING_AT * T, result.t, result.speed) / np.max(result.speed)),
-        agonist=MUSCLES[ag],
-        antagonist=MUSCLES[an],
+        agonist=labels(names)[ag],
+        antagonist=labels(names)[an],
         pulse_ratio=float(mean[k_peak, ag] / hold_ag),
         pulse_peak_fraction=float(t_mid[k_peak]),
         pulse_end_fraction=float(edges[k_end]),

@@ -2,8 +2,9 @@
 
 The plant is :func:`eyecontrol.plant.build_plant`'s ODE: eq. (10) with
 quaternion kinematics and the muscles' active states ``F``, eq. (15), the
-states ``x[7:11]``; with ``muscle="linear-se"`` also the contractile elements'
-shortening ``x[11:15]`` (eq. 13 with its series element), which ``F`` drives.
+states ``x[7:7+N]`` of its ``N`` muscles (the paper's four recti: ``x[7:11]``);
+with ``muscle="linear-se"`` also the contractile elements' shortening
+``x[7+N:7+2N]`` (eq. 13 with its series element), which ``F`` drives.
 
 Controls.  Eq. (15), ``dF/dt = (N - F) / tau`` with ``tau = tau_act`` while
 ``N > F`` and ``tau_deact`` otherwise, switches its time constant on the sign
@@ -11,7 +12,7 @@ of ``N - F``.  Written with ``N`` as the control, the switch (even smoothed,
 as :mod:`eyecontrol.muscles` does for simulation) makes IPOPT take 50-300
 iterations or fail.  Here the switch is exact and smooth: ``N - F`` is split
 into its positive and negative parts, the controls ``P = (P+, P-) >= 0`` [N]
-(8 per interval, constant over it), so that::
+(``2 N`` per interval, 8 for the four recti, constant over it), so that::
 
     N = F + P+ - P-,     dF/dt = P+ / tau_act - P- / tau_deact,
     P- <= F,  F + P+ <= N_max   (hence 0 <= N <= N_max).
@@ -62,7 +63,7 @@ cost is one of :mod:`.costs` (one build per kind of cost): its terms give
 the objective's term of each step, the steps' weights and the cost of time,
 and nothing else here depends on it.
 
-Decision vector: ``[X (nx x (K M + 1)), P (8 x K), T_k / T_REF (K)]`` with
+Decision vector: ``[X (nx x (K M + 1)), P (2N x K), T_k / T_REF (K)]`` with
 ``omega`` scaled by ``OMEGA_REF``.  The duration has one copy per interval,
 tied together by ``T_k = T_{k+1}`` in free-time mode (the ``"free"`` build);
 in the ``"fixed"`` build the copies are fixed by their bounds.  One copy per
@@ -81,6 +82,19 @@ with the same weights, the cost of time included for each eye.  The step
 Functions are each eye's own, compiled once per :class:`PlantParams` (two
 identical eyes share one library).  With one eye this is exactly the
 single-eye problem.
+
+Any muscle set.  Nothing above depends on the number of muscles ``N``
+(``params.muscles``): the controls, the path constraints and the effort run
+over the plant's ``N`` muscles, and for the paper's four recti
+(:attr:`PlantParams.is_paper_set`) every expression is the one of the
+four-recti build, so its compiled steps and its answers are unchanged.  A plant
+that is not the paper's (e.g. ``preset("upat")``, six muscles on wrapping
+paths) differs in two places.  Its ends rest at the Listing orientations held
+by the least-effort drives of all three torque rows of eq. (5)
+(:func:`end_holding_state`; the two half-angle rows of eq. (24) are the
+recti's on mirror pulleys).  And it holds Listing's law in flight: with the
+obliques the torsion is controllable, and an effort optimum would spend it
+(:meth:`SaccadeProblem.bounds`).
 """
 
 from __future__ import annotations
@@ -95,14 +109,14 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..errors import EyeControlError, InvalidInput
+from ..errors import EyeControlError, Infeasible, InvalidInput
 from ..limits import RANGES, check_int
 from ..params import HillMuscleParams, LinearMuscleParams, PlantParams
 from ..plant import PLANT_MUSCLES, Plant, build_plant
 from ..validation import check_choice, check_params
 from .assembly import StepFunctions, hessian_function, jacobian_function, step_functions
 from .costs import CostTerms, SaccadeCost, get_cost
-from .holding import holding_state
+from .holding import HOLDING_MODELS, REST_TONE_N, holding_state, least_effort_state
 from .integrator import viscous_rates
 from .mesh import interval_fractions, node_fractions, step_fractions
 
@@ -123,6 +137,8 @@ __all__ = [
     "N_PARAMS",
     "NU",
     "DEFECT_TOL",
+    "n_controls",
+    "end_holding_state",
 ]
 
 T_REF_S = 0.1  # duration scale of the decision variable [s]
@@ -150,7 +166,41 @@ MIN_INTERVALS = int(RANGES["intervals"].lo)
 DEFECT_TOL = 1e-6
 QUICK_MAX_ITER = 30  # iterations of a quick first attempt (30 two-eye solves took 13-18)
 N_PARAMS = 3  # NLP parameters of the effort cost: late-effort growth c, time weight, time exponent
-NU = 8  # controls per interval: P+ and P- of the four muscles [N]
+NU = 8  # controls per interval of the paper's four recti: P+ and P- of each muscle [N] (n_controls: any plant)
+
+
+def n_controls(plant: Plant) -> int:
+    """The split controls per interval, ``P+`` and ``P-`` of each of the plant's muscles: ``2 N`` (``NU`` = 8 for
+    the four recti)."""
+    return 2 * plant.nu
+
+
+def end_holding_state(plant: Plant, u: np.ndarray, holding: str = "least_effort") -> tuple[np.ndarray, np.ndarray]:
+    """Tendon forces and drives [N] (..., N) that hold the Listing orientations ``u`` (..., 3) [rad] at rest.
+
+    For the paper's four recti, :func:`.holding.holding_state` itself (the two
+    rows of eq. 24 in the half-angle plane, or the closed form of Section 4.2).
+    For any other plant the least-effort drives with the resting tone
+    ``REST_TONE_N`` that balance all three components of the torque, eq. (5)
+    with the plant's moment arms and elastic torque (``rows="pulley"``): with
+    obliques the torsional row is the muscles' to hold as well.
+
+    Raises
+    ------
+    InvalidInput
+        ``holding="closed_form"`` for a plant other than the paper's (that closed form is the four recti's),
+        an unknown holding model.
+    Infeasible
+        No taut-tendon, non-negative drives hold an orientation.
+    """
+    if plant.params.is_paper_set:
+        return holding_state(plant, u, holding)
+    check_choice("holding model", holding, HOLDING_MODELS)
+    if holding != "least_effort":
+        raise InvalidInput(f"the closed-form holding forces (Section 4.2) are the paper's four recti's; this plant "
+                           f"has {plant.params.n_muscles} muscles ({', '.join(plant.params.muscles)}): use "
+                           "holding='least_effort'")
+    return least_effort_state(plant, np.asarray(u, dtype=float), floor=REST_TONE_N, rows="pulley")
 
 
 def default_substeps(intervals: int, max_duration: float = FREE_DURATION_BOUNDS_S[1],
@@ -183,8 +233,9 @@ class SaccadeProblem:
         from a given primal-dual point (:func:`_warm_options`), else None.
 
     With several eyes, :meth:`pack` and :meth:`unpack` take and give the eyes'
-    node states and controls side by side (``(K M + 1, sum nx)``, ``(K, 8 n)``),
-    and :meth:`eye` is one eye's single-eye problem.
+    node states and controls side by side (``(K M + 1, sum nx)``, ``(K, sum 2 N)``),
+    and :meth:`eye` is one eye's single-eye problem.  An eye of ``N`` muscles has
+    ``2 N`` split controls per interval (:func:`n_controls`; 8 for the four recti).
     """
 
     plant: Plant
@@ -235,7 +286,12 @@ class SaccadeProblem:
     @property
     def state_scale(self) -> np.ndarray:
         """Scale of each state component: the NLP holds ``x / scale``."""
-        return np.concatenate([_scale(p.nx) for p in self.plants])
+        return np.concatenate([_scale(p.nx, p.nu) for p in self.plants])
+
+    @property
+    def nu(self) -> int:
+        """Split controls per interval, all eyes together (8 per eye of four muscles)."""
+        return sum(n_controls(p) for p in self.plants)
 
     def _views(self) -> list["SaccadeProblem"]:
         """Each eye's single-eye problem (the layout of its block; the solver is the whole problem's)."""
@@ -243,8 +299,9 @@ class SaccadeProblem:
             return [self]
         S, K = self.n_steps, self.intervals
         ties = K - 1 if self.mode == "free" else 0
-        return [replace(self, plant=pl, steps=st, plants=(pl,), eye_steps=(st,), nw=pl.nx * (S + 1) + NU * K + K,
-                        ng=pl.nx * S + ties + 8 * K) for pl, st in zip(self.plants, self.eye_steps)]
+        return [replace(self, plant=pl, steps=st, plants=(pl,), eye_steps=(st,),
+                        nw=pl.nx * (S + 1) + n_controls(pl) * K + K, ng=pl.nx * S + ties + n_controls(pl) * K)
+                for pl, st in zip(self.plants, self.eye_steps)]
 
     def _split(self, v: np.ndarray, sizes: Sequence[int]) -> list[np.ndarray]:
         return np.split(np.asarray(v, dtype=float).ravel(), np.cumsum(sizes)[:-1])
@@ -269,25 +326,27 @@ class SaccadeProblem:
         return np.concatenate([np.asarray(w, dtype=float).ravel() for w in ws])
 
     def pack(self, X: np.ndarray, U: np.ndarray, T: float) -> np.ndarray:
-        """Decision vector from node states (K M + 1, nx), controls (K, 8 per eye) and duration [s]."""
+        """Decision vector from node states (K M + 1, nx), controls (K, 2 N per eye) and duration [s]."""
         if len(self.plants) > 1:
             cols = np.cumsum([p.nx for p in self.plants])[:-1]
+            ucols = np.cumsum([n_controls(p) for p in self.plants])[:-1]
             return self.join([v.pack(x, u, T) for v, x, u in zip(self._views(), np.split(np.asarray(X), cols, axis=1),
-                                                                 np.split(np.asarray(U), len(self.plants), axis=1))])
+                                                                 np.split(np.asarray(U), ucols, axis=1))])
         Xs = np.asarray(X, dtype=float) / self.state_scale
         return np.concatenate([Xs.ravel(), np.asarray(U, dtype=float).ravel(),
                                np.full(self.intervals, T / T_REF_S)])
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Node states (K M + 1, nx), controls (K, 8 per eye) and duration [s] from a decision vector."""
+        """Node states (K M + 1, nx), controls (K, 2 N per eye) and duration [s] from a decision vector."""
         if len(self.plants) > 1:
             views = self._views()
             parts = [v.unpack(x) for v, x in zip(views, self._split(w, [v.nw for v in views]))]
             return np.hstack([X for X, _, _ in parts]), np.hstack([U for _, U, _ in parts]), parts[0][2]
         w = np.asarray(w, dtype=float).ravel()
         nX = (self.n_steps + 1) * self.nx
+        nu = self.nu
         X = w[:nX].reshape(self.n_steps + 1, self.nx) * self.state_scale
-        U = w[nX:nX + NU * self.intervals].reshape(self.intervals, NU)
+        U = w[nX:nX + nu * self.intervals].reshape(self.intervals, nu)
         return X, U, float(w[-1] * T_REF_S)  # the copies agree to IPOPT's tolerance
 
     def bounds(self, x_start: np.ndarray, x_end: np.ndarray, duration: tuple[float, float],
@@ -307,6 +366,31 @@ class SaccadeProblem:
         vanish.  IPOPT then carries multipliers of ~1e7 and crawls (small
         oblique saccades: 40-300 iterations); without them every case
         takes 12-17 (2-40 deg, 24 directions).  The caller checks the landing afterwards.
+
+        Listing's law, for a plant that is not the paper's four recti (with
+        obliques, say).  There the torsion is the controls' to set, and nothing
+        in the effort keeps it at the rule's: the optimum would trade torsion
+        for effort in flight (and could land anywhere a torsional drive is
+        cheap).  So the orientation at the end node of every control interval
+        is held at Listing's law by its quaternion's torsional component,
+        ``q_z = 0``: writing an orientation
+        as ``Rot(g, T) R_L`` (a torsion ``T`` about the line of sight ``g`` of
+        the Listing orientation ``R_L``, :func:`eyecontrol.inverse.torsion.torsion_rotvec`)
+        gives ``q_z = sin(T/2) cos(theta/2)``, with ``theta < 180 deg`` the
+        eccentricity of ``g``, so ``q_z = 0`` exactly when ``T = 0``: the
+        orientation is the Listing orientation of its line of sight (rotation
+        axis in Listing's plane, eq. 41).  It is a bound on the node states
+        (fixed, so IPOPT takes it out of the problem), not a row of ``g``; at
+        the end it is the target's torsion, and the final ``omega_z`` stays
+        fixed at rest whatever ``fix_torsion`` says (the torsion is held, not
+        left to the mechanics).  Only the intervals' ends: the controls are
+        constant over an interval, and pinning the torsion at each of its
+        ``M`` lifted substeps as well over-determines it (seen: 20 deg on 50
+        intervals of two substeps, multipliers of 2e7 on those rows and
+        IPOPT at its iteration limit; at the intervals' ends, 15 iterations).
+        Within an interval the torsion stays within ~1e-3 deg of the rule
+        (tested on the re-integrated trajectory).  The paper's plant keeps its
+        bounds exactly.
         """
         if len(self.plants) > 1:
             sizes = [p.nx for p in self.plants]
@@ -319,24 +403,27 @@ class SaccadeProblem:
         # from the control constraints (see constraint_bounds).
         lo[0], hi[0] = x_start, x_start
         lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
-        if not fix_torsion:
+        if not self.plant.params.is_paper_set:
+            # Listing's law, q_z = 0, at every interval's end node (see above): six muscles control the torsion
+            lo[::self.substeps, 3], hi[::self.substeps, 3] = 0.0, 0.0
+        elif not fix_torsion:
             lo[-1, [3, 6]], hi[-1, [3, 6]] = -np.inf, np.inf
         s = self.state_scale
-        K = self.intervals
-        lbx = np.concatenate([(lo / s).ravel(), np.zeros(NU * K), np.full(K, duration[0] / T_REF_S)])
-        ubx = np.concatenate([(hi / s).ravel(), np.full(NU * K, n_max), np.full(K, duration[1] / T_REF_S)])
+        K, nu = self.intervals, self.nu
+        lbx = np.concatenate([(lo / s).ravel(), np.zeros(nu * K), np.full(K, duration[0] / T_REF_S)])
+        ubx = np.concatenate([(hi / s).ravel(), np.full(nu * K, n_max), np.full(K, duration[1] / T_REF_S)])
         return lbx, ubx
 
     def constraint_bounds(self, n_max: float = N_MAX) -> tuple[np.ndarray, np.ndarray]:
         """``(lbg, ubg)``: defects and duration ties are equalities; at each interval's end node
-        ``F - P- >= 0`` (4 K rows), then ``F + P+ <= n_max`` (4 K rows); each eye's rows in
-        turn, then the duration links (equalities)."""
+        ``F - P- >= 0`` (N K rows, N the muscles), then ``F + P+ <= n_max`` (N K rows); each eye's
+        rows in turn, then the duration links (equalities)."""
         if len(self.plants) > 1:
             parts = [v.constraint_bounds(n_max) for v in self._views()]
             links = np.zeros(self.ng - sum(len(lo) for lo, _ in parts))
             return (np.concatenate([lo for lo, _ in parts] + [links]),
                     np.concatenate([hi for _, hi in parts] + [links]))
-        n = 4 * self.intervals
+        n = self.plant.nu * self.intervals
         n_eq = self.ng - 2 * n
         lbg = np.concatenate([np.zeros(n_eq), np.zeros(n), np.full(n, -np.inf)])
         ubg = np.concatenate([np.zeros(n_eq), np.full(n, np.inf), np.full(n, n_max)])
@@ -351,10 +438,12 @@ def step_scale(mesh: str, intervals: int, substeps: int) -> float | ca.DM:
     return ca.DM(T_REF_S * step_fractions(mesh, intervals, substeps)).T
 
 
-def _scale(nx: int) -> np.ndarray:
+def _scale(nx: int, n_muscles: int = 4) -> np.ndarray:
+    """The scale of each state (see the decision vector): ``omega`` by ``OMEGA_REF``, the contractile elements'
+    shortening (after the ``n_muscles`` active states) by ``SHORTENING_REF_M``."""
     s = np.ones(nx)
     s[4:7] = OMEGA_REF
-    s[11:] = SHORTENING_REF_M
+    s[7 + n_muscles:] = SHORTENING_REF_M
     return s
 
 
@@ -413,24 +502,33 @@ def _warm_options(opts: dict) -> dict:
 
 
 def _split_dynamics(plant: Plant) -> tuple[ca.Function, ca.Function]:
-    """``rate(x, P) -> dx/dt`` and ``drive(x, P) -> N`` of the split controls (module docstring)."""
+    """``rate(x, P) -> dx/dt`` and ``drive(x, P) -> N`` of the split controls (module docstring), for the
+    plant's ``N`` muscles: ``P = (P+ (N), P- (N))``, active states ``x[7:7+N]``."""
     mp = muscle_params(plant)
     if not mp.tau_act > mp.tau_deact:
         raise InvalidInput(f"the saccade OCP needs tau_act > tau_deact for its exact split of eq. (15), got "
                            f"tau_act = {mp.tau_act:g} s, tau_deact = {mp.tau_deact:g} s")
-    x, P = ca.SX.sym("x", plant.nx), ca.SX.sym("P", NU)
-    up, down = P[:4], P[4:]
-    xdot = plant.ode(x, x[7:11])  # the mechanics do not depend on the drive, only on F
-    # x[11:]: the series elements' contractile elements ("linear-se"), driven by F
-    rate = ca.vertcat(xdot[:7], up / mp.tau_act - down / mp.tau_deact, xdot[11:])
+    n = plant.nu
+    x, P = ca.SX.sym("x", plant.nx), ca.SX.sym("P", n_controls(plant))
+    up, down = P[:n], P[n:]
+    xdot = plant.ode(x, x[7:7 + n])  # the mechanics do not depend on the drive, only on F
+    # x[7+N:]: the series elements' contractile elements ("linear-se"), driven by F
+    rate = ca.vertcat(xdot[:7], up / mp.tau_act - down / mp.tau_deact, xdot[7 + n:])
     return (ca.Function("saccade_rate", [x, P], [rate]),
-            ca.Function("saccade_drive", [x, P], [x[7:11] + up - down]))
+            ca.Function("saccade_drive", [x, P], [x[7:7 + n] + up - down]))
 
 
 def _viscous_linear(plant: Plant, rate: ca.Function) -> np.ndarray:
     """The exponential integrator's ``L``: the viscous mode at rest at primary, holding drives included."""
-    _, F_rest = holding_state(plant, np.zeros(3))
-    return viscous_rates(rate, plant.rest_state(np.array([1.0, 0, 0, 0]), F_rest), slice(4, 7), NU)
+    try:
+        _, F_rest = end_holding_state(plant, np.zeros(3))
+    except Infeasible as exc:
+        if plant.params.is_paper_set:
+            raise
+        p = plant.params
+        raise Infeasible(f"the primary position cannot be held at rest by this plant's {p.n_muscles} muscles "
+                         f"({', '.join(p.muscles)}): {exc}", status="not holdable") from None
+    return viscous_rates(rate, plant.rest_state(np.array([1.0, 0, 0, 0]), F_rest), slice(4, 7), n_controls(plant))
 
 
 @lru_cache(maxsize=8)
@@ -442,7 +540,8 @@ def _step_functions(params: PlantParams, muscle: str, compile_steps: bool,
         linear = _viscous_linear(plant, rate) if integrator == "etd4" else None
         # the effort's step Functions are built as they always were (terms=None): the same code, the same cache
         stage = None if terms is None or terms.kind == "effort" else terms
-        return step_functions(rate, drive, plant.nx, NU, _scale(plant.nx), T_REF_S, linear, stage), False
+        return step_functions(rate, drive, plant.nx, n_controls(plant), _scale(plant.nx, plant.nu), T_REF_S, linear,
+                              stage), False
     fns, _ = _step_functions(params, muscle, False, integrator, terms)
     from ..compiled import compile_function, compiler_available
 
@@ -475,10 +574,14 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     With several eyes ``J`` is the sum of their single-eye costs (module docstring).
     The other costs of :mod:`.costs` have their own terms and parameters.
 
+    The sum runs over the plant's ``N`` muscles (``params.muscles``; the paper's
+    four recti by default), and so do the controls (``2 N`` per interval) and the
+    path constraints (module docstring).
+
     Parameters
     ----------
     params : plant parameters, the paper's preset by default; a sequence gives one
-        eye block per entry, all sharing the duration.
+        eye block per entry, all sharing the duration (and their number of muscles).
     muscle : "linear" (default) or "hill".
     intervals : ``K >= 5`` control intervals.
     substeps : lifted substeps per interval; :func:`default_substeps` by default.
@@ -510,7 +613,7 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     InvalidInput
         ``intervals``, ``substeps`` or ``threads`` outside ``RANGES`` (5-1000, 1-200, 1-64), an
         unknown muscle model, mode, integrator or cost, ``tau_act <= tau_deact``, an empty or
-        mistyped eye list.
+        mistyped eye list, eyes of different numbers of muscles.
     """
     eyes = (params,) if params is None or isinstance(params, PlantParams) else tuple(params)
     if not eyes:
@@ -521,7 +624,11 @@ def build_problem(params: PlantParams | Sequence[PlantParams] | None = None, mus
     check_choice("mode", mode, ("free", "fixed"))
     check_choice("integrator", integrator, INTEGRATORS)
     n_threads = check_int("threads", threads)
-    terms = get_cost(cost).terms()
+    counts = sorted({e.n_muscles for e in eyes})
+    if len(counts) > 1:
+        raise InvalidInput(f"the eyes of one saccade problem must have the same number of muscles, got "
+                           f"{' and '.join(map(str, counts))}")
+    terms = get_cost(cost).terms().for_muscles(counts[0])  # the paper's four recti: the terms as they are
     M = (default_substeps(K, integrator=integrator, mesh=terms.mesh) if substeps is None
          else check_int("substeps", substeps))
     check_int("shooting_steps", K * M, f"intervals x substeps = {K} x {M}")
@@ -552,20 +659,21 @@ def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str
     steps = [_step_functions(e, muscle, compile_steps, integrator, terms) for e in eyes]
     plain = [_step_functions(e, muscle, False, integrator, terms)[0] for e in eyes]
     S, tie = K * M, mode == "free"
-    sizes = [pl.nx * (S + 1) + NU * K + K for pl in plants]
-    n_rows = [pl.nx * S + (K - 1 if tie else 0) + 8 * K for pl in plants]
+    sizes = [pl.nx * (S + 1) + n_controls(pl) * K + K for pl in plants]
+    n_rows = [pl.nx * S + (K - 1 if tie else 0) + n_controls(pl) * K for pl in plants]
     links = len(eyes) - 1 if tie else 0
     nw, ng = sum(sizes), sum(n_rows) + links
     w = ca.MX.sym("w", nw)
     p = ca.MX.sym("p", terms.n_params(S, len(eyes)))
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", ng)
     if len(eyes) == 1:  # the single-eye NLP itself
-        nlps = [_eye_nlp(w, p, lam_f, lam_g, steps[0][0], plain[0], plants[0].nx, K, M, tie, terms, threads)]
+        nlps = [_eye_nlp(w, p, lam_f, lam_g, steps[0][0], plain[0], plants[0].nx, K, M, tie, terms, threads,
+                         plants[0].nu)]
     else:
         ow, og = np.cumsum([0] + sizes), np.cumsum([0] + n_rows)
         nlps = [_eye_nlp(w[int(ow[e]):int(ow[e + 1])], terms.eye_params(p, e, S), lam_f,
                          lam_g[int(og[e]):int(og[e + 1])], steps[e][0], plain[e], plants[e].nx, K, M, tie, terms,
-                         threads)
+                         threads, plants[e].nu)
                 for e in range(len(eyes))]
     g, g_plain, cost, jac, hess = (ca.vertcat(*[n[i] for n in nlps]) if i < 2 else
                                    sum((n[i] for n in nlps[1:]), nlps[0][i]) if i == 2 else
@@ -591,32 +699,34 @@ def _build(eyes: tuple[PlantParams, ...], muscle: str, K: int, M: int, mode: str
 
 def _eye_nlp(w: ca.MX, p: ca.MX, lam_f: ca.MX, lam_g: ca.MX, fns: StepFunctions, plain: StepFunctions, nx: int,
              K: int, M: int, tie: bool, terms: CostTerms,
-             threads: int = 1) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
+             threads: int = 1, n_muscles: int = 4) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, ca.MX]:
     """One eye's ``(g, g_plain, cost, jac_g, triu hess_lag)`` on its decision vector ``w`` (module docstring);
     ``p`` the eye's cost parameters (:meth:`.costs.CostTerms.eye_params`); ``threads`` evaluate the step
-    derivatives."""
+    derivatives; ``n_muscles`` the eye's muscles (``2 n_muscles`` controls per interval)."""
     S = K * M
+    n = int(n_muscles)
+    nu = 2 * n
     nX = nx * (S + 1)
-    nw = nX + NU * K + K
+    nw = nX + nu * K + K
     c = step_scale(terms.mesh, K, M)
     Xs = ca.reshape(w[:nX], nx, S + 1)
-    U = ca.reshape(w[nX:nX + NU * K], NU, K)
+    U = ca.reshape(w[nX:nX + nu * K], nu, K)
     Ts = w[nw - K:].T  # 1 x K
     expand = np.repeat(np.arange(K), M).tolist()
     Uexp, Texp = U[:, expand], Ts[:, expand]
 
-    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of 4 muscles)
+    # F - P- >= 0 and F + P+ <= N_max at the end node of every interval (rows of the n muscles)
     blocks = np.arange(K)
     ends = (blocks + 1) * M
-    F_cols = (nx * ends[:, None] + 7 + np.arange(4)).ravel()
-    up_cols = (nX + NU * blocks[:, None] + np.arange(4)).ravel()
-    down_cols = up_cols + 4
-    n_half = 4 * K
+    F_cols = (nx * ends[:, None] + 7 + np.arange(n)).ravel()
+    up_cols = (nX + nu * blocks[:, None] + np.arange(n)).ravel()
+    down_cols = up_cols + n
+    n_half = n * K
     lin_rows = np.r_[np.arange(n_half), np.arange(n_half), n_half + np.arange(n_half), n_half + np.arange(n_half)]
     lin_cols = np.r_[F_cols, down_cols, F_cols, up_cols]
     lin_vals = np.r_[np.ones(n_half), -np.ones(n_half), np.ones(n_half), np.ones(n_half)]
-    F_nodes = Xs[7:11, ends.tolist()]
-    path = ca.vertcat(ca.vec(F_nodes - U[4:, blocks.tolist()]), ca.vec(F_nodes + U[:4, blocks.tolist()]))
+    F_nodes = Xs[7:7 + n, ends.tolist()]
+    path = ca.vertcat(ca.vec(F_nodes - U[n:, blocks.tolist()]), ca.vec(F_nodes + U[:n, blocks.tolist()]))
 
     def constraints(step: ca.Function) -> ca.MX:
         d = ca.vec(step.map(S, "serial")(Xs[:, :S], Uexp, Texp, c) - Xs[:, 1:])

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ..names import RECTI, labels
 from ..results import SolveResult, to_jsonable
 
 __all__ = ["SaccadeResult", "MainSequenceResult", "peak_of"]
@@ -39,14 +40,19 @@ class SaccadeResult(SolveResult):
     t : (K+1,) node times [s].
     quaternion : (K+1, 4); rotation_vector : (K+1, 3) [rad];
     angular_velocity : (K+1, 3) head-frame [rad/s]; speed : (K+1,) |omega| [rad/s].
-    forces : (K+1, 4) muscle tensions [N]; active_state : (K+1, 4) [N].
-    drive : (K+1, 4) neural drives [N]: ``drive[k]`` acts on ``[t_k, t_k+1)``;
+    forces : (K+1, N) muscle tensions [N]; active_state : (K+1, N) [N], one column per
+        muscle of ``muscles`` (N = 4 for the paper's recti).
+    drive : (K+1, N) neural drives [N]: ``drive[k]`` acts on ``[t_k, t_k+1)``;
         the last row is the holding drive that keeps the eye at the target.
-    holding_forces_start, holding_forces_target : (4,) static forces [N].
+    holding_forces_start, holding_forces_target : (N,) static forces [N].
+    muscles : the plant's muscle names (``PlantParams.muscles``), the columns' order; the JSON
+        key ``muscles`` labels them (:func:`eyecontrol.names.labels`: the paper's short names
+        ``lateral``, ... for its four recti).
     peak_velocity : [rad/s]; peak_time_s : [s].
     acceleration_fraction : time of peak velocity / duration.
     final_error : angle between the reached and the target orientation [rad].
-    max_torsion : largest |u_z| along the trajectory [rad] (Listing's law in flight).
+    max_torsion : largest |u_z| along the trajectory [rad] (Listing's law in flight; for a plant
+        other than the paper's the OCP holds it at every node, :mod:`eyecontrol.saccade.ocp`).
     cost : the optimal objective; weights : the cost's parameters used.
     cost_name : the cost (:data:`eyecontrol.saccade.costs.COSTS`).
     variance : the fixation-period variance of the orientation [rad^2] under the
@@ -103,6 +109,7 @@ class SaccadeResult(SolveResult):
     variance: float = float("nan")
     fixed_point: list[dict[str, float]] = field(default_factory=list)
     mesh: str = "uniform"
+    muscles: tuple[str, ...] = RECTI
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields, without the raw NLP vectors."""
@@ -140,6 +147,7 @@ class SaccadeResult(SolveResult):
             "weights": self.weights,
             "start_rotation_vector_deg": deg(self.start_rotation_vector),
             "target_rotation_vector_deg": deg(self.target_rotation_vector),
+            "muscles": labels(self.muscles),
             "holding_forces_start_N": self.holding_forces_start,
             "holding_forces_target_N": self.holding_forces_target,
             "t": self.t,

@@ -12,7 +12,8 @@ al. 2010), with free final time::
     J = int_0^T w(t) sum_i N_i(t)^2 dt / T_REF  +  lambda (T / T_REF)^p,
     w(t) = exp(c t / T) / mean(exp(c t / T)).
 
-- Effort ``sum N_i^2`` [N^2] is the neural drive of all four muscles, tonic
+- Effort ``sum N_i^2`` [N^2] is the neural drive of all the plant's muscles
+  (the paper's four recti, or any set, e.g. the six of ``preset("upat")``), tonic
   part included.  The saccade starts and ends holding the *least-effort*
   drives (:mod:`.holding`), so at rest the effort is nearly the least the
   plant allows.  With the paper's closed-form forces instead (0.73 N of
@@ -46,12 +47,36 @@ Listing's plane the target is ``u0 + s v(alpha)`` (a step along ``v(alpha)``
 within Listing's plane), with ``s > 0`` chosen so that the angular distance
 between the start and the target orientation (the angle of ``R1 R0^T``)
 equals ``A``.  From primary ``s = A``.
+
+Any muscle set
+--------------
+The plant's muscles are ``params.muscles``; for the paper's four recti every
+step below is the four-recti toolkit's.  For any other plant (six muscles, say)
+the ends rest at the Listing orientations with the least-effort drives of all
+three torque rows of eq. (5) (:func:`eyecontrol.saccade.ocp.end_holding_state`),
+the initial guess splits the three-component torque likewise, and the OCP holds
+Listing's law at every interval's end (:meth:`eyecontrol.saccade.ocp.SaccadeProblem.bounds`),
+since with obliques the torsion is the controls' to set.
+
+The effort's cost of time, ``time_weight = 0.24``, is the paper plant's fit: it
+is worth what flight saves that plant in effort at the human durations.  Another
+plant saves another amount: UPAT's orbit is 5.3 times as viscous as the paper's
+(0.002 against 3.75e-4 N m s/rad), and a millisecond more of its 20 deg
+saccade saves about ten times the paper's effort (2.6 against 0.25 N^2 per
+0.1 s), so with 0.24 its optimum would run to about three times the human
+duration (past the free duration's bound).  For a plant other than the paper's
+the default ``time_weight`` is therefore calibrated the way the paper's was
+fitted (:func:`plant_time_weight`): it equals that plant's marginal effort
+saving at the human duration of a 20 deg horizontal saccade, which puts that
+saccade on the human main sequence.  A ``time_weight`` that is given is used
+as it is; the result's ``weights`` show the value used.
 """
 
 from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from functools import lru_cache
 
@@ -59,15 +84,17 @@ import numpy as np
 
 from ..errors import EyeControlError, Infeasible, InvalidInput, NotConverged
 from ..geometry import listing_axis, quat_multiply, quat_to_rotvec, rotvec_to_quat
+from ..paths import elastic_torque
 from ..limits import MAX_ECCENTRICITY_DEG, RANGES, check, check_int, fmt
 from ..params import PlantParams
 from ..plant import Plant
 from ..validation import check_angle, check_choice, check_finite, check_params, float_array
 from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
-from .holding import HOLDING_MODELS, holding_state, least_effort_state
+from .holding import HOLDING_MODELS, least_effort_state
 from .mesh import interval_fractions, node_fractions
-from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX, NU,
-                  T_REF_S, SaccadeProblem, build_problem, default_substeps, muscle_params, step_scale)
+from .ocp import (DEFECT_TOL, FREE_DURATION_BOUNDS_S, FREE_DURATION_SPAN, INTEGRATORS, MAX_DURATION_S, N_MAX,
+                  T_REF_S, SaccadeProblem, build_problem, default_substeps, end_holding_state, muscle_params,
+                  step_scale)
 from .result import SaccadeResult, peak_of
 from .variance import drive_squares, noise_weights
 
@@ -77,6 +104,7 @@ __all__ = [
     "FIXED_POINT_MAX_ITER",
     "saccade_endpoints",
     "reference_duration",
+    "plant_time_weight",
     "free_duration_bounds",
     "solve_saccade",
     "continuity_defect",
@@ -109,6 +137,68 @@ FIXED_POINT_MAX_ITER = 30
 # plane (eq. 24), unheld at rest: reported as "Target_Missed", never returned (with the torsion
 # fixed instead, IPOPT finds such a problem infeasible).
 LANDING_TOL_RAD = math.radians(0.01)
+# The saccade whose marginal effort saving calibrates another plant's default cost of time (plant_time_weight):
+# 20 deg horizontal (alpha = 90 deg, towards the lateral rectus) from primary, on 50 intervals, at the human
+# duration -5 % and +5 %.
+CALIBRATION_AMPLITUDE = math.radians(20.0)
+CALIBRATION_DIRECTION = math.radians(90.0)
+CALIBRATION_INTERVALS = 50
+
+
+def plant_time_weight(params: PlantParams, muscle: str = "linear", late_growth: float = DEFAULT_WEIGHTS["late_growth"],
+                      time_exponent: float = DEFAULT_WEIGHTS["time_exponent"]) -> float:
+    """The effort cost's default ``time_weight`` for ``params`` (see the module docstring), 2 significant digits.
+
+    The weight ``lambda`` at which the free-time optimum of the calibration saccade
+    (``CALIBRATION_AMPLITUDE`` along ``CALIBRATION_DIRECTION`` from primary) lies at the
+    human duration ``T_h = 2.2 A + 21`` ms: there the cost of time's slope,
+    ``lambda p (T_h / T_REF)^(p - 1) / T_REF``, balances the effort's, ``-dE/dT``, found
+    by central differences of two fixed-duration optima at ``0.95 T_h`` and
+    ``1.05 T_h`` without a cost of time.  For the paper's plant this rule gives 0.26
+    (its fitted 0.24 stays its default).  Computed once per plant, muscle model and
+    weights in a process (two solves of about 0.3 s, after the build).
+
+    Raises
+    ------
+    InvalidInput
+        Bad parameters (as :func:`solve_saccade`).
+    NotConverged
+        A calibration solve failed, or the effort does not fall with the duration there.
+    """
+    params = check_params(params)
+    return _plant_time_weight(params, muscle, float(late_growth), float(time_exponent))
+
+
+@lru_cache(maxsize=16)
+def _plant_time_weight(params: PlantParams, muscle: str, late_growth: float, time_exponent: float) -> float:
+    T_h = float(reference_duration(CALIBRATION_AMPLITUDE))
+    efforts = [solve_saccade(CALIBRATION_AMPLITUDE, CALIBRATION_DIRECTION, duration=f * T_h,
+                             intervals=CALIBRATION_INTERVALS, muscle=muscle, params=params,
+                             weights={"late_growth": late_growth, "time_weight": 0.0,
+                                      "time_exponent": time_exponent}).cost for f in (0.95, 1.05)]
+    saving = -(efforts[1] - efforts[0]) / (0.1 * T_h)  # -dE/dT [per s]
+    slope = time_exponent * (T_h / T_REF_S) ** (time_exponent - 1.0) / T_REF_S  # d (T / T_REF)^p / dT
+    if not saving > 0:
+        raise NotConverged(f"the effort of this plant's 20 deg saccade does not fall with its duration (dE/dT = "
+                           f"{-saving:.3g} per s): no cost of time to calibrate; give a time_weight",
+                           status="not_calibrated")
+    value = saving / slope
+    return float(f"{value:.2g}")
+
+
+def _plant_cost(cost: SaccadeCost, eyes: Sequence[PlantParams], muscle: str) -> SaccadeCost:
+    """``cost`` with, for a plant other than the paper's, the effort's default time weight calibrated to it
+    (:func:`plant_time_weight`); given weights, other costs and the paper's plant are left as they are."""
+    if cost.name != "effort" or "time_weight" in cost.given or all(e.is_paper_set for e in eyes):
+        return cost
+    try:
+        weight = check("time_weight", plant_time_weight(eyes[0], muscle, cost.values["late_growth"],
+                                                        cost.values["time_exponent"]))
+    except (NotConverged, Infeasible, InvalidInput) as exc:
+        warnings.warn(f"the cost of time was not calibrated to this plant ({exc}); using the paper plant's "
+                      f"time_weight = {cost.values['time_weight']:g}", RuntimeWarning, stacklevel=3)
+        return cost
+    return type(cost)({**cost.values, "time_weight": weight}, given=cost.given)
 
 
 def reference_duration(amplitude: float | np.ndarray) -> float | np.ndarray:
@@ -202,11 +292,22 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
     split among the muscles by least active state (:func:`.least_effort_state`),
     and the split controls follow from eq. (15) (:func:`_controls`).  The guess
     is nearly dynamically consistent and already has the pulse-step shape,
-    so IPOPT starts close to feasibility.
+    so IPOPT starts close to feasibility.  For the paper's four recti the
+    torque is matched in the half-angle plane (eq. 24); for any other plant all
+    three of its components (eq. 5), with the plant's elastic torque (a cubic
+    orbit's included, :func:`eyecontrol.paths.elastic_torque`).  Nodes where no
+    drives give the torque (some instant of the pulse beyond reach) take the
+    drives of their nearest neighbours in time that do.
 
     Returns
     -------
-    X, U : node states (K M + 1, nx) at the nodes of ``mesh`` (:mod:`.mesh`) and split controls (K, 8).
+    X, U : node states (K M + 1, nx) at the nodes of ``mesh`` (:mod:`.mesh`) and split controls (K, 2 N)
+        of the plant's N muscles.
+
+    Raises
+    ------
+    Infeasible
+        (any plant but the paper's) no node of the path can be driven.
     """
     S, prm = intervals * substeps, plant.params
     tau = node_fractions(mesh, intervals, substeps)
@@ -214,8 +315,13 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
     u = u0 + np.outer(_min_jerk(tau), u1 - u0)
     q = rotvec_to_quat(u)
     omega = _omega_from_quats(q, dt)
-    torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
-    _, F = least_effort_state(plant, u, omega, torque)
+    if prm.is_paper_set:
+        torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + prm.K * u
+        _, F = least_effort_state(plant, u, omega, torque)
+    else:
+        torque = prm.J * np.gradient(omega, dt, axis=0) + prm.B * omega + elastic_torque(u, prm)
+        _, F = least_effort_state(plant, u, omega, torque, rows="pulley", strict=False)
+        F = _fill_gaps(F, tau)
     X = np.concatenate([q, omega, F], axis=1)
     if plant.series_rest is not None:  # the contractile elements where the drives would hold them at rest
         X = np.concatenate([X, np.array(plant.series_rest.map(X.shape[0])(q.T, F.T)).T], axis=1)
@@ -223,20 +329,35 @@ def guess_trajectory(plant: Plant, intervals: int, substeps: int, u0: np.ndarray
     return X, _controls(plant, F, lengths, substeps, intervals)
 
 
+def _fill_gaps(F: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """The drives ``F`` (n, N) with their NaN rows (no drives hold that node) interpolated in time ``tau`` (n,)
+    from the rows that have drives, constant beyond the first and last."""
+    bad = np.isnan(F).any(axis=1)
+    if not bad.any():
+        return F
+    if bad.all():
+        raise Infeasible("no non-negative drives move the eye along the guessed path (taut tendons, N >= 0)",
+                         status="not holdable")
+    F = F.copy()
+    for i in range(F.shape[1]):
+        F[bad, i] = np.interp(tau[bad], tau[~bad], F[~bad, i])
+    return F
+
+
 def _controls(plant: Plant, F: np.ndarray, lengths: float | np.ndarray, M: int, K: int) -> np.ndarray:
-    """Split controls (K, 8) whose ``dF/dt`` follows the active states ``F`` (S + 1, 4) on average,
+    """Split controls (K, 2 N) whose ``dF/dt`` follows the active states ``F`` (S + 1, N) on average,
     over intervals of ``lengths`` [s] (one, or (K, 1)).
 
     ``P+ = tau_act max(dF/dt, 0)``, ``P- = tau_deact max(-dF/dt, 0)`` (eq. 15),
     kept inside the path constraints ``P- <= F``, ``F + P+ <= N_max``.
     """
     mp = muscle_params(plant)
-    F_dot = (F[M::M] - F[:-1:M]) / lengths  # (K, 4): mean rate over each interval
+    F_dot = (F[M::M] - F[:-1:M]) / lengths  # (K, N): mean rate over each interval
     lo = np.minimum(F[:-1:M], F[M::M])
     hi = np.maximum(F[:-1:M], F[M::M])
     up = np.clip(mp.tau_act * np.maximum(F_dot, 0.0), 0.0, np.maximum(N_MAX - hi, 0.0))
     down = np.clip(mp.tau_deact * np.maximum(-F_dot, 0.0), 0.0, np.maximum(lo, 0.0))
-    return np.concatenate([up, down], axis=1).reshape(K, 8)
+    return np.concatenate([up, down], axis=1).reshape(K, 2 * F.shape[1])
 
 
 def solve_saccade(
@@ -278,9 +399,15 @@ def solve_saccade(
     substeps : lifted integration substeps per interval; by default enough for steps of
         at most ``MAX_STEP_S[integrator]`` up to the longest duration allowed.
     muscle : "linear" (Section 3.4, default) or "hill" (Section 3.3).
-    params : plant parameters; the paper's preset by default.
+    params : plant parameters; the paper's preset by default.  Any muscle set: a plant other
+        than the paper's four recti (``preset("upat")``'s six muscles) rests at the ends with
+        the least-effort drives of all three torque rows and holds Listing's law at every
+        node (:mod:`eyecontrol.saccade.ocp`); its results have one column per muscle
+        (``muscles``).
     weights : the cost's parameters overriding its defaults (for ``effort``,
-        :data:`DEFAULT_WEIGHTS`; the others: :mod:`eyecontrol.saccade.costs`).
+        :data:`DEFAULT_WEIGHTS`; the others: :mod:`eyecontrol.saccade.costs`).  For a plant
+        other than the paper's, the effort's default ``time_weight`` is calibrated to the
+        plant (:func:`plant_time_weight`, the module docstring) unless given.
     warm_start : an earlier result (same ``intervals`` and muscle): with free time
         the first attempt starts at its duration, scaled along the human main
         sequence to this amplitude.  Should an attempt fail, the solve retries
@@ -306,10 +433,12 @@ def solve_saccade(
     Raises
     ------
     InvalidInput
-        Bad amplitude, direction, start, duration or intervals.
+        Bad amplitude, direction, start, duration or intervals; ``holding="closed_form"`` for a
+        plant other than the paper's.
     Infeasible
         IPOPT found the problem infeasible, e.g. a duration too short for the
-        drive bounds ``0 <= N <= N_MAX``.
+        drive bounds ``0 <= N <= N_MAX``; or (status ``"not holdable"``) no non-negative
+        drives of the plant hold the start or the target at rest.
     NotConverged
         Any other IPOPT failure, noise weights that do not settle, or a landing more than
         ``LANDING_TOL_RAD`` off the target (status ``"Target_Missed"``); ``.result`` holds the
@@ -393,8 +522,8 @@ def solve_eyes(
 
     ends = []  # per eye: u0, u1, f0, f1, x_start, x_end
     for plant, (_, u0, u1) in zip(problem.plants, eyes):
-        f0, F0 = holding_state(plant, u0, holding)
-        f1, F1 = holding_state(plant, u1, holding)
+        f0, F0 = _holding(plant, u0, holding, "start")
+        f1, F1 = _holding(plant, u1, holding, "target")
         q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
         if np.any(F0 < 0) or np.any(F1 < 0) or np.any(F0 > N_MAX) or np.any(F1 > N_MAX):
             raise InvalidInput(f"the holding drives {F0.round(4).tolist()} -> {F1.round(4).tolist()} N fall "
@@ -402,6 +531,10 @@ def solve_eyes(
         ends.append((u0, u1, f0, f1, plant.rest_state(q0, F0), plant.rest_state(q1, F1)))
     x_start = np.concatenate([e[4] for e in ends])
     x_end = np.concatenate([e[5] for e in ends])
+    if duration is None:  # (a fixed duration's cost of time is a constant)
+        t_calibration = time.perf_counter()
+        the_cost = _plant_cost(the_cost, params, muscle)
+        build_time += time.perf_counter() - t_calibration  # preparation, not the solve: 0 but once per plant
     T_guess = duration if duration is not None else float(np.clip(reference_duration(amplitude), *T_bounds))
     # each eye's torsion is left to land by the mechanics (SaccadeProblem.bounds); the landing is checked below
     lbx, ubx = problem.bounds(x_start, x_end, T_bounds, fix_torsion=False)
@@ -573,6 +706,20 @@ def solve_eyes(
     return results
 
 
+def _holding(plant: Plant, u: np.ndarray, holding: str, which: str) -> tuple[np.ndarray, np.ndarray]:
+    """The forces and drives that hold the saccade's ``which`` end ``u`` at rest (:func:`.ocp.end_holding_state`);
+    for a plant other than the paper's an unholdable end is an :class:`Infeasible` that names it."""
+    if plant.params.is_paper_set:
+        return end_holding_state(plant, u, holding)
+    try:
+        return end_holding_state(plant, u, holding)
+    except Infeasible as exc:
+        p = plant.params
+        raise Infeasible(f"the saccade's {which}, the Listing orientation {np.degrees(u).round(4).tolist()} deg "
+                         f"(rotation vector), cannot be held at rest by this plant's {p.n_muscles} muscles "
+                         f"({', '.join(p.muscles)}): {exc}", status="not holdable") from None
+
+
 def _variance(view: SaccadeProblem, noise, w: np.ndarray) -> float:
     """One eye's fixation-period variance [rad^2] of its decision vector ``w`` under the noise weights ``noise``."""
     X, U, T = view.unpack(w)
@@ -637,10 +784,10 @@ def continuity_defect(problem: SaccadeProblem, w: np.ndarray) -> float:
     newtons (per 1 N) [1]; so the defect is dimensionless.  NaN if ``w`` is not finite.
     """
     w = np.asarray(w, dtype=float).ravel()
-    nx, S, K, M = problem.nx, problem.n_steps, problem.intervals, problem.substeps
+    nx, S, K, M, nu = problem.nx, problem.n_steps, problem.intervals, problem.substeps, problem.nu
     nX = nx * (S + 1)
     Xs = w[:nX].reshape(S + 1, nx)
-    U = w[nX:nX + NU * K].reshape(K, NU)
+    U = w[nX:nX + nu * K].reshape(K, nu)
     k = np.repeat(np.arange(K), M)
     c = step_scale(problem.mesh, K, M)
     nxt = np.array(problem.steps.step.map(S)(Xs[:-1].T, U[k].T, w[-K:][k][None], c))
@@ -661,7 +808,9 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
     # N = F + P+ - P- at each node, with the controls of the step that starts there;
     # after the saccade the drive steps to the holding level.  IPOPT relaxes bounds by ~1e-8.
     P = np.repeat(U, problem.substeps, axis=0)
-    drive = np.clip(np.vstack([X[:-1, 7:11] + P[:, :4] - P[:, 4:], X[-1, 7:11]]), 0.0, N_MAX)
+    n = problem.plant.nu
+    F = X[:, 7:7 + n]  # the active states of the n muscles
+    drive = np.clip(np.vstack([F[:-1] + P[:, :n] - P[:, n:], F[-1]]), 0.0, N_MAX)
     forces = np.array(problem.plant.tension.map(S + 1)(X.T, drive.T)).T
     t_peak, v_peak = peak_of(t, speed)
     q1 = rotvec_to_quat(u1)
@@ -684,7 +833,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
         angular_velocity=omega,
         speed=speed,
         forces=forces,
-        active_state=X[:, 7:11],
+        active_state=F,
         drive=drive,
         holding_forces_start=f0,
         holding_forces_target=f1,
@@ -696,6 +845,7 @@ def _result(problem: SaccadeProblem, sol: dict, status: str, stats: dict, u0: np
         cost=float(sol["f"]),
         weights=weights,
         muscle=problem.plant.muscle or "",
+        muscles=tuple(problem.plant.params.muscles),
         intervals=K,
         substeps=problem.substeps,
         mode=mode,

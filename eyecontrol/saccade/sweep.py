@@ -40,8 +40,11 @@ MAIN_SEQUENCE_COLUMNS = ("amplitude_deg", "duration_s", "peak_velocity_deg_s", "
 
 @dataclass(frozen=True)
 class SaccadeSweep:
-    """What every saccade of a sweep shares: the plant, the muscle model, the grid, the default direction,
-    the default cost and the cost parameters (``(name, value)`` pairs; each cost takes those it has)."""
+    """What every saccade of a sweep shares: the plant (any muscle set), the muscle model, the grid, the default
+    direction, the default cost and the cost parameters (``(name, value)`` pairs; each cost takes those it has,
+    as given parameters: the others keep their defaults, and a default calibrated per plant, the effort's
+    ``time_weight`` for a plant other than the paper's, is calibrated in the worker,
+    :func:`~eyecontrol.saccade.solve.plant_time_weight`)."""
 
     params: PlantParams
     muscle: str = "linear"

@@ -76,7 +76,7 @@ from ..errors import InvalidInput
 from ..geometry import quat_multiply
 from ..params import PlantParams
 from ..plant import Plant, build_plant
-from .ocp import MAX_STEP_S, NU, _split_dynamics, muscle_params
+from .ocp import MAX_STEP_S, _split_dynamics, muscle_params, n_controls
 
 RK4_STEP_S = MAX_STEP_S["rk4"]  # the longest RK4 step of the linearisation [s] (see _linearisation)
 
@@ -123,14 +123,14 @@ def _linearisation(params: PlantParams, muscle: str, parts: int = 1) -> tuple[ca
     plant = build_plant(params, muscle)
     rate, _ = _split_dynamics(plant)
     mp = muscle_params(plant)
-    nx = plant.nx
-    x, P = ca.SX.sym("x", nx), ca.SX.sym("P", NU)
-    h, F0 = ca.SX.sym("h"), ca.SX.sym("F0", 4)
-    F_dot = P[:4] / mp.tau_act - P[4:] / mp.tau_deact
+    nx, n, nu = plant.nx, plant.nu, n_controls(plant)
+    x, P = ca.SX.sym("x", nx), ca.SX.sym("P", nu)
+    h, F0 = ca.SX.sym("h"), ca.SX.sym("F0", n)
+    F_dot = P[:n] / mp.tau_act - P[n:] / mp.tau_deact
 
     def f(y: ca.SX, s: ca.SX | float) -> ca.SX:
-        pull = (y[7:11] - F0 - s * F_dot) / mp.tau_act
-        return rate(y, P) - ca.vertcat(ca.DM.zeros(7), pull, ca.DM.zeros(nx - 11))
+        pull = (y[7:7 + n] - F0 - s * F_dot) / mp.tau_act
+        return rate(y, P) - ca.vertcat(ca.DM.zeros(7), pull, ca.DM.zeros(nx - 7 - n))
 
     x1, d = x, h / parts
     for i in range(parts):
@@ -143,7 +143,7 @@ def _linearisation(params: PlantParams, muscle: str, parts: int = 1) -> tuple[ca
     A = ca.jacobian(x1, x)
     dA = ca.reshape(ca.jacobian(ca.vec(A), h), nx, nx)
     step = ca.Function("noise_step", [x, P, h, F0], [A, dA], {"cse": True})
-    rest = ca.substitute(ca.jacobian(f(x, 0.0), x), ca.vertcat(P, F0), ca.vertcat(ca.DM.zeros(NU), x[7:11]))
+    rest = ca.substitute(ca.jacobian(f(x, 0.0), x), ca.vertcat(P, F0), ca.vertcat(ca.DM.zeros(nu), x[7:7 + n]))
     return step, ca.Function("noise_rate_jac_rest", [x], [rest]), mp.tau_act
 
 
@@ -180,11 +180,12 @@ def fixation_weight(A_rest: np.ndarray, C: np.ndarray, period: float) -> np.ndar
 
 
 def drive_squares(X: np.ndarray, U: np.ndarray, substeps: int, h: float | np.ndarray) -> np.ndarray:
-    """(S, 4) ``int_step N_i^2 dt`` [N^2 s] for steps of length ``h`` [s] (one, or (S,)): the drive
-    ``F + P+ - P-`` is linear in time over a step."""
+    """(S, N) ``int_step N_i^2 dt`` [N^2 s] for steps of length ``h`` [s] (one, or (S,)): the drive
+    ``F + P+ - P-`` is linear in time over a step.  ``U`` (K, 2 N) holds the split controls of N muscles."""
     P = np.repeat(np.asarray(U, dtype=float), substeps, axis=0)
-    n0 = X[:-1, 7:11] + P[:, :4] - P[:, 4:]
-    n1 = X[1:, 7:11] + P[:, :4] - P[:, 4:]
+    n = P.shape[1] // 2
+    n0 = X[:-1, 7:7 + n] + P[:, :n] - P[:, n:]
+    n1 = X[1:, 7:7 + n] + P[:, :n] - P[:, n:]
     return np.reshape(h, (-1, 1)) / 3.0 * (n0 * n0 + n0 * n1 + n1 * n1)
 
 
@@ -195,7 +196,7 @@ def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps
     Parameters
     ----------
     plant : the plant with a muscle model (one eye).
-    X : (S + 1, nx) node states (unscaled); U : (K, 8) split controls; T : duration [s].
+    X : (S + 1, nx) node states (unscaled); U : (K, 2 N) split controls of the N muscles; T : duration [s].
     substeps : lifted integration steps per control interval (``S = K substeps``).
     noise_constant : ``k`` [s^0.5]; fixation_period : ``T_fix`` [s].
     fractions : (S,) each step's fraction of ``T``, the plan's mesh
@@ -203,11 +204,12 @@ def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps
     """
     X = np.asarray(X, dtype=float)
     S, nx = X.shape[0] - 1, X.shape[1]
+    F = slice(7, 7 + plant.nu)  # the active states: the noise enters there
     delta = _fractions(fractions, S)
     step, rate_jac, tau_act = _linearisation(plant.params, plant.muscle,
                                              max(1, math.ceil(T * float(np.max(delta)) / RK4_STEP_S)))
     P = np.repeat(np.asarray(U, dtype=float), substeps, axis=0)
-    A, dA = step.map(S)(X[:-1].T, P.T, T * delta[None], X[:-1, 7:11].T)
+    A, dA = step.map(S)(X[:-1].T, P.T, T * delta[None], X[:-1, F].T)
     A = np.array(A).reshape(nx, S, nx).transpose(1, 0, 2)
     # d/dT = d/dh dh/dT, h = T delta
     dA = np.array(dA).reshape(nx, S, nx).transpose(1, 0, 2) * delta[:, None, None]
@@ -215,14 +217,14 @@ def noise_weights(plant: Plant, X: np.ndarray, U: np.ndarray, T: float, substeps
     A_rest = np.array(rate_jac(X[-1]))
     Pn = fixation_weight(A_rest, orientation_error_matrix(q1, nx), fixation_period)
     dPn = np.zeros_like(Pn)
-    g, dg = np.empty((S + 1, 4)), np.empty((S + 1, 4))
-    g[S], dg[S] = np.diag(Pn)[7:11], 0.0  # the active states' rows: the noise enters there
+    g, dg = np.empty((S + 1, plant.nu)), np.empty((S + 1, plant.nu))
+    g[S], dg[S] = np.diag(Pn)[F], 0.0  # the active states' rows: the noise enters there
     for j in range(S - 1, -1, -1):
         Aj, dAj = A[j], dA[j]
         PA = Pn @ Aj
         dPn = dAj.T @ PA + PA.T @ dAj + Aj.T @ dPn @ Aj
         Pn = Aj.T @ PA
-        g[j], dg[j] = np.diag(Pn)[7:11], np.diag(dPn)[7:11]
+        g[j], dg[j] = np.diag(Pn)[F], np.diag(dPn)[F]
     gain = (noise_constant / tau_act) ** 2
     return NoiseWeights(weights=gain * 0.5 * (g[:-1] + g[1:]), d_weights_dT=gain * 0.5 * (dg[:-1] + dg[1:]),
                         duration_s=float(T))
