@@ -5,6 +5,7 @@ text describes (SIX-MUSCLES.md): a right hypertropia that grows in left gaze, in
 right head tilt (Bielschowsky), and a right excyclodeviation.  Only signs and trends are asserted.
 """
 
+import json
 import math
 
 import numpy as np
@@ -118,3 +119,53 @@ def test_cli_bad_oblique_specs(capsys):
     assert "unknown muscle 'oblique'" in capsys.readouterr().err
     assert main(["hess", "--recession", "right:SO:3"]) == 2
     assert "a recession of the superior oblique is not modelled" in capsys.readouterr().err
+
+
+def _fixate(capsys, *argv):
+    code = main(["fixate", "--json", *argv])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if captured.out else None), captured.err
+
+
+def test_cli_fixate_with_a_palsy_is_one_point_of_the_hess_chart(capsys):
+    # the same point of the chart taken at the target's own distance: the same numbers
+    code, out, _ = _fixate(capsys, "--palsy", "right:SO:0", "--version-deg", "15", "-15", "--distance", "1")
+    assert code == 0 and out["plant"] == "upat" and out["muscles"] == list(SIX_MUSCLES)
+    assert out["fixing_eye"] == "left" and out["deviating_eye"] == "right" and out["deviation_role"] == "primary"
+    chart = hess_chart([parse_palsy("right:SO:0")], head=UPAT, fixing="left", distance=1.0)
+    k = int(np.flatnonzero(np.all(np.isclose(np.degrees(chart.points), [15, -15]), -1))[0])
+    np.testing.assert_allclose(out["deviation_deg"], np.degrees(chart.fields["left"].deviation[k]), rtol=0,
+                               atol=1e-9)  # two runs of the same solves
+    h, v, t = out["deviation_deg"]
+    assert v > 0 and t < 0  # right hypertropia and excyclodeviation in left downgaze
+    assert out["deviation_pd"][1] == pytest.approx(100 * math.tan(math.radians(v)), rel=1e-12)
+    assert out["status"] == "ok" and out["converged"] and out["residual_torque_Nm"] < 1e-9
+    assert len(out["right"]["drives_N"]) == 6
+
+
+def test_cli_fixate_with_a_palsy_paretic_eye_fixing_is_the_secondary_deviation(capsys):
+    code, out, _ = _fixate(capsys, "--palsy", "right:SO:0", "--target", "0", "0", "1", "--fixing", "right")
+    assert code == 0 and out["deviating_eye"] == "left" and out["deviation_role"] == "secondary"
+    _, primary, _ = _fixate(capsys, "--palsy", "right:SO:0", "--target", "0", "0", "1")
+    assert primary["deviation_deg"][V] > 0 > out["deviation_deg"][V]  # right hyper = left hypo
+
+
+def test_cli_fixate_with_a_palsy_says_its_plant_and_follows_a_head_tilt(capsys):
+    assert main(["fixate", "--palsy", "right:SO:0", "--target", "0", "0", "1"]) == 0
+    assert "plant upat (the default of the clinical commands)" in capsys.readouterr().out
+    _, level, _ = _fixate(capsys, "--palsy", "right:SO:0", "--target", "0", "0", "1")
+    _, tilted, _ = _fixate(capsys, "--palsy", "right:SO:0", "--target", "0", "0", "1", "--head-tilt", "25")
+    assert tilted["deviation_deg"][V] > level["deviation_deg"][V] > 0  # Bielschowsky: worse on right tilt
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--palsy", "right:SO:0", "--target", "0", "0", "1", "--preset", "paper"], "unknown muscle 'superior_oblique'"),
+    (["--palsy", "right:SO:0", "--target", "0", "0", "1", "--rule", "l2"], "--rule l2 does not apply"),
+    (["--palsy", "right:SO:0", "--target", "0", "0", "1", "--method", "qp"], "--method do not go with --palsy"),
+    (["--palsy", "right:SO:2", "--target", "0", "0", "1"], "palsy factor = 2 is outside the supported range [0, 1]"),
+    (["--target", "0", "0", "1", "--fixing", "left"], "--fixing goes with --palsy"),
+])
+def test_cli_fixate_bad_palsy_input_exits_2(capsys, argv, message):
+    assert main(["fixate", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err

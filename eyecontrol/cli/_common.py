@@ -215,12 +215,16 @@ def add_number(parser: Any, *flags: str, limit: str, help: str, integer: bool = 
                         help=f"{help}; range {r.describe()}", **kwargs)
 
 
-def add_common(parser: argparse.ArgumentParser, default_preset: str = "paper") -> None:
-    """``--json``, ``--preset`` and ``--plant`` for every command."""
+def add_common(parser: argparse.ArgumentParser, default_preset: str | None = "paper",
+               default_text: str | None = None) -> None:
+    """``--json``, ``--preset`` and ``--plant`` for every command.
+
+    ``default_preset=None`` leaves the preset to the command (``default_text`` says which it takes).
+    """
     parser.add_argument("--json", action="store_true", help="write one JSON object to stdout")
     parser.add_argument("--preset", default=default_preset, choices=sorted(PRESETS),
                         help="plant parameters: paper (the paper's four recti, r = 11 mm), text (r = 12 mm) or "
-                             f"upat (the six muscles of the UPAT eye model); default {default_preset}")
+                             f"upat (the six muscles of the UPAT eye model); default {default_text or default_preset}")
     parser.add_argument("--plant", metavar="FILE", default=None,
                         help="a plant file (TOML or JSON, as 'eyecontrol plant show' writes it); overrides --preset")
 

@@ -1,4 +1,11 @@
-"""``eyecontrol fixate``: both eyes' orientations and muscle forces for a 3-D target."""
+"""``eyecontrol fixate``: both eyes' orientations and muscle forces for a 3-D target.
+
+With ``--palsy`` it is a clinical command: one eye fixates the target at least effort,
+the other receives the yoked drives by Hering's law (exact with the obliques) and settles
+where they hold it, and the command reports that eye's deviation, as one point of
+``eyecontrol hess`` at the target's distance (:func:`eyecontrol.clinical.hess.fixation_deviation`).
+Then, as the other clinical commands, it defaults to ``--preset upat`` and says so.
+"""
 
 from __future__ import annotations
 
@@ -25,6 +32,8 @@ from ..binocular import (
     target_from_pixels,
     target_from_version,
 )
+from ..clinical.hess import DEVIATION_AXES, STATUS_REASONS, fixation_deviation, prism_dioptres
+from ..clinical.pathology import affected_eyes, normalise, parse_palsy, pathology_dict
 from ..errors import InvalidInput
 from ..inverse import THETA_MAX_DEG, validate_theta_max
 from ..inverse.torsion import COUNTER_ROLL_GAIN
@@ -41,9 +50,11 @@ from ._common import (
     format_table,
     log,
     plant_from_args,
+    plant_label,
     read_csv,
     write_csv,
 )
+from ._clinical import plant_note
 from .inverse import METHODS, _qp_options
 
 TARGET_COLUMNS = ("x_m", "y_m", "z_m")
@@ -113,7 +124,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_number(p, "--theta-max", limit="theta_max", default=THETA_MAX_DEG, metavar="DEG",
                    help=f"largest supported rotation of either eye in degrees (default {THETA_MAX_DEG:g})")
     p.add_argument("--plot", metavar="PATH", help="write a top view of the head, the lines of sight and the target")
-    add_common(p)
+    p.add_argument("--palsy", action="append", default=[], metavar="EYE:MUSCLE:FACTOR",
+                   help="a muscle's active force scaled by FACTOR in [0, 1], e.g. right:SO:0 (a fourth-nerve "
+                   "palsy) or left:lateral:0.2; repeatable.  One eye (--fixing) then fixates the target at least "
+                   "effort, the other takes its yoked drives (Hering's law) and the command reports that eye's "
+                   "deviation, as 'eyecontrol hess' does; the plant defaults to --preset upat")
+    p.add_argument("--fixing", choices=EYES, help="with --palsy: the fixing eye (default: the eye without a palsy, "
+                   "so that the deviation is the primary one; left when both or neither have one)")
+    add_common(p, default_preset=None, default_text="paper, or upat with --palsy")
     p.set_defaults(func=handler)
 
 
@@ -256,11 +274,85 @@ def _not_holdable(args: argparse.Namespace, exc: NotHoldable) -> int:
     return 3
 
 
+def _palsy_options(args: argparse.Namespace, source: str) -> None:
+    """Refuse, before any work, what the least-effort fixation of ``--palsy`` does not take."""
+    if source not in ("--target", "--version-deg"):
+        raise CliError(f"--palsy takes one target (--target or --version-deg with --distance), not {source}")
+    if args.rule != "listing":
+        raise CliError("--palsy fixates by Listing's law (the brain's rule for the fixing eye); --rule l2 does not "
+                       "apply")
+    stray = [flag for flag, value in (("--method", args.method), ("--tone", args.tone), ("--fmin", args.fmin),
+                                      ("--fmax", args.fmax), ("--solver", args.solver), ("--pulleys", args.pulleys),
+                                      ("--l2-gain", args.l2_gain), ("--plot", args.plot)) if value is not None]
+    if args.theta_max != THETA_MAX_DEG:
+        stray.append("--theta-max")
+    if stray:
+        raise CliError(f"{', '.join(stray)} do not go with --palsy: its drives are the least-effort ones within "
+                       "the clinical drive bounds (as in 'eyecontrol hess')")
+    if args.counter_roll_gain is not None and args.head_tilt is None:
+        raise CliError("--counter-roll-gain applies to --head-tilt; add --head-tilt DEG")
+
+
+def _palsy(args: argparse.Namespace, source: str, params: Any, ipd: float) -> int:
+    """``fixate --palsy``: one eye fixating, the other deviating (module docstring)."""
+    _palsy_options(args, source)
+    pathology = normalise([parse_palsy(s) for s in args.palsy])
+    paretic = affected_eyes(pathology)
+    fixing = args.fixing or (next(e for e in EYES if e not in paretic) if len(paretic) == 1 else "left")
+    if source == "--target":
+        target = np.array(args.target)
+    else:
+        target = target_from_version(math.radians(args.version_deg[0]), math.radians(args.version_deg[1]),
+                                     check("distance", args.distance, "--distance"))
+    tilt = 0.0 if args.head_tilt is None else args.head_tilt
+    gain = COUNTER_ROLL_GAIN if args.counter_roll_gain is None else args.counter_roll_gain
+    head = Head.symmetric(params, ipd=ipd)
+    field = fixation_deviation(pathology, target, head=head, fixing=fixing, head_tilt=math.radians(tilt),
+                               counter_roll_gain=gain)
+    dev, status = field.deviating, str(field.case_status[0])
+    d = field.deviation[0]
+    role = None if len(paretic) != 1 else ("secondary" if fixing in paretic else "primary")
+    names = labels(params.muscles)
+    eyes = {field.fixing: (field.rotation_vector_fixing[0], field.drives_fixing[0]),
+            dev: (field.rotation_vector_deviating[0], field.drives_deviating[0])}
+    payload: dict[str, Any] = {
+        "plant": plant_label(args), "muscles": names, "pathology": pathology_dict(pathology),
+        "paretic_eyes": list(paretic), "fixing_eye": fixing, "deviating_eye": dev, "deviation_role": role,
+        "target_m": target, "head_tilt_deg": tilt, "counter_roll_gain": gain,
+        "deviation_axes": list(DEVIATION_AXES), "deviation_deg": np.degrees(d), "deviation_pd": prism_dioptres(d[:2]),
+        **{eye: {"rotation_vector_deg": np.degrees(u), "drives_N": n} for eye, (u, n) in eyes.items()},
+        "reference_rotation_vector_deg": np.degrees(field.reference[0]),
+        "saturated": bool(field.saturated[0]), "status": status, "converged": status == "ok",
+        "residual_torque_Nm": float(field.residual[0]),
+    }
+    h, v, t = np.degrees(d)
+    hp, vp = prism_dioptres(d[:2])
+    rows = [[eye, *np.degrees(u), *n] for eye, (u, n) in eyes.items()]
+    text = "\n".join([
+        plant_note(args, params),
+        f"{fixing} eye fixing" + (f" ({role} deviation)" if role else "") + f"; {dev} eye deviation: horizontal "
+        f"{h:.3f} deg ({hp:.2f} PD, + eso), vertical {v:.3f} deg ({vp:.2f} PD, + hyper), torsion {t:.3f} deg "
+        f"(+ incyclo); status {status}",
+        format_table(["eye", "rotation_x_deg", "rotation_y_deg", "rotation_z_deg", *(f"drive_{m}_N" for m in names)],
+                     rows)])
+    emit(args, payload, text)
+    if status != "ok":
+        log(f"eyecontrol fixate: error: the deviation is not solved: {status}: {STATUS_REASONS[status]}")
+        return 3
+    return 0
+
+
 def handler(args: argparse.Namespace) -> int:
     source = _source(args)
+    if args.preset is None:
+        args.preset = "upat" if args.palsy else "paper"
+    if args.fixing is not None and not args.palsy:
+        raise CliError("--fixing goes with --palsy")
     params = plant_from_args(args, any_plant=True)
-    opts = _options(args, params.is_paper_set)
     ipd = check("ipd", args.ipd, "--ipd")
+    if args.palsy:
+        return _palsy(args, source, params, ipd)
+    opts = _options(args, params.is_paper_set)
     check_outputs({"--output": args.output, "--plot": args.plot}, {"--input": args.input})
     head = Head.symmetric(params, ipd=ipd)
     try:

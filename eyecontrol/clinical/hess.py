@@ -78,7 +78,7 @@ from .statics import DriveBounds, drive_bounds, drive_equilibrium
 
 __all__ = ["GRIDS", "YOKE", "HERING", "yokes", "DeviationTable", "deviation_table", "prism_dioptres",
            "BIELSCHOWSKY_TILT_DEG", "FIXING", "DEVIATION_AXES", "STATUS_REASONS", "HessField", "HessChart", "chart_points",
-           "deviation", "hess_chart"]
+           "deviation", "hess_chart", "fixation_deviation"]
 
 # The standard chart positions [deg]: the inner field (9 points, +-15 deg) and with the outer one (25, +-30 deg).
 GRIDS = {9: (15.0, 0.0, -15.0), 25: (30.0, 15.0, 0.0, -15.0, -30.0)}
@@ -104,6 +104,8 @@ def yokes(muscles: tuple[str, ...]) -> tuple[int, ...]:
         raise InvalidInput(f"Hering's law needs each muscle's yoke in the other eye; {', '.join(missing)} has none "
                            f"in this plant ({', '.join(muscles)})")
     return tuple(muscles.index(HERING[m]) for m in muscles)
+
+
 FIXING = ("left", "right", "both")
 DEVIATION_AXES = ("horizontal (+ eso)", "vertical (+ hyper)", "torsion (+ incyclo)")
 # Why a chart point is not solved, per HessField.case_status other than "ok".
@@ -304,9 +306,7 @@ def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None,
     head = head or Head()
     bounds = bounds or drive_bounds(params=head.left)
     sick = apply_pathologies(head, pathology)
-    tilt = math.radians(check("head_tilt", math.degrees(float(head_tilt)), "head_tilt"))
-    gain = check("counter_roll_gain", counter_roll_gain, "counter_roll_gain")
-    roll = {"left": -gain * tilt, "right": gain * tilt}  # the eye frames' intorsion (binocular.rules)
+    tilt, roll = _roll(head_tilt, counter_roll_gain)
     points = chart_points(grid)
     primary = int(np.flatnonzero(np.all(points == 0.0, axis=-1))[0])
     t0 = time.perf_counter()
@@ -322,6 +322,40 @@ def hess_chart(pathology: Iterable[Pathology] = (), *, head: Head | None = None,
                      "direct problem", solve_time_s=time.perf_counter() - t0,
                      residual=float(np.nanmax(gaps, initial=0.0)) if solved.any() else math.nan)
 
+
+def _roll(head_tilt: float, counter_roll_gain: float) -> tuple[float, dict[str, float]]:
+    """The head tilt [rad], checked, and each eye's counter-roll: the eye frames' intorsion (binocular.rules)."""
+    tilt = math.radians(check("head_tilt", math.degrees(float(head_tilt)), "head_tilt"))
+    gain = check("counter_roll_gain", counter_roll_gain, "counter_roll_gain")
+    return tilt, {"left": -gain * tilt, "right": gain * tilt}
+
+
+def fixation_deviation(pathology: Iterable[Pathology] = (), target: ArrayLike = (0.0, 0.0, 1.0), *,
+                       head: Head | None = None, fixing: str = "left", bounds: DriveBounds | None = None,
+                       head_tilt: float = 0.0, counter_roll_gain: float = COUNTER_ROLL_GAIN) -> HessField:
+    """Both eyes when ``fixing`` fixates the 3-D ``target`` [m] (head frame) with ``pathology``: one point of
+    :func:`hess_chart`, at the target's own distance.
+
+    The fixing eye looks at the target at least effort (holding its counter-roll on a
+    ``head_tilt``); the other eye receives its yoked drives plus the healthy vergence
+    innervation (module docstring) and settles where they hold it.  The field's one row
+    is the deviating eye's deviation from the healthy model's orientation there.
+
+    Raises
+    ------
+    InvalidInput
+        A bad target (behind the eyes, too close, beyond the range), fixing eye, tilt or pathology.
+    """
+    if fixing not in EYES:
+        raise InvalidInput(f"fixing must be 'left' or 'right', got {fixing!r}")
+    pathology = normalise(pathology)
+    head = head or Head()
+    bounds = bounds or drive_bounds(params=head.left)
+    sick = apply_pathologies(head, pathology)
+    _, roll = _roll(head_tilt, counter_roll_gain)
+    point = check_targets(head, np.asarray(target, dtype=float).reshape(1, 3))
+    sight = {eye: to_eye_frame(eye, g) for eye, g in lines_of_sight(head, point).items()}
+    return _field(fixing, head, sick, sight, bounds, 0, roll)
 
 
 BIELSCHOWSKY_TILT_DEG = 25.0  # the head-tilt test's tilt to either side

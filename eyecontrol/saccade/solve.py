@@ -87,7 +87,7 @@ from ..geometry import listing_axis, quat_multiply, quat_to_rotvec, rotvec_to_qu
 from ..paths import elastic_torque
 from ..limits import MAX_ECCENTRICITY_DEG, RANGES, check, check_int, fmt
 from ..params import PlantParams
-from ..plant import Plant
+from ..plant import Plant, build_plant
 from ..validation import check_angle, check_choice, check_finite, check_params, float_array
 from .costs import DEFAULT_WEIGHTS, SaccadeCost, get_cost
 from .holding import HOLDING_MODELS, least_effort_state
@@ -515,13 +515,10 @@ def solve_eyes(
         substeps = default_substeps(intervals, T_bounds[1], integrator, the_cost.terms().mesh)
     params = tuple(e[0] for e in eyes)
     guarded = guarded and duration is None
-    problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
-                            compile_steps=compile_steps, verbose=bool(verbose), quick=guarded,
-                            integrator=integrator, threads=threads, cost=the_cost)
-    build_time = problem.build_time_s
 
-    ends = []  # per eye: u0, u1, f0, f1, x_start, x_end
-    for plant, (_, u0, u1) in zip(problem.plants, eyes):
+    ends = []  # per eye: u0, u1, f0, f1, x_start, x_end; before the build, whose compile is the slow part
+    for (prm, u0, u1) in eyes:
+        plant = build_plant(prm, muscle)
         f0, F0 = _holding(plant, u0, holding, "start")
         f1, F1 = _holding(plant, u1, holding, "target")
         q0, q1 = rotvec_to_quat(u0), rotvec_to_quat(u1)
@@ -531,6 +528,10 @@ def solve_eyes(
         ends.append((u0, u1, f0, f1, plant.rest_state(q0, F0), plant.rest_state(q1, F1)))
     x_start = np.concatenate([e[4] for e in ends])
     x_end = np.concatenate([e[5] for e in ends])
+    problem = build_problem(params, muscle, intervals, substeps, mode="free" if duration is None else "fixed",
+                            compile_steps=compile_steps, verbose=bool(verbose), quick=guarded,
+                            integrator=integrator, threads=threads, cost=the_cost)
+    build_time = problem.build_time_s
     if duration is None:  # (a fixed duration's cost of time is a constant)
         t_calibration = time.perf_counter()
         the_cost = _plant_cost(the_cost, params, muscle)
