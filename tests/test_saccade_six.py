@@ -183,18 +183,57 @@ def test_cli_main_sequence_with_six_muscles(capsys):
     assert row["status"] == "Solve_Succeeded" and 0.8 < row["duration_s"] / row["reference_duration_s"] < 1.2
 
 
-def test_binocular_and_depth_saccades_refuse_six_muscles(capsys):
+@pytest.fixture(scope="module")
+def binocular():
+    # a depth saccade: 10 deg of version to the left, converging from 1 m to 0.5 m
+    return solve_binocular_saccade([0, 0, 1], [0.09, 0, 0.49], Head.symmetric(UPAT), intervals=INTERVALS)
+
+
+def test_a_binocular_six_muscle_saccade_holds_listings_law_in_both_eyes(binocular):
+    r = binocular
+    assert r.status == "Solve_Succeeded" and r.converged and r.rule == "listing" and r.pulleys == "fixed"
+    for e in ("left", "right"):
+        eye = r.eye(e)
+        assert eye.plan.muscles == SIX_MUSCLES and eye.forces.shape[1] == 6
+        assert eye.final_error <= LANDING_TOL_RAD
+        assert np.degrees(eye.max_torsion_error) < 1e-2  # the rule's torsion (L1: none), well inside 0.1 deg
+        assert np.min(eye.drive) >= 0
+    summary = json.loads(json.dumps(r.summary()))  # JSON-ready
+    assert summary["left"]["muscles"] == list(SIX_MUSCLES)
+    assert r.peak_vergence_velocity > 0
+
+
+def test_binocular_and_depth_saccades_refuse_l2_with_six_muscles(capsys):
     head = Head.symmetric(UPAT)
-    match = r"four recti only; the left eye has 6 muscles \(lateral_rectus.*inferior_oblique\)"
+    match = r"with rule l2 are the paper's four recti's; the left eye has 6 muscles \(lateral_rectus.*oblique\)"
     with pytest.raises(InvalidInput, match=match):
-        solve_binocular_saccade([0, 0, 1], [0.1, 0, 1], head)
+        solve_binocular_saccade([0, 0, 1], [0.1, 0, 1], head, rule="l2")
     with pytest.raises(InvalidInput, match=match):
-        depth_sequence([0, 0, 1], [[0.1, 0, 1]], head)
+        depth_sequence([0, 0, 1], [[0.1, 0, 1]], head, rule="l2")
     with pytest.raises(InvalidInput, match=match):
-        DepthSweep((0.0, 0.0, 1.0), head)
-    code = main(["saccade", "--binocular", "--preset", "upat", "--from", "0", "0", "1", "--to", "0.1", "0", "1"])
+        DepthSweep((0.0, 0.0, 1.0), head, rule="l2")
+    with pytest.raises(InvalidInput, match="with active pulleys are the paper's four recti's"):
+        DepthSweep((0.0, 0.0, 1.0), head, pulleys="active")
+    code = main(["saccade", "--binocular", "--preset", "upat", "--rule", "l2", "--from", "0", "0", "1", "--to", "0.1",
+                 "0", "1"])
     assert code == 2
-    assert "four recti only; --preset upat has 6 muscles" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "use the listing rule on fixed pulleys" in err and "Traceback" not in err
+
+
+def test_cli_binocular_and_depth_saccades_with_six_muscles(capsys, tmp_path):
+    code = main(["saccade", "--binocular", "--preset", "upat", "--from", "0", "0", "1", "--to", "0.09", "0", "0.49",
+                 "--intervals", str(INTERVALS), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["converged"] is True
+    assert out["left"]["muscles"] == list(SIX_MUSCLES) and len(out["right"]["forces_N"][0]) == 6
+    csv = tmp_path / "depth.csv"
+    code = main(["depth-sequence", "--preset", "upat", "--amplitudes", "10", "--vergence-changes", "5",
+                 "--intervals", "30", "--csv", str(csv), "--no-progress", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and csv.exists()
+    (row,) = out["rows"]
+    assert row["status"] == "Solve_Succeeded"
 
 
 def test_a_target_the_plant_cannot_hold_is_infeasible(tmp_path, capsys):

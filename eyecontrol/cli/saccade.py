@@ -3,7 +3,8 @@
 The single-eye saccade takes any plant (``--preset upat``'s six muscles, a
 ``--plant`` file): its JSON names the muscles (``muscles``, the paper's short
 names for its four recti) in the order of the ``forces_N`` and ``drive``
-columns.  ``--binocular`` is the paper's four recti's (exit 2 for another set).
+columns.  ``--binocular`` takes another muscle set under the listing rule on fixed pulleys
+(:func:`eyecontrol.saccade.binocular.check_eyes`; exit 2 for L2 or active pulleys).
 """
 
 from __future__ import annotations
@@ -94,8 +95,9 @@ def add_binocular_options(p: argparse.ArgumentParser) -> None:
 
 
 def head_from_args(args: argparse.Namespace) -> Head:
-    """Two eyes of the plant the options name; the paper's four recti only (exit 2 for another muscle set)."""
-    return Head.symmetric(plant_from_args(args), ipd=args.ipd)
+    """Two eyes of the plant the options name (another muscle set than the paper's plans under the listing rule on
+    fixed pulleys only: :func:`eyecontrol.saccade.binocular.check_eyes`, exit 2)."""
+    return Head.symmetric(plant_from_args(args, any_plant=True), ipd=args.ipd)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -138,9 +140,6 @@ def run(args: argparse.Namespace) -> int:
     start = {"from_alpha": np.radians(args.from_alpha), "from_theta": np.radians(args.from_theta)}
     saccade_endpoints(np.radians(args.amplitude), np.radians(args.direction), **start)  # the target, before any work
     params = plant_from_args(args, any_plant=True)
-    if args.plot and not params.is_paper_set:
-        raise CliError(f"--plot draws the paper's four recti only; this plant has {params.n_muscles} muscles "
-                       f"({', '.join(params.muscles)}): use --json for its forces and drives")
     res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
                         duration=args.duration, intervals=args.intervals, muscle=args.muscle,
                         params=params, verbose=args.verbose, cost=cost)

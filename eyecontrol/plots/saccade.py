@@ -7,7 +7,7 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..geometry import MUSCLES
+from ..names import labels
 from ..saccade.result import MainSequenceResult, SaccadeResult
 from ..saccade.solve import reference_duration
 from ._save import save_figure
@@ -35,7 +35,7 @@ def plot_saccade(result: SaccadeResult, path: str | None = None) -> "matplotlib.
     ax.set_ylabel("speed |omega| [deg/s]")
     ax.set_title(f"peak {np.degrees(result.peak_velocity):.0f} deg/s at "
                  f"{100 * result.acceleration_fraction:.0f}% of {result.duration_s * 1e3:.1f} ms", fontsize=9)
-    for k, name in enumerate(MUSCLES):
+    for k, name in enumerate(labels(result.muscles)):  # the paper's short names for its four recti
         axes[1, 0].plot(t_ms, result.forces[:, k], label=name)
         axes[1, 1].step(t_ms, result.drive[:, k], where="post", label=name)
     axes[1, 0].set_ylabel("tension [N]")

@@ -62,13 +62,14 @@ Version of two moving lines of sight: :mod:`eyecontrol.binocular.motion`.
 
 Muscle sets
 -----------
-Binocular and depth saccades are the paper's four recti's: a head whose eyes
-are another muscle set (``preset("upat")``'s six muscles) is refused with an
-:class:`~eyecontrol.errors.InvalidInput` that names it (:func:`check_paper_eyes`).
-With obliques the torsion at the ends is the controls' to set, and the rules'
-torsion (L2's, on fixed pulleys) would have to be planned for, not refused as
-unholdable; the single-eye saccade (:func:`eyecontrol.saccade.solve_saccade`)
-takes any plant.
+Any muscle set plans under Listing's law (L1) on fixed pulleys: each eye is
+the single-eye OCP of its plant, which for a plant with obliques
+(``preset("upat")``'s six muscles) holds Listing's law at every interval's end
+(:meth:`eyecontrol.saccade.ocp.SaccadeProblem.bounds`).  L2 with such a plant
+is refused with an :class:`~eyecontrol.errors.InvalidInput` that says why
+(:func:`check_eyes`): its torsion depends on the vergence, which changes in
+flight, and the OCP would have to hold that coupling of the two eyes as a
+constraint; the active-pulley model is the four recti's.
 """
 
 from __future__ import annotations
@@ -90,7 +91,7 @@ from ..limits import MAX_AMPLITUDE_DEG, MAX_ECCENTRICITY_DEG
 from .costs import SaccadeCost
 from .solve import _angle_between, solve_eyes
 
-__all__ = ["PULLEYS", "TIMINGS", "NOTHING_TO_PLAN_RAD", "binocular_endpoints", "check_paper_eyes",
+__all__ = ["PULLEYS", "TIMINGS", "NOTHING_TO_PLAN_RAD", "binocular_endpoints", "check_eyes",
            "solve_binocular_saccade"]
 
 PULLEYS = ("fixed", "active")
@@ -110,17 +111,20 @@ def _pulleys(rule: str, pulleys: str | None) -> str:
     return pulleys
 
 
-def check_paper_eyes(head: Head) -> Head:
-    """``head`` when both eyes are the paper's four recti on its paths, else an :class:`InvalidInput` naming the
-    muscle set (see the module docstring)."""
+def check_eyes(head: Head, rule: str = "listing", pulleys: str | None = None) -> Head:
+    """``head``, when its eyes can be planned under ``rule`` on ``pulleys`` (see the module docstring): the paper's
+    four recti under any rule, another muscle set under Listing's law on fixed pulleys only; else an
+    :class:`InvalidInput` naming the muscle set."""
     if not isinstance(head, Head):
         raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
     for e in EYES:
         p = head.params(e)
-        if not p.is_paper_set:
-            raise InvalidInput(f"binocular and depth saccades work with the paper's four recti only; the {e} eye "
-                               f"has {p.n_muscles} muscles ({', '.join(p.muscles)}) on {p.path!r} paths: plan "
-                               "each eye with solve_saccade(params=...) instead")
+        if not p.is_paper_set and (rule != "listing" or pulleys == "active"):
+            what = "rule l2" if rule != "listing" else "active pulleys"
+            raise InvalidInput(f"binocular and depth saccades with {what} are the paper's four recti's; the {e} "
+                               f"eye has {p.n_muscles} muscles ({', '.join(p.muscles)}) on {p.path!r} paths, whose "
+                               "torsion would have to follow the vergence in flight: use the listing rule on fixed "
+                               "pulleys")
     return head
 
 
@@ -144,13 +148,13 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
     InvalidInput
         A bad rule, pulley model or target (named ``start`` or ``target``, and the
         eye when it is beyond its range), the same point twice, an eye turning
-        more than 40 deg, eyes that are not the paper's four recti (:func:`check_paper_eyes`).
+        more than 40 deg, eyes other than the paper's four recti under L2 or on active pulleys (:func:`check_eyes`).
     Infeasible
         L2 orientations with torsion on fixed pulleys (status ``"not holdable"``).
     """
-    check_paper_eyes(head)
     check_rule(rule)
     pulleys = _pulleys(rule, pulleys)
+    check_eyes(head, rule, pulleys)
     fix = {}
     for name, point in (("start", start), ("target", target)):
         try:
@@ -240,13 +244,15 @@ def solve_binocular_saccade(
     ------
     InvalidInput
         Bad points (see :func:`binocular_endpoints`), rule, pulleys, timing, intervals or duration;
-        eyes other than the paper's four recti (:func:`check_paper_eyes`).
+        eyes other than the paper's four recti under L2 or on active pulleys (:func:`check_eyes`).
     Infeasible
         L2 torsion on fixed pulleys; a duration too short for the drive bounds.
     NotConverged
         IPOPT failed; ``.result`` holds the binocular last iterate.
     """
-    head = check_paper_eyes(head if head is not None else Head())
+    head = head if head is not None else Head()
+    if not isinstance(head, Head):
+        raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
     if timing not in TIMINGS:
         raise InvalidInput(f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}")
     check_int("intervals", intervals)

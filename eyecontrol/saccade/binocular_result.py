@@ -25,6 +25,7 @@ from ..binocular.motion import binocular_motion
 from ..binocular.rules import BinocularOrientation, orient_eye
 from ..geometry import quat_multiply, quat_to_matrix, quat_to_rotvec, rotvec_to_quat
 from ..limits import THETA_MAX_LIMIT_DEG
+from ..names import labels
 from ..results import SolveResult, to_jsonable
 from .result import SaccadeResult, peak_of
 from .solve import _angle_between
@@ -48,8 +49,8 @@ class EyeSaccade(SolveResult):
     start_rotation_vector, target_rotation_vector : (3,) the rule's orientations, head frame [rad].
     rotation_vector : (n, 3) head frame [rad]; angular_velocity : (n, 3) head frame [rad/s];
     speed : (n,) [rad/s]; gaze : (n, 3) unit lines of sight, head frame.
-    forces, drive, active_state : (n, 4) tensions, neural drives and active states [N] of the four recti
-        (binocular saccades are the paper's plant's, :func:`eyecontrol.saccade.binocular.check_paper_eyes`).
+    forces, drive, active_state : (n, N) tensions, neural drives and active states [N], one column per
+        muscle of ``plan.muscles``.
     torsion : (n,) eye-frame ``u3`` [rad], positive for intorsion in either eye.
     rule_torsion : (n,) the rule's torsion for the same line of sight and vergence [rad].
     peak_velocity [rad/s], peak_time_s [s]; final_error : angle from the target orientation [rad];
@@ -99,6 +100,7 @@ class EyeSaccade(SolveResult):
             "angular_velocity_deg_s": deg(self.angular_velocity),
             "torsion_deg": deg(self.torsion),
             "rule_torsion_deg": deg(self.rule_torsion),
+            "muscles": labels(self.plan.muscles),
             "forces_N": self.forces,
             "drive": self.drive,
             "status": self.status,

@@ -29,7 +29,7 @@ from ..errors import EyeControlError, InvalidInput
 from ..limits import RANGES
 from ..results import SolveResult, to_jsonable
 from ..validation import float_array
-from .binocular import binocular_endpoints, check_paper_eyes, solve_binocular_saccade
+from .binocular import binocular_endpoints, check_eyes, solve_binocular_saccade
 from .binocular_result import BinocularSaccadeResult
 
 __all__ = ["COLUMNS", "LABELS", "DepthSequenceResult", "depth_grid", "depth_sequence", "row_of", "target_labels"]
@@ -184,11 +184,11 @@ def depth_sequence(
     ------
     InvalidInput
         Bad targets (before any solve: every target is checked first); eyes other than the paper's
-        four recti (:func:`eyecontrol.saccade.binocular.check_paper_eyes`).
+        four recti under L2 or on active pulleys (:func:`eyecontrol.saccade.binocular.check_eyes`).
     NotConverged, Infeasible
         A saccade failed; ``.result`` holds the finished part of the sequence.
     """
-    head = check_paper_eyes(head if head is not None else Head())  # the four recti's (binocular's docstring)
+    head = check_eyes(head if head is not None else Head(), rule, pulleys)
     pts = np.atleast_2d(check_targets(head, targets, name="target"))
     if pts.ndim != 2 or len(pts) == 0:
         raise InvalidInput(f"targets must be a non-empty list of (x, y, z) points, got shape {pts.shape}")

@@ -31,7 +31,7 @@ from ..limits import check, check_int
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
 from ..validation import check_choice
-from .binocular import _moves, _pulleys, binocular_endpoints, check_paper_eyes, solve_binocular_saccade
+from .binocular import _moves, _pulleys, binocular_endpoints, check_eyes, solve_binocular_saccade
 from .depth_sequence import COLUMNS, LABELS, row_of
 from .ocp import SaccadeProblem, build_problem, default_substeps
 from .solve import SUCCESS, free_duration_bounds
@@ -54,10 +54,12 @@ class DepthSweep:
     muscle: str = "linear"
 
     def __post_init__(self) -> None:  # checked here, before any worker builds anything
-        check_paper_eyes(self.head)  # a Head of the paper's four recti (InvalidInput names another muscle set)
+        if not isinstance(self.head, Head):
+            raise InvalidInput(f"head must be a Head, got {type(self.head).__name__}")
         object.__setattr__(self, "start", tuple(float(x) for x in check_targets(self.head, self.start, name="start")))
         check_rule(self.rule)
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))
+        check_eyes(self.head, self.rule, self.pulleys)  # another muscle set: Listing's law on fixed pulleys only
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
         check_choice("muscle model", self.muscle, PLANT_MUSCLES)
