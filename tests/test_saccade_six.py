@@ -203,22 +203,32 @@ def test_a_binocular_six_muscle_saccade_holds_listings_law_in_both_eyes(binocula
     assert r.peak_vergence_velocity > 0
 
 
-def test_binocular_and_depth_saccades_refuse_l2_with_six_muscles(capsys):
+def test_an_l2_depth_saccade_with_six_muscles_follows_the_rule_on_active_pulleys():
+    r = solve_binocular_saccade([0, 0, 1], [0.09, 0.05, 0.30], Head.symmetric(UPAT), rule="l2",
+                                intervals=INTERVALS)
+    assert r.converged and r.pulleys == "active"
+    for e in ("left", "right"):
+        eye = r.eye(e)
+        assert eye.final_error <= LANDING_TOL_RAD
+        assert np.degrees(eye.max_torsion) > 0.1  # L2 torsion, not Listing's
+        assert np.degrees(eye.max_torsion_error) < 1e-3  # observed 6e-5 deg
+
+
+def test_binocular_and_depth_saccades_refuse_l2_on_fixed_pulleys_with_six_muscles(capsys):
     head = Head.symmetric(UPAT)
-    match = r"with rule l2 are the paper's four recti's; the left eye has 6 muscles \(lateral_rectus.*oblique\)"
+    match = r"under l2 on fixed pulleys are the paper's four recti's; the left eye has 6 muscles \(lateral_rectus"
     with pytest.raises(InvalidInput, match=match):
-        solve_binocular_saccade([0, 0, 1], [0.1, 0, 1], head, rule="l2")
+        solve_binocular_saccade([0, 0, 1], [0.1, 0.05, 0.5], head, rule="l2", pulleys="fixed")
     with pytest.raises(InvalidInput, match=match):
-        depth_sequence([0, 0, 1], [[0.1, 0, 1]], head, rule="l2")
+        depth_sequence([0, 0, 1], [[0.1, 0.05, 0.5]], head, rule="l2", pulleys="fixed")
     with pytest.raises(InvalidInput, match=match):
-        DepthSweep((0.0, 0.0, 1.0), head, rule="l2")
-    with pytest.raises(InvalidInput, match="with active pulleys are the paper's four recti's"):
-        DepthSweep((0.0, 0.0, 1.0), head, pulleys="active")
-    code = main(["saccade", "--binocular", "--preset", "upat", "--rule", "l2", "--from", "0", "0", "1", "--to", "0.1",
-                 "0", "1"])
+        DepthSweep((0.0, 0.0, 1.0), head, rule="l2", pulleys="fixed")
+    code = main(["saccade", "--binocular", "--preset", "upat", "--rule", "l2", "--pulleys", "fixed", "--from", "0",
+                 "0", "1", "--to", "0.1", "0.05", "0.5"])
     assert code == 2
     err = capsys.readouterr().err
-    assert "use the listing rule on fixed pulleys" in err and "Traceback" not in err
+    assert "plan on active pulleys (the default under l2) or under the listing rule" in err
+    assert "Traceback" not in err
 
 
 def test_cli_binocular_and_depth_saccades_with_six_muscles(capsys, tmp_path):

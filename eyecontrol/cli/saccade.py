@@ -3,8 +3,8 @@
 The single-eye saccade takes any plant (``--preset upat``'s six muscles, a
 ``--plant`` file): its JSON names the muscles (``muscles``, the paper's short
 names for its four recti) in the order of the ``forces_N`` and ``drive``
-columns.  ``--binocular`` takes another muscle set under the listing rule on fixed pulleys
-(:func:`eyecontrol.saccade.binocular.check_eyes`; exit 2 for L2 or active pulleys).
+columns.  ``--binocular`` takes any muscle set, but L2 on fixed pulleys only with the paper's
+four recti (:func:`eyecontrol.saccade.binocular.check_eyes`; exit 2).
 """
 
 from __future__ import annotations
@@ -95,8 +95,8 @@ def add_binocular_options(p: argparse.ArgumentParser) -> None:
 
 
 def head_from_args(args: argparse.Namespace) -> Head:
-    """Two eyes of the plant the options name (another muscle set than the paper's plans under the listing rule on
-    fixed pulleys only: :func:`eyecontrol.saccade.binocular.check_eyes`, exit 2)."""
+    """Two eyes of the plant the options name (another muscle set than the paper's does not plan L2 on fixed
+    pulleys: :func:`eyecontrol.saccade.binocular.check_eyes`, exit 2)."""
     return Head.symmetric(plant_from_args(args, any_plant=True), ipd=args.ipd)
 
 

@@ -62,14 +62,20 @@ Version of two moving lines of sight: :mod:`eyecontrol.binocular.motion`.
 
 Muscle sets
 -----------
-Any muscle set plans under Listing's law (L1) on fixed pulleys: each eye is
-the single-eye OCP of its plant, which for a plant with obliques
-(``preset("upat")``'s six muscles) holds Listing's law at every interval's end
-(:meth:`eyecontrol.saccade.ocp.SaccadeProblem.bounds`).  L2 with such a plant
-is refused with an :class:`~eyecontrol.errors.InvalidInput` that says why
-(:func:`check_eyes`): its torsion depends on the vergence, which changes in
-flight, and the OCP would have to hold that coupling of the two eyes as a
-constraint; the active-pulley model is the four recti's.
+Any muscle set plans under Listing's law (L1), and under L2 on active pulleys:
+each eye is the single-eye OCP of its plant (in its turned frame under L2),
+which for a plant with obliques (``preset("upat")``'s six muscles) holds
+Listing's law at every interval's end
+(:meth:`eyecontrol.saccade.ocp.SaccadeProblem.bounds`); under L2 that is the
+L2 torsion at every instant, as above (UPAT, (0, 0, 1) to (0.09, 0.05, 0.30)
+m: within 6e-5 deg of the rule).  Turning the pulleys with the primary
+direction turns the oblique's effective origins (the trochlea included) too:
+the same model choice as for the recti, which the fixed-pulley fixation
+(:func:`eyecontrol.binocular.fixate`) does not need.  L2 on fixed pulleys with
+such a plant is refused with an :class:`~eyecontrol.errors.InvalidInput` that
+says why (:func:`check_eyes`): its ends are holdable, but in flight its
+torsion depends on the vergence of both eyes, and the OCP would have to hold
+that coupling of the two eyes as a constraint.
 """
 
 from __future__ import annotations
@@ -113,18 +119,17 @@ def _pulleys(rule: str, pulleys: str | None) -> str:
 
 def check_eyes(head: Head, rule: str = "listing", pulleys: str | None = None) -> Head:
     """``head``, when its eyes can be planned under ``rule`` on ``pulleys`` (see the module docstring): the paper's
-    four recti under any rule, another muscle set under Listing's law on fixed pulleys only; else an
+    four recti under any rule, another muscle set under L1 or under L2 on active pulleys; else an
     :class:`InvalidInput` naming the muscle set."""
     if not isinstance(head, Head):
         raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
     for e in EYES:
         p = head.params(e)
-        if not p.is_paper_set and (rule != "listing" or pulleys == "active"):
-            what = "rule l2" if rule != "listing" else "active pulleys"
-            raise InvalidInput(f"binocular and depth saccades with {what} are the paper's four recti's; the {e} "
-                               f"eye has {p.n_muscles} muscles ({', '.join(p.muscles)}) on {p.path!r} paths, whose "
-                               "torsion would have to follow the vergence in flight: use the listing rule on fixed "
-                               "pulleys")
+        if not p.is_paper_set and rule == "l2" and _pulleys(rule, pulleys) == "fixed":
+            raise InvalidInput(f"binocular and depth saccades under l2 on fixed pulleys are the paper's four "
+                               f"recti's; the {e} eye has {p.n_muscles} muscles ({', '.join(p.muscles)}), whose L2 "
+                               "torsion in flight would have to follow the vergence of both eyes: plan on active "
+                               "pulleys (the default under l2) or under the listing rule")
     return head
 
 
@@ -148,7 +153,7 @@ def binocular_endpoints(head: Head, start: ArrayLike, target: ArrayLike, rule: s
     InvalidInput
         A bad rule, pulley model or target (named ``start`` or ``target``, and the
         eye when it is beyond its range), the same point twice, an eye turning
-        more than 40 deg, eyes other than the paper's four recti under L2 or on active pulleys (:func:`check_eyes`).
+        more than 40 deg, eyes other than the paper's four recti under L2 on fixed pulleys (:func:`check_eyes`).
     Infeasible
         L2 orientations with torsion on fixed pulleys (status ``"not holdable"``).
     """
@@ -244,7 +249,7 @@ def solve_binocular_saccade(
     ------
     InvalidInput
         Bad points (see :func:`binocular_endpoints`), rule, pulleys, timing, intervals or duration;
-        eyes other than the paper's four recti under L2 or on active pulleys (:func:`check_eyes`).
+        eyes other than the paper's four recti under L2 on fixed pulleys (:func:`check_eyes`).
     Infeasible
         L2 torsion on fixed pulleys; a duration too short for the drive bounds.
     NotConverged

@@ -184,7 +184,7 @@ def depth_sequence(
     ------
     InvalidInput
         Bad targets (before any solve: every target is checked first); eyes other than the paper's
-        four recti under L2 or on active pulleys (:func:`eyecontrol.saccade.binocular.check_eyes`).
+        four recti under L2 on fixed pulleys (:func:`eyecontrol.saccade.binocular.check_eyes`).
     NotConverged, Infeasible
         A saccade failed; ``.result`` holds the finished part of the sequence.
     """

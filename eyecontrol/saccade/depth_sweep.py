@@ -59,7 +59,7 @@ class DepthSweep:
         object.__setattr__(self, "start", tuple(float(x) for x in check_targets(self.head, self.start, name="start")))
         check_rule(self.rule)
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))
-        check_eyes(self.head, self.rule, self.pulleys)  # another muscle set: Listing's law on fixed pulleys only
+        check_eyes(self.head, self.rule, self.pulleys)  # another muscle set: not L2 on fixed pulleys
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
         check_choice("muscle model", self.muscle, PLANT_MUSCLES)
