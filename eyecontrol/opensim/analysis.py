@@ -24,20 +24,21 @@ from .model import model_spec
 from .orbit import gimbal_angles, gimbal_matrix, gimbal_rates
 from .runtime import run_worker
 
-__all__ = ["PathKinematics", "path_kinematics", "MomentArmRow", "moment_arm_table", "rotation_vectors_of"]
+__all__ = ["PathKinematics", "path_kinematics", "muscles_per_eye", "MomentArmRow", "moment_arm_table", "rotation_vectors_of"]
 
 
 @dataclass
 class PathKinematics:
-    """The recti's paths at ``n`` orientations of each of the model's ``E`` eyes.
+    """The muscles' paths at ``n`` orientations of each of the model's ``E`` eyes (``N`` muscles each).
 
     Attributes
     ----------
     rotation_vector : (n, E, 3) the orientations [rad].
-    length : (n, E, 4) path lengths [m], muscles in the order lateral, superior, medial, inferior.
-    moment_arm : (n, E, 4, 3) moment-arm vectors ``a`` [m] in the head frame:
+    length : (n, E, N) path lengths [m], muscles in the plant's order (the paper's: lateral, superior,
+        medial, inferior).
+    moment_arm : (n, E, N, 3) moment-arm vectors ``a`` [m] in the head frame:
         lengthening speed ``-a . omega``, torque ``f a``.
-    names : the recti's names in the model, eye by eye.
+    names : the muscles' names in the model, eye by eye.
     """
 
     rotation_vector: np.ndarray
@@ -57,6 +58,14 @@ def _per_eye(spec: dict, rotation_vectors: np.ndarray) -> np.ndarray:
     return u
 
 
+def muscles_per_eye(spec: dict) -> int:
+    """The number of muscles of each of ``spec``'s eyes (the same in every eye: a mirrored pair)."""
+    counts = {len(eye["muscles"]) for eye in spec["eyes"]}
+    if len(counts) != 1:
+        raise InvalidInput(f"the eyes of one model must have the same number of muscles, got {sorted(counts)}")
+    return counts.pop()
+
+
 def rotation_vectors_of(q: np.ndarray) -> np.ndarray:
     """Rotation vectors (..., E, 3) [rad] from the model's coordinates (..., 3 E), eye by eye."""
     q = np.asarray(q, dtype=float)
@@ -64,7 +73,7 @@ def rotation_vectors_of(q: np.ndarray) -> np.ndarray:
 
 
 def path_kinematics(spec: dict, rotation_vectors: np.ndarray) -> PathKinematics:
-    """Lengths and moment-arm vectors of every rectus of ``spec``'s model, measured by OpenSim.
+    """Lengths and moment-arm vectors of every muscle of ``spec``'s model, measured by OpenSim.
 
     Parameters
     ----------
@@ -79,10 +88,11 @@ def path_kinematics(spec: dict, rotation_vectors: np.ndarray) -> PathKinematics:
     qs = np.repeat(q.reshape(n, 3 * n_eyes), 3, axis=0)
     qdots = np.stack([W_inv[:, :, :, k].reshape(n, 3 * n_eyes) for k in range(3)], axis=1).reshape(3 * n, -1)
     out = run_worker({"task": "paths", "spec": spec, "q": qs.tolist(), "qdot": qdots.tolist()})
-    length = np.array(out["length"]).reshape(n, 3, n_eyes, 4)[:, 0]
-    speed = np.array(out["lengthening_speed"]).reshape(n, 3, n_eyes, 4)  # (n, k, E, muscle)
-    arm = -np.moveaxis(speed, 1, -1)  # (n, E, 4, 3): component k from omega = h_k
-    names = [r["name"] for eye in spec["eyes"] for r in eye["recti"]]
+    N = muscles_per_eye(spec)
+    length = np.array(out["length"]).reshape(n, 3, n_eyes, N)[:, 0]
+    speed = np.array(out["lengthening_speed"]).reshape(n, 3, n_eyes, N)  # (n, k, E, muscle)
+    arm = -np.moveaxis(speed, 1, -1)  # (n, E, N, 3): component k from omega = h_k
+    names = [m["name"] for eye in spec["eyes"] for m in eye["muscles"]]
     return PathKinematics(rotation_vector=u, length=length, moment_arm=arm, names=names)
 
 
@@ -90,9 +100,9 @@ def path_kinematics(spec: dict, rotation_vectors: np.ndarray) -> PathKinematics:
 class MomentArmRow:
     """The exact-wrapping model's moment arms at one eccentricity, over every direction.
 
-    ``least_ratio`` (4,) is each rectus' smallest ``|a| / r`` over the directions
+    ``least_ratio`` (N,) is each muscle's smallest ``|a| / r`` over the directions
     (eq. 6 says 1); ``unwrapped_fraction`` the share of directions where some
-    rectus has left the sphere (``|a| < r (1 - 1e-9)``); ``worst_alpha_deg``
+    muscle has left the sphere (``|a| < r (1 - 1e-9)``); ``worst_alpha_deg``
     the direction of the overall smallest ratio.
     """
 
@@ -119,7 +129,7 @@ def moment_arm_table(params: PlantParams | None = None, thetas_deg: Sequence[flo
     alphas = np.arange(int(n_directions)) * (2 * math.pi / int(n_directions))
     A, T = np.meshgrid(alphas, thetas)
     kin = path_kinematics(model_spec(params, wrap="exact"), listing_rotvec(A.ravel(), T.ravel()))
-    ratio = (np.linalg.norm(kin.moment_arm[:, 0], axis=-1) / params.radius).reshape(len(thetas), len(alphas), 4)
+    ratio = (np.linalg.norm(kin.moment_arm[:, 0], axis=-1) / params.radius).reshape(len(thetas), len(alphas), -1)
     rows = []
     for k, theta in enumerate(thetas):
         worst = np.unravel_index(np.argmin(ratio[k]), ratio[k].shape)

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import InvalidInput
 from ..limits import check, check_int
 from ..geometry import rotvec_to_matrix
-from .analysis import rotation_vectors_of
+from .analysis import muscles_per_eye, rotation_vectors_of
 from .orbit import gimbal_angles, gimbal_rates
 from .runtime import run_worker
 
@@ -28,7 +28,7 @@ class ModelSimulation:
     t : (T,) time [s].
     rotation_vector : (T, E, 3) orientation of each eye [rad].
     angular_velocity : (T, E, 3) head-frame angular velocity [rad/s].
-    activation : (T, 4 E) DeGroote activations (``drive / f_max``), or None for path actuators.
+    activation : (T, N E) DeGroote activations (``drive / f_max``), or None for path actuators.
     wall_time_s : seconds the worker took, OpenSim's start-up included.
     """
 
@@ -46,17 +46,23 @@ def simulate_model(spec: dict, controls: np.ndarray, duration: float, *, n_point
 
     Parameters
     ----------
-    controls : (4 E,) one control per rectus, eye by eye: tensions [N] for path
+    controls : (N E,) one control per muscle (``N`` per eye), eye by eye: tensions [N] for path
         actuators, ``N / f_max`` for DeGroote muscles.
     duration : simulated time [s], in ``limits.RANGES["sim_duration"]``.
     initial_rotation_vector : (E, 3) (or (3,) for one eye) start orientations [rad]; primary by default.
-    initial_activation : (4 E,) start activations (DeGroote); the model's defaults otherwise.
+    initial_activation : (N E,) start activations (DeGroote); the model's defaults otherwise.
     accuracy : the integrator's relative accuracy.
     """
     n_eyes = len(spec["eyes"])
+    n_controls = muscles_per_eye(spec) * n_eyes
     u = np.asarray(controls, dtype=float).ravel()
-    if u.shape != (4 * n_eyes,) or not np.all(np.isfinite(u)):
-        raise InvalidInput(f"controls must be {4 * n_eyes} finite numbers, got {np.shape(controls)}")
+    if u.shape != (n_controls,) or not np.all(np.isfinite(u)):
+        raise InvalidInput(f"controls must be {n_controls} finite numbers, one per muscle, got {np.shape(controls)}")
+    if initial_activation is not None:
+        a0 = np.asarray(initial_activation, dtype=float).ravel()
+        if a0.shape != (n_controls,) or not np.all(np.isfinite(a0)) or np.any((a0 < 0) | (a0 > 1)):
+            raise InvalidInput(f"initial_activation must be {n_controls} numbers in [0, 1], one per muscle, got "
+                               f"{np.asarray(initial_activation).tolist()}")
     T = check("sim_duration", duration, "duration")
     n_points = check_int("points", n_points, "n_points")
     check("tol", accuracy, "accuracy")
