@@ -1,4 +1,4 @@
-"""The binocular direct problem: where do eight muscle forces point the two eyes?
+"""The binocular direct problem: where do both eyes' muscle forces (eight for the four recti) point them?
 
 Each eye's equilibrium is the single-eye 3-D pulley model, eq. (5):
 ``sum_i f_i r m_i(u) = K u`` (:func:`eyecontrol.direct.direct_newton` with
@@ -65,6 +65,7 @@ from ..geometry import casadi_geometry, listing_from_gaze, matrix_to_rotvec, rot
 from ..limits import RANGES, check, check_int, fmt
 from ..validation import check_forces
 from ..params import PlantParams
+from ..paths import elastic_torque
 from ..results import NOT_REPORTED, SolveResult
 from .alignment import casadi_horizontal_vergence, horizontal_vergence, vertical_misalignment
 from .head import EYES, MIRROR, Head, rotvec_to_head_frame, to_head_frame
@@ -181,11 +182,13 @@ def _bad_eye(name: str) -> EyeEquilibrium:
 
 
 # --------------------------------------------------------------------------- inputs
-def _check_eight(forces_left: object, forces_right: object) -> dict[str, np.ndarray]:
+def _check_forces(forces_left: object, forces_right: object, head: Head) -> dict[str, np.ndarray]:
+    """Each eye's forces, one per muscle of its plant (eight for the paper's four recti)."""
     out = {}
     for eye, f in zip(EYES, (forces_left, forces_right)):
+        p = head.params(eye)
         try:
-            out[eye] = check_forces(f)
+            out[eye] = check_forces(f, params=None if p.is_paper_set else p)
         except InvalidInput as exc:
             raise InvalidInput(f"forces_{eye}: {exc}") from None
         if np.any(out[eye] > RANGES["force"].hi):
@@ -211,6 +214,9 @@ def _check_settings(head: Head | None, pulleys: str, l2_gain: float, vergence: f
     head = Head() if head is None else head
     if not isinstance(head, Head):
         raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
+    if head.left.n_muscles != head.right.n_muscles:
+        raise InvalidInput(f"both eyes must have the same muscles, got {head.left.n_muscles} and "
+                           f"{head.right.n_muscles}")
     if pulleys not in PULLEYS:
         raise InvalidInput(f"unknown pulleys {pulleys!r}; expected one of {', '.join(PULLEYS)}")
     gain = check("l2_gain", l2_gain, "l2_gain")
@@ -259,8 +265,9 @@ def _joint_rootfinder(left: PlantParams, right: PlantParams, gain: float, tol: f
     at ``u' = rotvec(Q(psi)^T R(u))``, with ``psi = gain * vergence`` of the two lines of sight.
     ``gap`` is each eye's ``K u' - tau(u')`` [N m].
     """
-    x, f = ca.SX.sym("x", 6), ca.SX.sym("f", 8)
     params = (left, right)
+    n = left.n_muscles  # the same in both eyes (direct_binocular checks)
+    x, f = ca.SX.sym("x", 6), ca.SX.sym("f", 2 * n)
     quats, gazes = [], []
     for k, eye in enumerate(EYES):
         G = casadi_geometry(params[k])
@@ -273,7 +280,7 @@ def _joint_rootfinder(left: PlantParams, right: PlantParams, gain: float, tol: f
     res, gaps = [], []
     for k in range(2):
         u_turned = casadi_geometry(params[k]).quat_to_rotvec(_ca_quat_multiply(back, quats[k]))
-        g_k, gap_k = _residual(params[k], "pulley")(u_turned, f[4 * k:4 * k + 4])
+        g_k, gap_k = _residual(params[k], "pulley")(u_turned, f[n * k:n * k + n])
         res.append(g_k)
         gaps.append(gap_k)
     fn = ca.Function("binocular_residual", [x, f], [ca.vertcat(*res), psi, ca.vertcat(*gaps)], ["x", "f"],
@@ -291,7 +298,8 @@ def _solve_joint(forces: dict[str, np.ndarray], head: Head, gain: float, tol: fl
     rf = _joint_rootfinder(head.left, head.right, gain, tol, max_iter)
     build = time.perf_counter() - t0
     shape = forces["left"].shape[:-1]
-    p = np.concatenate([forces["left"], forces["right"]], -1).reshape(-1, 8)
+    p = np.concatenate([forces["left"], forces["right"]], -1)
+    p = p.reshape(-1, p.shape[-1])
     n = p.shape[0]
     x, psi, gap = (np.array(a).T for a in _mapped(rf, n, 2)(ca.DM.zeros(6, n), ca.DM(p.T)))
     # newton counts its last check; a mapped batch does not report its iterations
@@ -364,10 +372,12 @@ def _fixation(head: Head, gl: np.ndarray, gr: np.ndarray) -> dict[str, np.ndarra
 
 
 def _scaled_residual(u_turned: np.ndarray, forces: np.ndarray, params: PlantParams) -> np.ndarray:
-    """``|u' - tau(u')/K|_inf`` [rad] with eq. (5) in numpy: the independent equilibrium check (NaN for NaN)."""
+    """``|u' - tau(u')/K|_inf`` [rad] with eq. (5) in numpy: the independent equilibrium check (NaN for NaN);
+    with a cubic orbit ``|(K + K3 |u'|^2) u' - tau(u')| / K``."""
     ok = np.all(np.isfinite(u_turned), axis=-1)
     u = np.where(ok[..., None], u_turned, 0.0)
-    return np.where(ok, np.max(np.abs(u - pulley_torque(u, forces, params) / params.K), axis=-1), np.nan)
+    held = u if params.K3 == 0.0 else elastic_torque(u, params) / params.K  # the paper's, to the digit
+    return np.where(ok, np.max(np.abs(held - pulley_torque(u, forces, params) / params.K), axis=-1), np.nan)
 
 
 def _first(mask: np.ndarray) -> str:
@@ -379,13 +389,14 @@ def direct_binocular(forces_left: object, forces_right: object, head: Head | Non
                      pulleys: str = "fixed", l2_gain: float = L2_GAIN_DEFAULT, vergence: float | None = None,
                      tol: float = 1e-12, max_iter: int = 50,
                      theta_max: float = THETA_MAX_DEFAULT) -> BinocularDirectResult:
-    """Both eyes' equilibria under eight forces, their lines of sight and where they meet.
+    """Both eyes' equilibria under their forces (N per eye), their lines of sight and where they meet.
 
     Parameters
     ----------
     forces_left, forces_right
-        (..., 4) each eye's muscle forces [N], lateral, superior, medial, inferior
-        (anatomical names: the right eye's lateral rectus is on its right).  They broadcast together.
+        (..., N) each eye's muscle forces [N], in its plant's order (the paper's: lateral, superior,
+        medial, inferior; anatomical names: the right eye's lateral rectus is on its right).  They
+        broadcast together.  Any muscle set, the same in both eyes.
     head
         The :class:`Head` (each eye's :class:`PlantParams` and the IPD); ``Head()`` by default.
     pulleys
@@ -415,7 +426,7 @@ def direct_binocular(forces_left: object, forces_right: object, head: Head | Non
         that the decoupled check does not confirm; the message names the eye (``.eye``).
     """
     head, gain, vergence = _check_settings(head, pulleys, l2_gain, vergence, tol, max_iter, theta_max)
-    forces = _check_eight(forces_left, forces_right)
+    forces = _check_forces(forces_left, forces_right, head)
     shape = forces["left"].shape[:-1]
     t0 = time.perf_counter()
     joint = pulleys == "active" and vergence is None

@@ -1,4 +1,4 @@
-"""``eyecontrol direct --binocular``: both eyes' equilibria and where they meet, from eight forces."""
+"""``eyecontrol direct --binocular``: both eyes' equilibria and where they meet, from their forces (any plant)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from ..binocular import Head
 from ..binocular.direct import PULLEYS, BinocularDirectResult, EyeEquilibrium, direct_binocular
 from ..errors import Infeasible, NotConverged
 from ..limits import check
+from ..names import labels
 from ._common import CliError, add_number, check_forces, emit, fail, format_table, plant_from_args
 
 __all__ = ["add_binocular", "binocular_requested", "binocular_handler"]
@@ -24,10 +25,11 @@ def add_binocular(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("two eyes", "--binocular: both eyes on the 3-D pulley model (eq. 5), by Newton; "
                              "--tol, --max-iter, --theta-max and --preset apply to each eye")
     g.add_argument("--binocular", action="store_true",
-                   help="both eyes from eight forces: the fixation point, vergence, version, vertical misalignment")
+                   help="both eyes from their forces (eight for the paper's four recti): the fixation point, vergence, version, vertical misalignment")
     for eye in ("left", "right"):
         add_number(g, f"--forces-{eye}", limit="force", nargs="+", metavar="F",
-                       help=f"the {eye} eye's four forces in N: lateral superior medial inferior")
+                       help=f"the {eye} eye's forces in N, one per muscle in the plant's order (the paper's: lateral "
+                   "superior medial inferior)")
     g.add_argument("--pulleys", choices=PULLEYS, default=None,
                    help="fixed: head-fixed pulleys, the eyes decouple (default); active: pulleys and orbital "
                    "rest turn temporally by l2_gain x vergence, both eyes solved jointly (default with --vergence-deg)")
@@ -87,7 +89,7 @@ def _payload(r: BinocularDirectResult, head: Head) -> dict[str, Any]:
         "cyclovergence_deg": deg(r.cyclovergence), "primary_turn_deg": deg(r.primary_turn),
         "pulleys": r.pulleys, "l2_gain": r.l2_gain, "ipd_m": head.ipd, "converged": r.converged,
         "status": r.status, "solver": r.solver, "iterations": r.iterations, "residual_torque_Nm": r.residual,
-        "left": _eye(r.left), "right": _eye(r.right),
+        "muscles": labels(head.left.muscles), "left": _eye(r.left), "right": _eye(r.right),
     }
 
 
@@ -111,8 +113,9 @@ def _table(p: dict[str, Any]) -> str:
 
 def binocular_handler(args: argparse.Namespace) -> int:
     opts = _settings(args)
-    forces = [check_forces(getattr(args, f"forces_{eye}"), f"--forces-{eye}") for eye in ("left", "right")]
-    head = Head.symmetric(plant_from_args(args), **({} if args.ipd is None else {"ipd": args.ipd}))
+    params = plant_from_args(args, any_plant=True)
+    forces = [check_forces(getattr(args, f"forces_{eye}"), f"--forces-{eye}", params) for eye in ("left", "right")]
+    head = Head.symmetric(params, **({} if args.ipd is None else {"ipd": args.ipd}))
     try:
         r = direct_binocular(*forces, head, **opts)
     except (NotConverged, Infeasible) as exc:
