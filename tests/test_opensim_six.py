@@ -8,13 +8,14 @@ The exported file is read back with :func:`eyecontrol.opensim.osim_reader.read_o
 are mapped into eyecontrol's eye frame the way an importer must for this model: through the head's weld to
 ground (the head frame is eyecontrol's ``h1, h2, h3``, turned so that ground keeps OpenSim's x anterior,
 y up, z right), then :func:`eyecontrol.presets.opensim_to_eye_frame`.  ``eyecontrol import-osim``
-(:func:`eyecontrol.opensim.eye_import.plant_from_osim`) does not do that yet, nor read this model's orbit
-(an ExpressionBasedBushingForce and nine point dampers): see
-``test_import_osim_gives_back_the_exported_plant``.
+(:func:`eyecontrol.opensim.eye_import.plant_from_osim`) does that, and reads this model's orbit (an
+ExpressionBasedBushingForce and nine point dampers): export -> import gives back the plant (the tests of
+``import-osim`` below), and files edited into forms it cannot map are refused, naming the element.
 """
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -154,7 +155,8 @@ def exported(tmp_path_factory):
     cases = {"upat": ("--preset", "upat", "--actuator", "degroote"),
              "upat-path": ("--preset", "upat"),
              "upat-binocular": ("--preset", "upat", "--actuator", "degroote", "--binocular"),
-             "paper": ("--actuator", "degroote")}
+             "paper": ("--actuator", "degroote"),
+             "paper-exact": ("--actuator", "degroote", "--wrap", "exact")}
     return {name: _export(folder, name, *options) for name, options in cases.items()}
 
 
@@ -246,17 +248,152 @@ def test_the_paper_file_has_its_via_point_and_lifted_insertion(exported):
         assert muscle.max_isometric_force == 1000.0
 
 
+# --------------------------------------------------------------------------- import-osim reads the export back
+
+# K, K3, B and J through the file: OpenSim writes every double with 17 significant digits and the bushing's K
+# and K3 and the dampers' c as Python's repr, so nothing is rounded; the importer takes K and K3 as written,
+# B = 2 c L^2 rho^2 (orbit.damper_layout) and the plant stores K / r^2, B / r^2 and J / r^2: a few ulps.
+IMPORT_REL = 1e-12
+DAMPERS = ["orbit_elasticity"] + [f"orbit_viscosity_{k}" for k in range(1, 10)]
+
+
+def _assert_same_globe_and_orbit(params, plant, K3):
+    assert params.K == pytest.approx(plant.K, rel=IMPORT_REL)
+    assert params.B == pytest.approx(plant.B, rel=IMPORT_REL)
+    assert params.J == pytest.approx(plant.J, rel=IMPORT_REL)
+    assert params.K3 == pytest.approx(K3, rel=IMPORT_REL, abs=0.0)
+    assert (params.mass, params.radius, params.muscles) == (plant.mass, plant.radius, plant.muscles)
+
+
 @needs_opensim
-@pytest.mark.xfail(raises=OsimError, strict=True,
-                   reason="eye_import.py reads the orbit only as ExpressionBasedCoordinateForces; this exporter writes "
-                   "it exactly, as a bushing and nine point dampers (it would also have to take points through the "
-                   "head's weld to ground)")
 def test_import_osim_gives_back_the_exported_plant(exported):
-    params, _ = plant_from_osim(exported["upat"][0], side="left")
+    params, summary = plant_from_osim(exported["upat"][0], side="left")
     for field in ("origins", "pulleys"):
         np.testing.assert_allclose(getattr(params, field), getattr(UPAT, field), rtol=0, atol=ROUND_TRIP_M)
     np.testing.assert_allclose(_insertions(params), _insertions(UPAT), rtol=0, atol=ROUND_TRIP_M)
     assert params.f_max == UPAT.f_max and params.K3 == pytest.approx(UPAT.K3, rel=1e-12)
+    _assert_same_globe_and_orbit(params, UPAT, UPAT.K3)
+    assert (params.l_opt, params.tendon_slack, params.path) == (UPAT.l_opt, UPAT.tendon_slack, "wrap")
+    assert summary["orbit_forces"] == DAMPERS and summary["eye_body"] == "globe"
+
+
+@needs_opensim
+def test_import_osim_reads_the_left_eye_of_the_binocular_export(exported):
+    """The eye joint's parent frame at +ipd/2 in the head, the head turned in ground: the centre is composed."""
+    params, summary = plant_from_osim(exported["upat-binocular"][0])
+    assert summary["side"] == "left" and summary["eye_joint"] == "left_eye"  # from the name left_globe
+    for field in ("origins", "pulleys"):
+        np.testing.assert_allclose(getattr(params, field), getattr(UPAT, field), rtol=0, atol=ROUND_TRIP_M)
+    np.testing.assert_allclose(_insertions(params), _insertions(UPAT), rtol=0, atol=ROUND_TRIP_M)
+    _assert_same_globe_and_orbit(params, UPAT, UPAT.K3)
+    assert summary["orbit_forces"] == ["left_" + name for name in DAMPERS]
+
+
+@needs_opensim
+def test_import_osim_gives_back_the_papers_four_recti(exported):
+    """Exact wrapping: the paper's pulleys, its insertion directions at the lifted radius, K3 = 0.
+
+    What the file cannot carry comes back as the export has it: the paths are ``"wrap"`` paths (the
+    paper's are ``"arc"``), the origins are the exporter's (40 mm behind the pulleys), and the strengths
+    and lengths are the DeGroote muscles' (the paper gives none).
+    """
+    params, summary = plant_from_osim(exported["paper-exact"][0], side="left")
+    lay = eye_layout(PAPER, wrap="exact")
+    np.testing.assert_allclose(params.pulleys, pulley_points(PAPER), rtol=0, atol=ROUND_TRIP_M)
+    np.testing.assert_allclose(params.origins, lay.origins, rtol=0, atol=ROUND_TRIP_M)
+    np.testing.assert_allclose(_insertions(params), lay.insertions, rtol=0, atol=ROUND_TRIP_M)
+    np.testing.assert_allclose(params.insertions, insertion_points(PAPER), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(params.insertion_radii, (1 + INSERTION_LIFT) * PAPER.radius, rtol=1e-15)
+    _assert_same_globe_and_orbit(params, PAPER, 0.0)
+    assert params.K3 == 0.0 and params.f_max == (1000.0,) * 4 and params.path == "wrap"
+    assert summary["orbit_forces"] == DAMPERS
+
+
+@needs_opensim
+def test_import_osim_takes_the_via_point_as_the_effective_origin(exported):
+    """The via-point layout: the last fixed point before the insertion is the via point at 1.05 r on each ray."""
+    params, _ = plant_from_osim(exported["paper"][0], side="left")
+    lay = eye_layout(PAPER)
+    np.testing.assert_allclose(params.pulleys, lay.vias, rtol=0, atol=ROUND_TRIP_M)
+    np.testing.assert_allclose(params.origins, lay.origins, rtol=0, atol=ROUND_TRIP_M)
+    _assert_same_globe_and_orbit(params, PAPER, 0.0)
+
+
+def test_import_osim_still_reads_the_upat_files_coordinate_forces():
+    from pathlib import Path
+
+    params, summary = plant_from_osim(Path(__file__).parent / "data" / "UPAT_Eye_Model_Passive_Pulleys_v4.osim")
+    assert params == UPAT
+    assert summary["orbit_forces"] == ["add_adb_tissue", "sup_inf_tissue", "inc_exc_tissue"]
+
+
+def _replace(text, old, new, within=None):
+    """``text`` with the first ``old`` in the element ``within`` (an opening tag) replaced by ``new``."""
+    start = text.index(within) if within else 0
+    end = text.index("</" + within[1:].split()[0] + ">", start) if within else len(text)
+    assert old in text[start:end], old
+    return text[:start] + text[start:end].replace(old, new, 1) + text[end:]
+
+
+WELD = '<WeldJoint name="head_to_ground">'
+BUSHING = '<ExpressionBasedBushingForce name="orbit_elasticity">'
+QUARTER = "<orientation>0 1.5707963267948966 0</orientation>"
+BAD_FILES = {
+    "weld-turned-in-ground": (
+        lambda t: _replace(t, QUARTER, "<orientation>0 1.2 0</orientation>", WELD),
+        r"WeldJoint 'head_to_ground' welds body 'head' to 'ground' turned by its frames \(X-Y-Z angles "
+        r"\[0\.0, 68\.754935, 0\.0\] deg in 'ground', \[0\.0, 0\.0, 0\.0\] deg in 'head'\), not by quarter turns"),
+    "weld-turned-in-head": (
+        lambda t: _replace(t, "<orientation>0 0 0</orientation>", "<orientation>0.1 0 0</orientation>", WELD),
+        r"WeldJoint 'head_to_ground' .* \[5\.729578, 0\.0, 0\.0\] deg in 'head'\), not by quarter turns"),
+    "head-on-a-pin": (
+        lambda t: t.replace(WELD, '<PinJoint name="head_to_ground">').replace("</WeldJoint>", "</PinJoint>"),
+        r"the parent frame of Joint 'eye' is fixed in body 'head', which PinJoint 'head_to_ground' joins to "
+        r"'ground'; only points in 'ground' or in a body welded to it \(a WeldJoint\)"),
+    "bushing-linear-in-the-angles": (
+        lambda t: re.sub(r"<Mx_expression>.*?</Mx_expression>", "<Mx_expression>0.002225*theta_x</Mx_expression>",
+                         t, count=1),
+        r"ExpressionBasedBushingForce 'orbit_elasticity': its moments are not of the form \(K \+ K3 \|u\|\^2\) "
+        r"W\(q\)\^T u"),
+    "bushing-with-its-own-damping": (
+        lambda t: _replace(t, "<Fz_expression>0.0</Fz_expression>",
+                           "<Fz_expression>0.0</Fz_expression><rotational_damping>0 0 0.1</rotational_damping>"),
+        r"ExpressionBasedBushingForce 'orbit_elasticity': <rotational_damping> is \(0\.0, 0\.0, 0\.1\)"),
+    "bushing-off-the-centre": (
+        lambda t: _replace(t, "<translation>0 0 0</translation>", "<translation>0.001 0 0</translation>", BUSHING),
+        r"ExpressionBasedBushingForce 'orbit_elasticity': its frames must be the eye joint's"),
+    "damper-linear-in-the-speed": (
+        lambda t: _replace(t, "*d*d*ddot</expression>", "*ddot</expression>"),
+        r"ExpressionBasedPointToPointForce 'orbit_viscosity_1': the tension '[0-9.]+\*ddot' is not of the form "
+        r"c\*d\^2\*ddot"),
+    "a-damper-missing": (
+        lambda t: re.sub(r'<ExpressionBasedPointToPointForce name="orbit_viscosity_5">.*?'
+                         r"</ExpressionBasedPointToPointForce>", "", t, count=1, flags=re.S),
+        r"the 8 point dampers on the eye body 'globe' .* do not give an isotropic viscous torque -B omega"),
+}
+
+
+@needs_opensim
+@pytest.mark.parametrize("case", list(BAD_FILES))
+def test_import_osim_refuses_what_it_cannot_map_naming_the_element(exported, tmp_path, case):
+    edit, match = BAD_FILES[case]
+    path = tmp_path / f"{case}.osim"
+    path.write_text(edit(exported["upat"][0].read_text(encoding="utf-8")), encoding="utf-8")
+    with pytest.raises(OsimError, match=match):
+        plant_from_osim(path, side="left")
+
+
+@needs_opensim
+def test_import_osim_exits_2_on_a_turned_weld(exported, tmp_path, capsys):
+    from eyecontrol.cli import main
+
+    path = tmp_path / "turned.osim"
+    path.write_text(_replace(exported["upat"][0].read_text(encoding="utf-8"), QUARTER,
+                             "<orientation>0.3 1.5707963267948966 0</orientation>", WELD), encoding="utf-8")
+    code = main(["import-osim", str(path), "-o", str(tmp_path / "plant.toml"), "--eye", "left"])
+    err = capsys.readouterr().err
+    assert code == 2 and "WeldJoint 'head_to_ground'" in err and "not by quarter turns" in err
+    assert not (tmp_path / "plant.toml").exists()
 
 
 # --------------------------------------------------------------------------- OpenSim's mechanics

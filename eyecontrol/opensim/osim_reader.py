@@ -3,7 +3,8 @@
 The reader takes what an eye model's plant needs from the XML: the bodies, the
 joints and their coordinates, the muscles (path points in the frame of the body
 they are fixed in, wrap objects, peak force and lengths), the wrap spheres and,
-generically, every other force (the orbital tissue, bushings).  It does not
+generically, every other force (the orbital tissue, bushings, dampers, with
+the bodies their frame sockets name).  It does not
 import OpenSim and runs no model: frames are composed from the file's numbers.
 
 Formats
@@ -59,6 +60,7 @@ __all__ = [
     "Coordinate",
     "Joint",
     "OtherForce",
+    "ForceFrame",
     "OsimModel",
     "read_osim",
 ]
@@ -266,6 +268,18 @@ class Joint:
     child_orientation: Vec3 = (0.0, 0.0, 0.0)
 
 
+class ForceFrame(NamedTuple):
+    """Where a frame socket of a force (a bushing's ``frame1``) is: ``(body, translation, orientation)``.
+
+    The body the frame is fixed in, and the frame's origin [m] and X-Y-Z body-fixed angles [rad] in
+    that body (offset frames composed), as a :class:`Joint`'s frames are given.
+    """
+
+    body: str
+    translation: Vec3
+    orientation: Vec3
+
+
 class OtherForce(NamedTuple):
     """A force of the ``ForceSet`` that is not a muscle: ``(name, type, properties)``.
 
@@ -301,6 +315,10 @@ class OsimModel:
         The wrap objects that are not spheres.
     other_force_text
         For each other force, by name, its non-numeric text child elements.
+    other_force_frames
+        For each other force, by name, its frame sockets that resolve to a body, by socket name
+        (``"frame1"`` for ``socket_frame1``), as :class:`ForceFrame`.  A socket that does not
+        resolve is left out; a reader that needs it says so.
     source
         The file read.
     """
@@ -315,6 +333,7 @@ class OsimModel:
     other_wraps: tuple[OtherWrap, ...] = field(default=(), hash=False)
     other_force_text: dict[str, dict[str, str]] = field(default_factory=dict, hash=False)
     source: str = ""
+    other_force_frames: dict[str, dict[str, ForceFrame]] = field(default_factory=dict, hash=False)
 
     def muscle(self, name: str) -> Muscle:
         """The muscle called ``name``.
@@ -822,6 +841,26 @@ class _Reader:
         return Muscle(name, m.tag, fields[0], fields[1] * self.scale, fields[2] * self.scale,
                       tuple(points), tuple(wraps), props)
 
+    # ------------------------------------------------------------------ other forces
+
+    def force_frames(self, force: ET.Element, frames: _Frames) -> dict[str, ForceFrame]:
+        """The frame sockets of a force (``socket_frame1``, ``socket_body2``, ...) that resolve to a body."""
+        name = force.get("name", "")
+        out: dict[str, ForceFrame] = {}
+        for child in force:
+            if not isinstance(child.tag, str) or not _is_leaf(child) or not child.tag.startswith("socket_"):
+                continue
+            socket = child.tag[len("socket_"):].removesuffix("_connectee_name")
+            ref = _text(child)
+            if ref is None or not ("frame" in socket or "body" in socket):
+                continue
+            try:
+                body, r_f, t_f = frames.to_body(ref, name, f"{socket} of {_label(force)}")
+            except OsimError:
+                continue  # not needed to read the model; whoever maps this force names it
+            out[socket] = ForceFrame(body, t_f, _xyz_angles(r_f) if r_f is not _IDENTITY else _ZERO)
+        return out
+
     # ------------------------------------------------------------------ all
 
     def model(self, root: ET.Element) -> OsimModel:
@@ -846,7 +885,7 @@ class _Reader:
         joints = self.joints(model, body_elems, frames)
         coords = {c.name: c.default_value for j in joints for c in j.coordinates}
         wrap_names = {w.name for w in spheres} | {w.name for w in other_wraps}
-        muscles, others, texts = [], [], {}
+        muscles, others, texts, force_frames = [], [], {}, {}
         for f in _objects(model, "ForceSet"):
             if "Muscle" in f.tag:
                 muscles.append(self.muscle(f, frames, wrap_names, coords))
@@ -854,8 +893,9 @@ class _Reader:
                 fname = f.get("name", "")
                 others.append(OtherForce(fname, f.tag, _numeric_children(f)))
                 texts[fname] = _text_children(f)
+                force_frames[fname] = self.force_frames(f, frames)
         return OsimModel(model.get("name", ""), unit, tuple(bodies), tuple(joints), tuple(muscles),
-                         tuple(spheres), tuple(others), tuple(other_wraps), texts, self.source)
+                         tuple(spheres), tuple(others), tuple(other_wraps), texts, self.source, force_frames)
 
 
 def read_osim(path: str | os.PathLike[str]) -> OsimModel:
