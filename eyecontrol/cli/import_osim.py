@@ -16,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "the eye joint and its coordinates, each muscle's path points (origin, pulley or "
                        "trochlea, insertion) in their frames, its max isometric force and lengths, the wrap "
                        "sphere of the globe and the orbital tissue law (-K q - K3 q^3 - B qdot on each eye "
-                       "coordinate). The points are mapped into eyecontrol's eye frame (OpenSim: x anterior, y "
+                       "coordinate, or export-osim's bushing (K + K3 |u|^2) u and point dampers B), points in "
+                       "bodies welded to ground taken through the weld. The points are mapped into eyecontrol's eye frame (OpenSim: x anterior, y "
                        "up, z right; a right eye is mirrored). Anything that cannot be mapped exits 2, naming "
                        "the element. The plant file is read by --plant FILE.")
     p.add_argument("model", metavar="MODEL.osim", help="the OpenSim model file")
