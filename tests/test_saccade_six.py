@@ -223,6 +223,8 @@ def test_binocular_and_depth_saccades_refuse_l2_on_fixed_pulleys_with_six_muscle
         depth_sequence([0, 0, 1], [[0.1, 0.05, 0.5]], head, rule="l2", pulleys="fixed")
     with pytest.raises(InvalidInput, match=match):
         DepthSweep((0.0, 0.0, 1.0), head, rule="l2", pulleys="fixed")
+    with pytest.raises(InvalidInput, match="head must be a Head, got str"):
+        DepthSweep((0.0, 0.0, 1.0), "head")
     code = main(["saccade", "--binocular", "--preset", "upat", "--rule", "l2", "--pulleys", "fixed", "--from", "0",
                  "0", "1", "--to", "0.1", "0.05", "0.5"])
     assert code == 2

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 from ..errors import InvalidInput
 from ..geometry import listing_from_gaze, moment_arms
 from ..inverse.torsion import torsion_rotvec
-from ..limits import MAX_ECCENTRICITY_DEG, check
+from ..limits import check
 from ..params import PlantParams
 from ..validation import check_params
 

@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import InvalidInput
 from ..geometry import axis_angle_to_matrix, gaze_direction, listing_rotvec, matrix_to_rotvec, rotvec_to_matrix
-from ..limits import RANGES, check
+from ..limits import check
 from ..params import PlantParams
 from ..validation import check_params
 from .boxqp import solve_box_qp_n

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from ..binocular.head import Head
 from ..binocular.rules import L2_GAIN_DEFAULT, check_rule
 from ..binocular.targets import check_targets
-from ..errors import NotConverged
+from ..errors import InvalidInput, NotConverged
 from ..limits import check, check_int
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
