@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
-from eyecontrol import InvalidInput, PlantParams
+from eyecontrol import InvalidInput, PlantParams, preset
 from eyecontrol.binocular import Head, NotHoldable, fixate, target_from_version
 from eyecontrol.geometry import insertion_points, listing_rotvec
 from eyecontrol.inverse import (
@@ -328,3 +328,16 @@ def test_moved_pulleys_are_solved_through_the_pulley_model():
     assert "active pulleys" not in str(info.value)
     with pytest.raises(InvalidInput, match="closed form .* assumes mirror pulleys, and the right eye's are moved"):
         fixate([0.0, 0.0, 0.4], Head(right=back))
+
+
+def test_the_depth_sweep_plot_draws_every_muscle_of_a_six_muscle_plant(tmp_path):
+    from eyecontrol.plots.binocular_forces import plot_depth_sweep
+
+    d = np.geomspace(2.0, 0.2, 6)
+    targets = np.column_stack([np.zeros_like(d), np.zeros_like(d), d])
+    sweep = fixate(targets, Head.symmetric(preset("upat")), method="qp", solver="exact")
+    fig = plot_depth_sweep(sweep)
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 12
+    assert lines[10].get_label() == "inferior_oblique (left)"
+    np.testing.assert_array_equal(lines[10].get_ydata(), sweep.left.forces[::-1, 5])

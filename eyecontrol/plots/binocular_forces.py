@@ -7,14 +7,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..binocular.fixate import BinocularFixation
-from ..geometry import MUSCLES
+from ..names import labels
 from ._save import save_figure
 
 __all__ = ["plot_depth_sweep"]
 
 
 def plot_depth_sweep(sweep: BinocularFixation, path: str | None = None) -> Figure:
-    """Each rectus's force in both eyes against the target distance, with the vergence.
+    """Each muscle's force in both eyes against the target distance, with the vergence (any plant).
 
     As a straight-ahead target comes nearer the eyes converge: each medial rectus
     takes over from its lateral.  The left eye is drawn as lines, the right as
@@ -34,7 +34,7 @@ def plot_depth_sweep(sweep: BinocularFixation, path: str | None = None) -> Figur
     order = np.argsort(d)
     d = d[order]
     fig, (ax, av) = plt.subplots(2, 1, figsize=(7.0, 6.0), sharex=True, height_ratios=(3, 1), layout="constrained")
-    for m, name in enumerate(MUSCLES):
+    for m, name in enumerate(labels(sweep.muscles)):  # the paper's short names for its four recti
         ax.plot(d, sweep.left.forces[order, m], color=f"C{m}", lw=2, label=f"{name} (left)")
         ax.plot(d, sweep.right.forces[order, m], color=f"C{m}", lw=0, marker="o", ms=4, mfc="none",
                 markevery=max(1, d.size // 15), label=f"{name} (right)")
