@@ -24,7 +24,7 @@ import tolerances as tol
 FILTER = {
     "inverse": ("closed-form", "exact", "daqp", "osqp-reused"),
     "direct": ("recursive", "fast_newton"),
-    "saccade": ("ocp", "opti", "binocular"),
+    "saccade": ("ocp", "opti", "binocular", "six"),
     "pursuit": ("exact", "daqp"),
     "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
 }

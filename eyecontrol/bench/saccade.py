@@ -37,6 +37,12 @@ Solvers (``--solver``) and their rows:
   against the human ``2.2 A + 21`` ms, and ``found`` counts the saccades
   within the project's 30 % (``SWEEP_DURATION_REL``).
 
+- ``six``: the free-time 20 deg saccade of the six-muscle UPAT eye (``preset("upat")``: 12 split
+  controls, Listing's law held at every interval's end, its cost of time calibrated once outside the
+  timing) against the paper's four recti (``ocp-free``), the same grid, timed side by side; the
+  ratio is what the obliques cost a plan (for a real-time planner that must serve every plant).
+  ``max_error`` is each plan's landing error [deg], ``found`` whether it converged and landed within
+  ``AGREE_DEG``;
 - ``table``: the iteration table, one row per amplitude over 8 directions
   (0, 45, ..., 315 deg) at the default settings: ``found`` counts the
   directions solved by the first attempt in at most ``FIRST_ATTEMPT_MAX_IT``
@@ -69,7 +75,7 @@ Moco peer, "iterations" for the table).  Ratios (by :meth:`Ratio.between`): Opti
 over the OCP (in process, goal >= 20; as whole processes, goal >= 30), RK4 over
 the exponential integrator, serial over two threads, cold over warm, the cold
 over the warm command, Moco over the same-cost OCP, binocular over single eye in
-wall time and in CPU time (goal: at most 2.5, in the notes).
+wall time and in CPU time (goal: at most 2.5, in the notes), six muscles over four.
 """
 
 from __future__ import annotations
@@ -100,7 +106,7 @@ from .core import BenchRow, Ratio, Suite, summarize, time_call, time_call_cpu
 
 __all__ = ["run", "SOLVERS", "AGREE_DEG", "FIRST_ATTEMPT_MAX_IT", "SOLVE_GOAL_S"]
 
-SOLVERS = ("ocp", "rk4", "opti", "process", "table", "binocular", "sweep", "moco")
+SOLVERS = ("ocp", "rk4", "opti", "process", "table", "binocular", "six", "sweep", "moco")
 BINOCULAR_GOAL = 2.5  # a binocular solve costs at most this many single-eye solves
 SWEEP_DEG = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 SWEEP_DURATION_REL = 0.3  # free-time durations within 30 % of the human main sequence
@@ -149,6 +155,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
         _table(suite, quick)
     if "binocular" in chosen:
         _binocular(suite, quick)
+    if "six" in chosen:
+        _six(suite, quick)
     if "sweep" in chosen:
         _sweep(suite, quick)
     if "moco" in chosen and not quick:
@@ -440,6 +448,36 @@ def _binocular(suite: Suite, quick: bool) -> None:
                            f"({verdict[ratio.name]}) and {cpu.value:.2f} in CPU time ({verdict[cpu.name]}); goal <= "
                            f"{BINOCULAR_GOAL:g}; median CPU {np.median(c_bino):.3f} s against "
                            f"{np.median(c_mono):.3f} s")
+
+
+def _six(suite: Suite, quick: bool) -> None:
+    """The six-muscle plan against the four recti's, side by side (module docstring)."""
+    from ..params import preset
+
+    K = 30 if quick else 50
+    budget = 1.0 if quick else 5.0
+    case = f"20deg_free_K{K}_six"
+    plans = {"ocp-free": PlantParams(), "ocp-six": preset("upat")}
+    timed = {}
+    try:
+        for label, params in plans.items():
+            timed[label] = time_call_cpu(lambda params=params: solve_saccade(AMPLITUDE, DIRECTION, intervals=K,
+                                                                              params=params), budget_s=budget)
+    except EyeControlError as exc:
+        suite.notes.append(f"{case}: {exc}")
+        return
+    rows = {}
+    for label, (times, _, res) in timed.items():
+        med, p95, total = summarize(times)
+        err = math.degrees(res.final_error)
+        rows[label] = BenchRow("saccade", case, label, f"free time, {len(res.muscles)} muscles, {res.iterations} it",
+                               1, med, p95, total, res.build_time_s, int(res.converged and err <= AGREE_DEG), err,
+                               "deg")
+    suite.rows.extend(rows.values())
+    suite.ratios.append(Ratio.between(f"six muscles / four recti, {case}", rows["ocp-six"], rows["ocp-free"]))
+    suite.ratios.append(Ratio.between(f"six muscles / four recti, {case}, CPU time", rows["ocp-six"],
+                                      rows["ocp-free"], seconds=(float(np.median(timed["ocp-six"][1])),
+                                                                 float(np.median(timed["ocp-free"][1])))))
 
 
 def _path_error(res, u: np.ndarray, ref) -> float:
