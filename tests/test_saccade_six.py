@@ -9,6 +9,7 @@ from the quaternion component the OCP constrains.
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -258,3 +259,19 @@ def test_a_target_the_plant_cannot_hold_is_infeasible(tmp_path, capsys):
     code = main(["saccade", "--plant", str(path), "--amplitude", "20", "--direction", "45", "--intervals", "20"])
     err = capsys.readouterr().err
     assert code == 3 and "cannot be held at rest" in err and "Traceback" not in err
+
+
+def test_the_variance_costs_are_refused_for_six_muscles(capsys):
+    for cost in ("min-variance", "min-variance+time"):
+        with pytest.raises(InvalidInput, match=f"the {re.escape(cost)} cost is validated for the paper's four recti "
+                           "only; this plant has 6 muscles"):
+            solve_saccade(10 * DEG, 0.0, params=UPAT, intervals=20, cost=cost)
+    assert main(["saccade", "--preset", "upat", "--amplitude", "10", "--cost", "min-variance"]) == 2
+    err = capsys.readouterr().err
+    assert "use the effort or the min-jerk cost" in err and "Traceback" not in err
+
+
+def test_a_six_muscle_min_jerk_saccade_is_min_jerk_like():
+    r = solve_saccade(10 * DEG, math.radians(90), params=UPAT, intervals=30, cost="min-jerk")
+    assert r.converged and r.final_error <= LANDING_TOL_RAD
+    assert 0.45 < r.peak_time_s / r.duration_s < 0.55  # the symmetric min-jerk profile peaks at half time

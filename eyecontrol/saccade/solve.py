@@ -433,8 +433,8 @@ def solve_saccade(
     Raises
     ------
     InvalidInput
-        Bad amplitude, direction, start, duration or intervals; ``holding="closed_form"`` for a
-        plant other than the paper's.
+        Bad amplitude, direction, start, duration or intervals; ``holding="closed_form"`` or a
+        minimum-variance cost for a plant other than the paper's.
     Infeasible
         IPOPT found the problem infeasible, e.g. a duration too short for the
         drive bounds ``0 <= N <= N_MAX``; or (status ``"not holdable"``) no non-negative
@@ -500,6 +500,12 @@ def solve_eyes(
         :func:`eyecontrol.saccade.ocp.build_problem`).
     """
     the_cost = get_cost(cost, weights)
+    others = [e[0] for e in eyes if not e[0].is_paper_set]
+    if the_cost.terms().kind == "variance" and others:
+        # seen with UPAT: IPOPT at its iteration limit at 10 and 20 deg horizontally, and an endpoint SD of 1e27 deg
+        raise InvalidInput(f"the {the_cost.name} cost is validated for the paper's four recti only; this plant has "
+                           f"{others[0].n_muscles} muscles ({', '.join(others[0].muscles)}), for which its noise "
+                           "propagation is not: use the effort or the min-jerk cost")
     if duration is None and not the_cost.free_time:
         duration = float(reference_duration(amplitude))
     if duration is not None:
