@@ -255,9 +255,7 @@ def solve_binocular_saccade(
     NotConverged
         IPOPT failed; ``.result`` holds the binocular last iterate.
     """
-    head = head if head is not None else Head()
-    if not isinstance(head, Head):
-        raise InvalidInput(f"head must be a Head, got {type(head).__name__}")
+    head = head if head is not None else Head()  # checked by binocular_endpoints (check_eyes)
     if timing not in TIMINGS:
         raise InvalidInput(f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}")
     check_int("intervals", intervals)

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from ..binocular.head import Head
 from ..binocular.rules import L2_GAIN_DEFAULT, check_rule
 from ..binocular.targets import check_targets
-from ..errors import InvalidInput, NotConverged
+from ..errors import NotConverged
 from ..limits import check, check_int
 from ..plant import PLANT_MUSCLES
 from ..sweep import SweepTask
@@ -54,12 +54,10 @@ class DepthSweep:
     muscle: str = "linear"
 
     def __post_init__(self) -> None:  # checked here, before any worker builds anything
-        if not isinstance(self.head, Head):
-            raise InvalidInput(f"head must be a Head, got {type(self.head).__name__}")
-        object.__setattr__(self, "start", tuple(float(x) for x in check_targets(self.head, self.start, name="start")))
         check_rule(self.rule)
         object.__setattr__(self, "pulleys", _pulleys(self.rule, self.pulleys))
-        check_eyes(self.head, self.rule, self.pulleys)  # another muscle set: not L2 on fixed pulleys
+        check_eyes(self.head, self.rule, self.pulleys)  # a Head; another muscle set: not L2 on fixed pulleys
+        object.__setattr__(self, "start", tuple(float(x) for x in check_targets(self.head, self.start, name="start")))
         check("l2_gain", self.l2_gain, "l2_gain")
         check_int("intervals", self.intervals, "intervals")
         check_choice("muscle model", self.muscle, PLANT_MUSCLES)

@@ -716,12 +716,12 @@ def solve_eyes(
 def _holding(plant: Plant, u: np.ndarray, holding: str, which: str) -> tuple[np.ndarray, np.ndarray]:
     """The forces and drives that hold the saccade's ``which`` end ``u`` at rest (:func:`.ocp.end_holding_state`);
     for a plant other than the paper's an unholdable end is an :class:`Infeasible` that names it."""
-    if plant.params.is_paper_set:
-        return end_holding_state(plant, u, holding)
     try:
         return end_holding_state(plant, u, holding)
     except Infeasible as exc:
         p = plant.params
+        if p.is_paper_set:
+            raise
         raise Infeasible(f"the saccade's {which}, the Listing orientation {np.degrees(u).round(4).tolist()} deg "
                          f"(rotation vector), cannot be held at rest by this plant's {p.n_muscles} muscles "
                          f"({', '.join(p.muscles)}): {exc}", status="not holdable") from None
