@@ -32,7 +32,7 @@ from ..binocular import (
     target_from_pixels,
     target_from_version,
 )
-from ..clinical.hess import DEVIATION_AXES, STATUS_REASONS, fixation_deviation, prism_dioptres
+from ..clinical.hess import DEVIATION_AXES, STATUS_REASONS, deviation_role, fixation_deviation, prism_dioptres
 from ..clinical.pathology import affected_eyes, normalise, parse_palsy, pathology_dict
 from ..errors import InvalidInput
 from ..inverse import THETA_MAX_DEG, validate_theta_max
@@ -311,7 +311,7 @@ def _palsy(args: argparse.Namespace, source: str, params: Any, ipd: float) -> in
                                counter_roll_gain=gain)
     dev, status = field.deviating, str(field.case_status[0])
     d = field.deviation[0]
-    role = None if len(paretic) != 1 else ("secondary" if fixing in paretic else "primary")
+    role = deviation_role(paretic, fixing)
     names = labels(params.muscles)
     eyes = {field.fixing: (field.rotation_vector_fixing[0], field.drives_fixing[0]),
             dev: (field.rotation_vector_deviating[0], field.drives_deviating[0])}

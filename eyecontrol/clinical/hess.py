@@ -78,7 +78,7 @@ from .statics import DriveBounds, drive_bounds, drive_equilibrium
 
 __all__ = ["GRIDS", "YOKE", "HERING", "yokes", "DeviationTable", "deviation_table", "prism_dioptres",
            "BIELSCHOWSKY_TILT_DEG", "FIXING", "DEVIATION_AXES", "STATUS_REASONS", "HessField", "HessChart", "chart_points",
-           "deviation", "hess_chart", "fixation_deviation"]
+           "deviation", "deviation_role", "hess_chart", "fixation_deviation"]
 
 # The standard chart positions [deg]: the inner field (9 points, +-15 deg) and with the outer one (25, +-30 deg).
 GRIDS = {9: (15.0, 0.0, -15.0), 25: (30.0, 15.0, 0.0, -15.0, -30.0)}
@@ -216,9 +216,15 @@ class HessChart(SolveResult):
 
     def role(self, fixing: str) -> str | None:
         """``"primary"`` (the healthy eye fixing) or ``"secondary"`` deviation; None unless one eye is paretic."""
-        if len(self.paretic) != 1:
-            return None
-        return "secondary" if fixing in self.paretic else "primary"
+        return deviation_role(self.paretic, fixing)
+
+
+def deviation_role(paretic: tuple[str, ...], fixing: str) -> str | None:
+    """``"primary"`` when the healthy eye fixes, ``"secondary"`` when the paretic one does; None unless exactly one
+    eye is paretic."""
+    if len(paretic) != 1:
+        return None
+    return "secondary" if fixing in paretic else "primary"
 
 
 def _sight(head: Head, points: np.ndarray, distance: float) -> dict[str, np.ndarray]:
