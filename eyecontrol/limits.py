@@ -175,6 +175,16 @@ RANGES: dict[str, Range] = {
     # the jerk beside the variance, in deg^2 per minimum-jerk cost: at 10 the plan is min-jerk with a
     # trace of variance (0.1-1.8 deg^2 at 5-40 deg)
     "variance_jerk_weight": Range(0.0, 10.0, "deg^2", "jerk weight of the min-variance+time cost"),
+    # real-time planning (eyecontrol.saccade.planner, .double_step, .track)
+    "gaze_angle": Range(-MAX_ECCENTRICITY_DEG, MAX_ECCENTRICITY_DEG, "deg", "a Fick gaze angle within the saccades' range"),
+    "step_time_ms": Range(0.0, 500.0, "ms", "when the target jumps again, after the first saccade's onset"),
+    "latency_ms": Range(0.0, 1000.0, "ms", "a planning latency imposed instead of the measured one"),
+    # the loop's rate: below 50 Hz a saccade (50-90 ms) gets a handful of steps; above 5 kHz a step is
+    # shorter than the plant's 0.3 ms viscous mode needs to integrate it in one RK4 step
+    "loop_rate": Range(50.0, 5000.0, "Hz", "control-loop rate"),
+    "sensor_noise_deg": Range(0.0, 2.0, "deg", "SD of the measured eye position (video trackers: 0.01-0.5 deg)"),
+    "plant_mismatch": Range(0.0, 0.5, "", "relative error of the simulated plant's stiffness and strengths"),
+    "track_duration": Range(0.05, 10.0, "s", "simulated time of a closed-loop run"),
 }
 
 

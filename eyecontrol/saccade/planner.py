@@ -107,15 +107,18 @@ class Plan:
     converged: bool = False
     status: str = ""
     states: np.ndarray | None = None
+    advance: Any = field(default=None, repr=False, compare=False)
 
     def state_at(self, t: float) -> np.ndarray:
-        """The plant state (nx,) at time ``t`` [s] of this plan (linear between nodes; rest after its end)."""
+        """The plant state (nx,) at time ``t`` [s] of this plan: from the node before ``t``, the OCP's own
+        integration step over the remainder (so exactly on the planned trajectory); the final state
+        (rest at the target) after its end."""
         s = self.saccade
-        X = self.states
         t = float(np.clip(t, 0.0, s.duration_s))
-        out = np.array([np.interp(t, s.t, X[:, i]) for i in range(X.shape[1])])
-        out[:4] /= np.linalg.norm(out[:4])
-        return out
+        j = min(int(np.searchsorted(s.t, t, side="right")) - 1, len(s.t) - 2)
+        if self.advance is None or t <= s.t[j]:
+            return self.states[j].copy() if t <= s.t[j] else self.states[-1].copy()
+        return self.advance(j, t - float(s.t[j]))
 
     def drive_at(self, t: float) -> np.ndarray:
         """The drives (N,) [N] commanded at time ``t`` [s] (the holding drive after the end)."""
@@ -518,4 +521,17 @@ class Planner:
         plan = Plan(saccade=res, method=method, latency_s=latency, newton_iterations=newton_it,
                     ipopt_iterations=ipopt_it, kkt=kkt, converged=res.converged, status=status,
                     states=self.problem.unpack(sol["x"])[0])
+        plan.advance = lambda j, dt: self._advance(sol["x"], j, dt)
         return plan
+
+    def _advance(self, w: np.ndarray, j: int, dt: float) -> np.ndarray:
+        """The state (nx,) ``dt`` [s] after node ``j`` of the plan ``w``, by the OCP's integration step."""
+        pr = self.problem
+        nx, S, K, nu = pr.nx, pr.n_steps, pr.intervals, pr.nu
+        scale = pr.state_scale
+        xs = w[nx * j:nx * (j + 1)]
+        u = w[nx * (S + 1) + nu * (j // pr.substeps):][:nu]
+        Ts = w[-1]
+        x = np.array(pr.steps.step(xs, u, Ts, dt / Ts)).ravel() * scale  # h = c Ts with c = dt / Ts
+        x[:4] /= np.linalg.norm(x[:4])
+        return x
