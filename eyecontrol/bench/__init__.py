@@ -22,4 +22,5 @@ SUITES = {
     "saccade": "eyecontrol.bench.saccade",
     "pursuit": "eyecontrol.bench.pursuit",
     "sweep": "eyecontrol.bench.sweep",
+    "realtime": "eyecontrol.bench.realtime",
 }
