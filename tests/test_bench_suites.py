@@ -17,6 +17,7 @@ import pytest
 
 from eyecontrol.bench import SUITES
 from eyecontrol.cli import main
+from eyecontrol.saccade.planner import KKT_TOL
 
 import tolerances as tol
 
@@ -27,6 +28,7 @@ FILTER = {
     "saccade": ("ocp", "opti", "binocular", "six"),
     "pursuit": ("exact", "daqp"),
     "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
+    "realtime": ("planner", "replan", "six"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
 }
 
 # (suite, error_unit) -> the largest max_error a row may report, in that unit
@@ -40,6 +42,9 @@ MAX_ERROR = {
     ("pursuit", "N m"): tol.BENCH_PURSUIT_MAX_ERROR_NM,
     ("pursuit", "N"): tol.BENCH_PURSUIT_MAX_ERROR,
     ("sweep", "s"): tol.BENCH_SWEEP_MAX_ERROR_S,
+    ("realtime", "rel. cost"): tol.BENCH_REALTIME_COST_GAP_REL,  # the planner's cost over the full solve's
+    ("realtime", "deg"): tol.SACCADE_LANDING_DEG,  # the full solve's landing
+    ("realtime", "KKT"): KKT_TOL,  # a replan's KKT residual, held to the planner's own check
 }
 
 

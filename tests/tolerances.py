@@ -111,6 +111,11 @@ SACCADE_HOLDING_N = 1e-6
 # stops at IPOPT's tol 1e-6, where their orientations agree to ~2e-3 deg.  Held to the project's
 # landing tolerance, 0.01 deg (the suite's AGREE_DEG) [deg].
 BENCH_SACCADE_MAX_ERROR = 0.01
+# Bench realtime: the planner's cold plan (IPOPT at tol 1e-10) against solve_saccade's (tol 1e-6) on the
+# same OCP, (plan - full) / full: the planner may be cheaper by the full solve's looseness (observed
+# -2e-5 to -1e-7), and is never dearer than this (the acceptance).  Its landing is held to
+# SACCADE_LANDING_DEG and its KKT residual to the planner's own KKT_TOL.
+BENCH_REALTIME_COST_GAP_REL = 1e-3
 
 # A saved and loaded saccade problem against the one built in the process: the same graph, the
 # same operations in the same order and the same IPOPT, so the same iterates up to round-off
