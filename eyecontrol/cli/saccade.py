@@ -124,6 +124,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_number(p, "--duration", limit="saccade_duration", default=None,
                help="fixed duration [s] (default: free final time)")
     p.add_argument("--verbose", action="store_true", help="IPOPT's log on stdout")
+    p.add_argument("--planner", default="full", choices=("full", "fast"),
+                   help="full (default): solve_saccade's IPOPT solve with its retries; fast: the real-time "
+                   "planner (eyecontrol.saccade.Planner: one build, a tightly solved and KKT-checked optimum "
+                   "of the same OCP; the effort cost with free time, one eye). fast is not the default: from "
+                   "rest it is an IPOPT solve too, and no faster (see the README's real-time section)")
     p.add_argument("--plot", metavar="PATH", help="write orientation, speed, forces and drives against time")
     add_common(p)
     p.set_defaults(func=run)
@@ -138,13 +143,19 @@ def run(args: argparse.Namespace) -> int:
         raise CliError("the single-eye saccade needs --amplitude (and no --from/--to); "
                        "use --binocular --from X Y Z --to X Y Z for both eyes")
     start = {"from_alpha": np.radians(args.from_alpha), "from_theta": np.radians(args.from_theta)}
-    saccade_endpoints(np.radians(args.amplitude), np.radians(args.direction), **start)  # the target, before any work
+    u0, u1 = saccade_endpoints(np.radians(args.amplitude), np.radians(args.direction), **start)  # before any work
     params = plant_from_args(args, any_plant=True)
-    res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
-                        duration=args.duration, intervals=args.intervals, muscle=args.muscle,
-                        params=params, verbose=args.verbose, cost=cost)
+    if args.planner == "fast":
+        res, planner_info = _fast(args, params, cost, u0, u1)
+    else:
+        res = solve_saccade(np.radians(args.amplitude), np.radians(args.direction), **start,
+                            duration=args.duration, intervals=args.intervals, muscle=args.muscle,
+                            params=params, verbose=args.verbose, cost=cost)
+        planner_info = None
     require_finite("the saccade's residual", res.residual)
     payload = res.summary()
+    if planner_info is not None:
+        payload["planner"] = planner_info
     _signals.check()
     if args.plot:
         from ..plots.saccade import plot_saccade
@@ -158,6 +169,25 @@ def run(args: argparse.Namespace) -> int:
           res.solve_time_s]])
     emit(args, payload, table)
     return 0
+
+
+def _fast(args: argparse.Namespace, params, cost, u0: np.ndarray, u1: np.ndarray):
+    """The saccade by the real-time planner, and its report (method, latency, KKT check)."""
+    given = [flag for flag, bad in (("--duration", args.duration is not None), ("--verbose", args.verbose),
+                                    (f"--cost {args.cost}", cost.name != "effort")) if bad]
+    if given:
+        raise CliError(f"{', '.join(given)}: not with --planner fast, which plans the effort cost with free time; "
+                       "use --planner full")
+    from ..saccade.planner import Planner
+
+    planner = Planner(params, args.muscle, args.intervals, weights={k: cost.values[k] for k in cost.given})
+    _signals.check()
+    plan = planner.plan(u0, u1)
+    res = plan.saccade
+    res.amplitude, res.direction = float(np.radians(args.amplitude)), float(np.radians(args.direction))
+    return res, {"planner": "fast", "method": plan.method, "latency_s": plan.latency_s,
+                 "build_time_s": planner.build_time_s, "kkt": plan.kkt, "newton_iterations": plan.newton_iterations,
+                 "ipopt_iterations": plan.ipopt_iterations}
 
 
 def _run_binocular(args: argparse.Namespace, cost) -> int:

@@ -49,7 +49,7 @@ def plot_track(result, path: str | None = None) -> "matplotlib.figure.Figure":
     fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.4), layout="constrained")
     t = result.t
     ax = axes[0]
-    for k, (name, color) in enumerate([("horizontal", "C0"), ("vertical", "C1")]):
+    for k, (name, color) in enumerate([("$u_x$", "C0"), ("$u_y$", "C1")]):
         ax.plot(t, np.degrees(result.target[:, k]), color=color, ls="--", lw=1, label=f"target {name}")
         ax.plot(t, np.degrees(result.rotation_vector[:, k]), color=color, lw=1.5, label=f"eye {name}")
     for tp in result.replan_times_s:

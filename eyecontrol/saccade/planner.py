@@ -108,6 +108,7 @@ class Plan:
     status: str = ""
     states: np.ndarray | None = None
     advance: Any = field(default=None, repr=False, compare=False)
+    advance_many: Any = field(default=None, repr=False, compare=False)
 
     def state_at(self, t: float) -> np.ndarray:
         """The plant state (nx,) at time ``t`` [s] of this plan: from the node before ``t``, the OCP's own
@@ -119,6 +120,12 @@ class Plan:
         if self.advance is None or t <= s.t[j]:
             return self.states[j].copy() if t <= s.t[j] else self.states[-1].copy()
         return self.advance(j, t - float(s.t[j]))
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The states (n, nx) and drives (n, N) at ``times`` (n,) [s], as :meth:`state_at` and :meth:`drive_at`
+        give them, in one batched call of the OCP's step (a reference for a control loop)."""
+        times = np.clip(np.asarray(times, dtype=float).ravel(), 0.0, self.saccade.duration_s)
+        return self.advance_many(times), np.array([self.drive_at(t) for t in times])
 
     def drive_at(self, t: float) -> np.ndarray:
         """The drives (N,) [N] commanded at time ``t`` [s] (the holding drive after the end)."""
@@ -522,7 +529,23 @@ class Planner:
                     ipopt_iterations=ipopt_it, kkt=kkt, converged=res.converged, status=status,
                     states=self.problem.unpack(sol["x"])[0])
         plan.advance = lambda j, dt: self._advance(sol["x"], j, dt)
+        plan.advance_many = lambda times: self._advance_many(sol["x"], plan.saccade.t, times)
         return plan
+
+    def _advance_many(self, w: np.ndarray, t_nodes: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """The states (n, nx) at ``times`` of the plan ``w`` (node times ``t_nodes``), by the OCP's step."""
+        pr = self.problem
+        nx, S, nu = pr.nx, pr.n_steps, pr.nu
+        j = np.clip(np.searchsorted(t_nodes, times, side="right") - 1, 0, S - 1)
+        dt = times - t_nodes[j]
+        Xs = w[:nx * (S + 1)].reshape(S + 1, nx)
+        U = w[nx * (S + 1):nx * (S + 1) + nu * pr.intervals].reshape(pr.intervals, nu)
+        Ts = float(w[-1])
+        n = len(times)
+        x = np.array(pr.steps.step.map(n)(Xs[j].T, U[j // pr.substeps].T, Ts, (dt / Ts)[None, :])).T
+        x = x * pr.state_scale
+        x[:, :4] /= np.linalg.norm(x[:, :4], axis=1, keepdims=True)
+        return x
 
     def _advance(self, w: np.ndarray, j: int, dt: float) -> np.ndarray:
         """The state (nx,) ``dt`` [s] after node ``j`` of the plan ``w``, by the OCP's integration step."""
