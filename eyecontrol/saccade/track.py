@@ -247,8 +247,12 @@ def mismatched(params, mismatch: float):
 
 
 def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise_deg: float = 0.05,
-          mismatch: float = 0.1, duration_s: float = 1.0, seed: int = 0) -> TrackResult:
+          mismatch: float = 0.1, duration_s: float = 1.0, seed: int = 0,
+          dropout_s: tuple[float, float] | None = None) -> TrackResult:
     """Run the closed loop (module docstring) for ``duration_s`` of simulated time.
+
+    ``dropout_s = (start, end)`` [s] makes the sensor return NaN over that window (a blink, a lost
+    track): the loop drops those samples and runs on its model (``fallbacks``, ``warnings``).
 
     Raises
     ------
@@ -261,6 +265,10 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     T_end = check("track_duration", duration_s, "the duration [s]")
     for u in target.rotation_vectors:
         planner._orientation("the target", u)
+    if dropout_s is not None:
+        lo, hi = (float(v) for v in dropout_s)
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi):
+            raise InvalidInput(f"dropout_s must be (start, end) [s] with 0 <= start <= end, got {dropout_s!r}")
     dt = 1.0 / rate
     n_steps = int(round(T_end * rate))
     model = planner.plant
@@ -322,6 +330,8 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
         # --- one control step: measure, estimate, command (timed)
         t0 = time.perf_counter()
         y = _rotvec(x_true[:4]) + rng.normal(0.0, sigma, 3) if sigma > 0 else _rotvec(x_true[:4])
+        if dropout_s is not None and dropout_s[0] <= t < dropout_s[1]:
+            y = np.full(3, np.nan)
         x_hat = np.array(predict(x_hat, N_cmd)).ravel()
         if np.all(np.isfinite(y)):
             u_hat = _rotvec(x_hat[:4])
@@ -357,7 +367,9 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     t_arr = np.array(rec["t"])
     tgt, true = np.array(rec["target"]), np.array(rec["true"])
     err = np.degrees(_angle_between(rotvec_to_quat(tgt), rotvec_to_quat(true)))
-    last_jump = float(target.times[-1]) if target.kind != "ramp" else float(target.times[1])
+    moved = np.flatnonzero(np.any(np.diff(target.rotation_vectors, axis=0) != 0, axis=1))
+    # from the target's last move (a ramp: from its onset, since it keeps moving)
+    last_jump = 0.0 if moved.size == 0 else float(target.times[moved[0] if target.kind == "ramp" else moved[-1] + 1])
     after = t_arr >= last_jump
     outside = np.flatnonzero(after & (err > SETTLED_DEG))
     if not after.any():
