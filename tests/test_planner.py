@@ -91,7 +91,7 @@ def test_kkt_check_can_fail(planner, plan20):
     lbx, ubx = planner._setup(plan20.states[0], s.target_rotation_vector)[4:6]
 
     def residual(w, lam_x, lam_g):
-        _, gf, g, J, _, _ = planner._eval(w)
+        _, gf, g, J, _ = planner._eval(w)
         return kkt_residual(gf, J, g, w, lam_x, lam_g, lbx, ubx, planner.lbg, planner.ubg)
 
     assert residual(s.w, s.lam_x, s.lam_g)["residual"] <= KKT_TOL
@@ -122,7 +122,11 @@ def test_bad_input(planner, start, target, match):
         planner.plan(start, target)
 
 
-def test_bad_method_and_warm(planner):
+def test_bad_method_and_warm(planner, plan20):
+    with pytest.raises(InvalidInput, match="warm_time_s must lie on the warm plan"):
+        planner.plan(plan20.state_at(0.01), plan20.saccade.target_rotation_vector, warm=plan20, warm_time_s=np.nan)
+    with pytest.raises(InvalidInput, match="warm_time_s must lie on the warm plan"):
+        planner.plan(plan20.state_at(0.01), plan20.saccade.target_rotation_vector, warm=plan20, warm_time_s=1.0)
     with pytest.raises(InvalidInput, match="method"):
         planner.plan(np.zeros(3), np.array([0.1, 0, 0]), method="fast")
     with pytest.raises(InvalidInput, match="warm must be a Plan"):

@@ -405,7 +405,8 @@ class SaccadeProblem:
         lo[-1, 1:], hi[-1, 1:] = x_end[1:], x_end[1:]
         if not self.plant.params.is_paper_set:
             # Listing's law, q_z = 0, at every interval's end node (see above): six muscles control the torsion
-            lo[::self.substeps, 3], hi[::self.substeps, 3] = 0.0, 0.0
+            # (from the first interval's end: the start is the caller's, x_start, never overwritten)
+            lo[self.substeps::self.substeps, 3], hi[self.substeps::self.substeps, 3] = 0.0, 0.0
         elif not fix_torsion:
             lo[-1, [3, 6]], hi[-1, [3, 6]] = -np.inf, np.inf
         s = self.state_scale

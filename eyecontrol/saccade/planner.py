@@ -21,23 +21,33 @@ Two ways to an optimum
   variables and inactive constraints replaced by identities, so the pattern never
   changes).  The answer is then checked: primal feasibility of the inactive
   bounds and constraints, the multipliers' signs of the active ones, and the
-  stationarity of the Lagrangian.  A failed check re-enters IPOPT from the warm
-  start (``method`` records it).
+  stationarity of the Lagrangian.  A failed check, or a Newton step that does not
+  cut the residual fourfold (``NEWTON_CONTRACTION``), hands over to IPOPT from the
+  inverse-dynamics guess (``method`` records it).
 
 Why not a few milliseconds
 --------------------------
-The issue's goal is a 20 deg plan in 5 ms.  One Newton iteration of this OCP
-(50 intervals of two lifted steps, 1561 variables) costs, on the 2-core
-development machine, 1.1 ms for the constraint Jacobian and 5.4 ms for the
-Lagrangian Hessian of the 100 compiled steps, and about 10 ms for a sparse LU of
-its 3110-row KKT system (SuperLU and a banded LAPACK LU take the same).  So one
-iteration already exceeds 5 ms, and IPOPT needs 15-18 of them from a cold start.
-Warm IPOPT restarts from a neighbouring optimum need 7-25 iterations (IPOPT
-re-enters its barrier path), and Newton from a neighbouring saccade converges
-only from within about half a degree.  The win is where the issue needs it
-most: replanning in flight towards a known target, where the previous plan,
-shifted in time, is within Newton's reach (the bench's real-time suite
-measures it: :mod:`eyecontrol.bench.realtime`).
+The issue's goal is a 20 deg plan in 5 ms; this planner does not reach it, and
+the bench (:mod:`eyecontrol.bench.realtime`) says by how much.  On the 2-core
+development machine, when it was quiet, one Newton iteration of this OCP (50
+intervals of two lifted steps, 1561 variables) cost 1.1 ms for the constraint
+Jacobian and 5.4 ms for the Lagrangian Hessian of the 100 compiled steps, about
+2 ms of CasADi's MX calls around them, and 10-14 ms for a sparse LU of its
+3110-row KKT system (SuperLU with any of its orderings, a banded LAPACK LU and
+CasADi's sparse QR take as long or longer).  So one iteration alone exceeds 5 ms,
+and IPOPT needs 15-20 of them from a cold start.  The ways round it that were
+tried fall short:
+
+- warm IPOPT restarts from a neighbouring optimum took 7-25 iterations (IPOPT
+  re-enters its barrier path: no better than cold);
+- Newton from a neighbouring saccade's optimum converged from within about half a
+  degree (4 iterations), not from 2 degrees;
+- Newton from the plan itself, shifted to a mid-flight start, needs 5-7 iterations,
+  because the cost is not time-consistent: the late-effort weights are relative
+  to the remaining duration, which is free again, so the optimum moves.
+
+What the planner offers is the interface a loop needs (any start state, a checked
+optimum, replans from a plan) at the full solve's speed, not below it.
 """
 
 from __future__ import annotations
@@ -76,8 +86,15 @@ PLANNER_IPOPT_TOL = 1e-10
 KKT_TOL = 1e-5
 NEWTON_MAX_ITER = 8  # per active set; quadratic convergence needs 1-4 from a good start
 NEWTON_TOL = 1e-9  # Newton's own stopping test on the active set's KKT residual (unscaled)
+# Each Newton step must cut the residual at least this much, or Newton stops for IPOPT: a warm start
+# within its reach converges quadratically (1e-2 -> 1e-5 -> 1e-10); one that is not crawls (the helper's
+# bench saw 975 -> 3.5 -> 0.96 -> 0.19 with six muscles, 14 iterations before giving up at 0.1).
+NEWTON_CONTRACTION = 0.25
 ACTIVE_SET_ROUNDS = 3  # active-set corrections before Newton gives up for IPOPT
 REGULARISATION = 1e-10  # on the multiplier increments: degenerate active sets (a silent muscle's rows) are singular
+# A start state of a plant with obliques must keep Listing's law to this (q_z: half the torsion [rad]), as
+# its plans do (1e-3 deg within an interval, 6e-8 at its ends).
+LISTING_START_TOL = 1e-5
 SIGN_TOL = 1e-7  # a multiplier of the wrong sign below this (scaled) is round-off on a weakly active bound
 
 
@@ -233,12 +250,13 @@ class Planner:
         self._cols = np.r_[hc, hr[off], jc, nw + jr, np.arange(n)]
         self._n = n
 
-    def _eval(self, w: np.ndarray, lam_g: np.ndarray | None = None):
+    def _eval(self, w: np.ndarray):
+        """Objective, its gradient, the constraints and their Jacobian (sparse, and its values in CasADi's order)."""
         f, gf = self._grad(w, self.p)
         g, J = self._jac(w, self.p)
-        Jm = sp.csc_matrix((np.array(J.nonzeros()), (self._jr, self._jc)), shape=(self.problem.ng, self.problem.nw))
-        H = None if lam_g is None else np.array(self._hess(w, self.p, 1.0, lam_g).nonzeros())
-        return float(f), np.array(gf).ravel(), np.array(g).ravel(), Jm, H, np.array(J.nonzeros())
+        Jv = np.array(J.nonzeros())
+        Jm = sp.csc_matrix((Jv, (self._jr, self._jc)), shape=(self.problem.ng, self.problem.nw))
+        return float(f), np.array(gf).ravel(), np.array(g).ravel(), Jm, Jv
 
     # --- the problem of one plan ------------------------------------------------------------------------
     def rest_state(self, rotation_vector: np.ndarray) -> np.ndarray:
@@ -286,6 +304,9 @@ class Planner:
         speed = math.degrees(np.linalg.norm(x[4:7]))
         if speed > 1500.0:
             raise InvalidInput(f"the state's angular speed {speed:.4g} deg/s exceeds 1500 deg/s, beyond any saccade")
+        if not self.params.is_paper_set and abs(x[3]) > LISTING_START_TOL:
+            raise InvalidInput(f"the state's torsion q_z = {x[3]:.3g} breaks Listing's law, which this plant's saccade "
+                               f"OCP holds at every interval's end (|q_z| <= {LISTING_START_TOL:g})")
         x[7:7 + n] = np.clip(F, 0.0, N_MAX)
         return x
 
@@ -337,6 +358,9 @@ class Planner:
                                f"component), got {u1.tolist()}")
         if warm is not None and not isinstance(warm, Plan):
             raise InvalidInput(f"warm must be a Plan or None, got {type(warm).__name__}")
+        if warm is not None and not (math.isfinite(warm_time_s) and 0.0 <= warm_time_s <= warm.saccade.duration_s):
+            raise InvalidInput(f"warm_time_s must lie on the warm plan, in [0, {warm.saccade.duration_s:.6g}] s, got "
+                               f"{warm_time_s!r}")
         A, f1, x1, T_bounds, lbx, ubx = self._setup(x0, u1)
         newton_it, ipopt_it, tried = 0, 0, "ipopt"
         sol = None
@@ -350,7 +374,7 @@ class Planner:
                                    f"(after {newton_it} iterations); use method='auto' for IPOPT's fallback",
                                    status="newton_failed")
         if sol is None:
-            guess = self._guess(x0, u1, A, T_bounds, warm, float(warm_time_s), lbx, ubx)
+            guess = self._guess(x0, u1, A, T_bounds)
             sol, ipopt_it = self._solve_ipopt(guess, lbx, ubx)
             tried = "ipopt"
         plan = self._finish(sol, x0, u1, f1, A, lbx, ubx, tried, newton_it, ipopt_it, t0)
@@ -362,9 +386,9 @@ class Planner:
         return plan
 
     # --- the two methods ----------------------------------------------------------------------------------
-    def _guess(self, x0, u1, A, T_bounds, warm, warm_time, lbx, ubx) -> np.ndarray:
-        if warm is not None and np.allclose(warm.saccade.target_rotation_vector, u1, rtol=0, atol=1e-12):
-            return self._resample(warm, warm_time, lbx, ubx)[0]
+    def _guess(self, x0: np.ndarray, u1: np.ndarray, A: float, T_bounds: tuple[float, float]) -> np.ndarray:
+        # From the inverse-dynamics guess, also after a failed Newton: IPOPT from the resampled warm plan
+        # took as many iterations (18-22) or more (the bench's 30 ms replans).
         T = float(np.clip(reference_duration(max(A, 1e-6)), *T_bounds))
         u0 = quat_to_rotvec(x0[:4])
         X, U = guess_trajectory(self.plant, self.problem.intervals, self.problem.substeps, u0, u1, T,
@@ -451,7 +475,7 @@ class Planner:
             replaced = np.r_[fixed, ~active]
             ok, previous = False, math.inf
             for it in range(NEWTON_MAX_ITER):
-                f, gf, g, Jm, Hv, Jv = self._eval(w, lam)
+                f, gf, g, Jm, Jv = last = self._eval(w)
                 r_stat = gf + Jm.T @ lam
                 r_g = g - bg
                 res = max(np.max(np.abs(r_stat[~fixed]), initial=0.0), np.max(np.abs(r_g[active]), initial=0.0))
@@ -460,9 +484,10 @@ class Planner:
                 if res <= NEWTON_TOL:
                     ok = True
                     break
-                if it >= 3 and res > 0.1 * previous:  # not converging quadratically: out of Newton's reach
+                if it >= 1 and res > NEWTON_CONTRACTION * previous:  # not converging fast: out of Newton's reach
                     return None, iterations
                 previous = res
+                Hv = np.array(self._hess(w, self.p, 1.0, lam).nonzeros())  # only when a step follows
                 iterations += 1
                 vals = np.r_[Hv, Hv[self._off], Jv, Jv, np.zeros(n)]
                 vals[replaced[self._rows]] = 0.0
@@ -490,8 +515,8 @@ class Planner:
             viol_x = ~fixed & ((w < lbx - 1e-9) | (w > ubx + 1e-9))
             viol_g = ~active & ((g < lbg - 1e-9) | (g > ubg + 1e-9))
             if not (wrong_x.any() or wrong_g.any() or viol_x.any() or viol_g.any()):
-                w = np.clip(w, lbx, ubx)
-                return {"x": w, "lam_x": lam_xn, "lam_g": lam, "f": f, "status": "Solve_Succeeded"}, iterations
+                sol = {"x": w, "lam_x": lam_xn, "lam_g": lam, "f": f, "status": "Solve_Succeeded", "eval": last}
+                return sol, iterations
             fixed = (fixed & ~wrong_x) | viol_x
             at_lo_x = np.where(viol_x, w < lbx, at_lo_x)
             active = (active & ~wrong_g) | viol_g
@@ -500,7 +525,7 @@ class Planner:
         return None, iterations
 
     def _finish(self, sol, x0, u1, f1, A, lbx, ubx, method, newton_it, ipopt_it, t0) -> Plan:
-        f, gf, g, Jm, _, _ = self._eval(sol["x"])
+        f, gf, g, Jm, _ = sol.get("eval") or self._eval(sol["x"])  # Newton's last evaluation is at its answer
         kkt = kkt_residual(gf, Jm, g, sol["x"], sol["lam_x"], sol["lam_g"], lbx, ubx, self.lbg, self.ubg)
         u0 = quat_to_rotvec(x0[:4])
         F0 = x0[7:7 + self.plant.nu]
