@@ -102,9 +102,11 @@ def run(args: argparse.Namespace) -> int:
         from ..plots.realtime import plot_track
 
         plot_track(res, path=args.plot)
-    table = format_table(["target", "rate_hz", "landed", "landing_s", "max_error_after_deg", "p50_us", "p99_us",
+    table = format_table(["target", "rate_hz", "landed", "landing_s", "max_error_after_deg", "rms_last_half_deg",
+                          "p50_us", "p99_us",
                           "period_us", "overruns", "replans", "planner_max_ms", "fallbacks"],
                          [[path.kind, args.rate, res.landed, res.landing_time_s, res.max_error_after_landing_deg,
+                           payload["rms_error_last_half_deg"],
                            payload["step_latency_p50_s"] * 1e6, payload["step_latency_p99_s"] * 1e6,
                            res.period_s * 1e6, res.overruns, len(res.replans),
                            payload["planner_latency_max_s"] * 1e3 if math.isfinite(payload["planner_latency_max_s"])

@@ -53,7 +53,8 @@ def plot_track(result, path: str | None = None) -> "matplotlib.figure.Figure":
         ax.plot(t, np.degrees(result.target[:, k]), color=color, ls="--", lw=1, label=f"target {name}")
         ax.plot(t, np.degrees(result.rotation_vector[:, k]), color=color, lw=1.5, label=f"eye {name}")
     for tp in result.replan_times_s:
-        ax.axvline(tp, color="0.85", lw=0.6, zorder=0)
+        if tp <= t[-1]:  # a plan ready after the run's end never acted
+            ax.axvline(tp, color="0.85", lw=0.6, zorder=0)
     ax.set_ylabel("rotation vector [deg]")
     ax.legend(fontsize=8, ncol=2)
     ax.set_title(f"{result.rate_hz:g} Hz loop, noise {result.noise_deg:g} deg, mismatch {100 * result.mismatch:g} %",

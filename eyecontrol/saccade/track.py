@@ -173,7 +173,8 @@ class TrackResult(SolveResult):
             "period_s": self.period_s, "rate_hz": self.rate_hz, "overruns": self.overruns,
             "noise_deg": self.noise_deg, "mismatch": self.mismatch, "replans": self.replans,
             "planner_latency_max_s": max(planner) if planner else math.nan,
-            "landed": self.landed, "landing_time_s": self.landing_time_s,
+            "landed": self.landed, "landing_time_s": self.landing_time_s, "final_error_deg": float(self.error_deg[-1]),
+            "rms_error_last_half_deg": float(np.sqrt(np.mean(self.error_deg[len(self.error_deg) // 2:] ** 2))),
             "max_error_after_landing_deg": self.max_error_after_landing_deg,
             "fallbacks": self.fallbacks, "warnings": self.warnings})
 
