@@ -58,12 +58,15 @@ def test_track_step_lands_with_noise_and_mismatch(planner):
 
 
 def test_track_survives_a_sensor_dropout(planner):
-    """20 ms of NaN measurements after the landing: dropped with a warning, the drives stay finite and safe."""
-    with pytest.warns(RuntimeWarning, match="non-finite measurement"):
-        res = track(planner, step_target(gaze_target(10, 0)), duration_s=1.2, dropout_s=(1.0, 1.02))
+    """20 ms of NaN measurements after the landing: dropped with a warning, the command held, the drives
+    finite and safe, and the eye still within 0.1 deg."""
+    with pytest.warns(RuntimeWarning, match="non-finite measurement was dropped; the command was held"):
+        res = track(planner, step_target(gaze_target(10, 0)), duration_s=1.5, dropout_s=(1.3, 1.32))
     assert res.fallbacks == 10
     assert np.all(np.isfinite(res.drive)) and np.all(res.drive >= 0)
-    assert np.all(np.isnan(res.measured[(res.t >= 1.0) & (res.t < 1.02)]))
+    blind = (res.t >= 1.3) & (res.t < 1.32)
+    assert np.all(np.isnan(res.measured[blind]))
+    assert np.all(res.drive[blind] == res.drive[np.flatnonzero(blind)[0] - 1])
     assert res.landed and res.max_error_after_landing_deg <= TRACK_SETTLED_DEG
 
 

@@ -7,7 +7,8 @@ make a planned saccade fall short), and measures the eye's orientation with
 Gaussian noise of ``noise_deg`` per component.  Each control step:
 
 1. **Measure** the orientation (a non-finite sample is dropped with a warning:
-   the estimate then runs on the model alone).
+   in flight the estimate then runs on the model alone; at rest the estimate and
+   the command are held, since the model alone would drift by the mismatch).
 2. **Estimate** the state with an observer: the planner's model integrated over
    the period under the drive last commanded, its orientation pulled towards
    the measurement by ``OBSERVER_GAIN`` and its angular velocity by
@@ -73,10 +74,12 @@ LATENCY_MARGIN = 1.25  # a plan is expected this much later than the planner's s
 # 0.5 ms (the mode damped, if less exactly; the driven motion's time scales are > 5 ms).
 SIM_STEP_S, OBSERVER_STEP_S = 0.25e-3, 0.5e-3
 # The PID's gains on the orientation error, relative to the orbit's stiffness K [N m/rad]: proportional 5 K,
-# integral 5 K / 20 ms, derivative 5 K x 4 ms.  Tried on the 20 deg step with 10 % mismatch and 0.05 deg
-# noise (the plan's latency fixed at 0.1 s): 1 K / 30 ms leaves 0.6 deg 200 ms after the saccade, 5 K / 20 ms
-# 0.15 deg and 0.006 deg at 300 ms, within 0.1 deg from then on; 10 K lands sooner but passes more noise.
-KP_REL, KI_REL_PER_S, KD_REL_S = 5.0, 5.0 / 0.02, 5.0 * 4e-3
+# integral 5 K / 50 ms, derivative 5 K x 4 ms.  Tried on the 20 deg step with 10 % mismatch and 0.05 deg
+# noise (the plan's latency fixed at 0.1 s; the saccade lands ~2.5 deg short): an integral time of 20-30 ms
+# overshoots, out of the 0.1 deg band again by 0.16-0.47 deg after first entering it; 50-100 ms approach
+# the target monotonically and stay in the band from their first entry on (150 ms after the saccade at
+# 50 ms, 290 ms at 100 ms); a conditional integral (only within 0.2-0.5 deg) never removes the offset.
+KP_REL, KI_REL_PER_S, KD_REL_S = 5.0, 5.0 / 0.05, 5.0 * 4e-3
 
 
 @dataclass(frozen=True)
@@ -132,8 +135,9 @@ class TrackResult(SolveResult):
     step_latency_s : (n,) each control step's own work [s]; period_s : the loop's period; overruns : steps
         longer than the period.
     replans : one record per plan (requested and ready time, latency, method, status).
-    landed : the error fell below ``SETTLED_DEG`` after the target's last jump and stayed there;
-    landing_time_s : when (NaN if never); max_error_after_landing_deg : the largest error from then on.
+    landed : the error entered the ``SETTLED_DEG`` band after the target's last move (a ramp: its onset)
+    and never left it again; landing_time_s : its first entry (NaN if never); max_error_after_landing_deg :
+    the largest error from then on (above ``SETTLED_DEG`` when it overshot out of the band).
     fallbacks : steps that dropped a measurement or fell back to the feedforward; warnings : their messages.
     """
 
@@ -333,23 +337,26 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
         y = _rotvec(x_true[:4]) + rng.normal(0.0, sigma, 3) if sigma > 0 else _rotvec(x_true[:4])
         if dropout_s is not None and dropout_s[0] <= t < dropout_s[1]:
             y = np.full(3, np.nan)
-        x_hat = np.array(predict(x_hat, N_cmd)).ravel()
-        if np.all(np.isfinite(y)):
+        seen = bool(np.all(np.isfinite(y)))
+        settled = plan is None or t - plan_start >= plan.saccade.duration_s
+        if seen or not settled:  # a dropout at rest holds the estimate and the command (below)
+            x_hat = np.array(predict(x_hat, N_cmd)).ravel()
+        if seen:
             u_hat = _rotvec(x_hat[:4])
             innovation = y - u_hat
             x_hat[:4] = _quat(u_hat + OBSERVER_GAIN * innovation)
             x_hat[4:7] += OBSERVER_VELOCITY_GAIN * OBSERVER_GAIN * innovation / dt
         else:
             fallbacks += 1
-            log.append(f"t = {t:.4f} s: a non-finite measurement was dropped; the estimate ran on the model")
+            log.append(f"t = {t:.4f} s: a non-finite measurement was dropped; " +
+                       ("the command was held" if settled else "the estimate ran on the model"))
         u_ref, w_ref, N_ff = reference(t)
         e = u_ref - _rotvec(x_hat[:4])
-        settled = plan is None or t - plan_start >= plan.saccade.duration_s
-        if settled and np.all(np.isfinite(y)):
+        if settled and seen:
             # on the measurement, not the estimate: the model's bias (the mismatch) is what it must remove
             integral = np.clip(integral + (u_ref - y) * dt, -0.05, 0.05)  # anti-windup: 3 deg s
         torque = kp * e + ki * integral + kd * (w_ref - x_hat[4:7])
-        N_new = N_ff + gain_pinv @ torque
+        N_new = N_ff + gain_pinv @ torque if seen or not settled else N_cmd
         if not np.all(np.isfinite(N_new)):
             fallbacks += 1
             log.append(f"t = {t:.4f} s: a non-finite drive was replaced by the plan's feedforward")
@@ -372,16 +379,10 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     # from the target's last move (a ramp: from its onset, since it keeps moving)
     last_jump = 0.0 if moved.size == 0 else float(target.times[moved[0] if target.kind == "ramp" else moved[-1] + 1])
     after = t_arr >= last_jump
-    outside = np.flatnonzero(after & (err > SETTLED_DEG))
-    if not after.any():
-        landed, t_land = False, math.nan
-    elif outside.size == 0:
-        landed, t_land = True, float(t_arr[after][0])
-    elif outside[-1] + 1 < t_arr.size:
-        landed, t_land = True, float(t_arr[outside[-1] + 1])
-    else:
-        landed, t_land = False, math.nan
-    max_after = float(np.max(err[t_arr >= t_land])) if landed else math.nan
+    inside = np.flatnonzero(after & (err <= SETTLED_DEG))
+    t_land = float(t_arr[inside[0]]) if inside.size else math.nan  # first entry into the band
+    max_after = float(np.max(err[t_arr >= t_land])) if inside.size else math.nan
+    landed = bool(inside.size) and max_after <= SETTLED_DEG  # and it never left it again
     lat_arr = np.array(rec["lat"])
     for msg in log[:5]:
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
