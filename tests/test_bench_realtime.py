@@ -22,7 +22,8 @@ import tolerances as tol
 
 pytestmark = pytest.mark.slow
 
-MAX_ERROR = {"rel. cost": tol.BENCH_REALTIME_COST_GAP_REL, "deg": tol.SACCADE_LANDING_DEG, "KKT": KKT_TOL}
+MAX_ERROR = {"rel. cost": tol.BENCH_REALTIME_COST_GAP_REL, "deg": tol.SACCADE_LANDING_DEG, "KKT": KKT_TOL,
+             "deg (loop)": tol.TRACK_SETTLED_DEG}
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +41,7 @@ def tiny():
 
 def test_registered():
     assert SUITES["realtime"] == "eyecontrol.bench.realtime"
-    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six"}
+    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six", "loop"}
 
 
 def test_quick_rows_are_correct(quick_suite):
@@ -70,6 +71,9 @@ def test_quick_covers_the_brief(quick_suite):
     assert "solve_saccade / Planner.plan (cold), cold_20deg, CPU time" in names
     assert all(math.isfinite(q.value) for q in quick_suite.ratios)
     assert any("cold 20 deg plans" in n and "goal p95 <= 5 ms" in n for n in quick_suite.notes)
+    loop = quick_suite.row("loop_20deg_step", "loop")
+    assert loop.ok and loop.max_error <= tol.TRACK_SETTLED_DEG and "against the period 2000 us" in loop.settings
+    assert any("closed loop's control step" in n and "goal p99 < period" in n for n in quick_suite.notes)
 
 
 def test_cold_plan_is_the_optimum(tiny):

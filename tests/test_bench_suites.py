@@ -28,7 +28,7 @@ FILTER = {
     "saccade": ("ocp", "opti", "binocular", "six"),
     "pursuit": ("exact", "daqp"),
     "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
-    "realtime": ("planner", "replan", "six"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
+    "realtime": ("planner", "replan", "six", "loop"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
 }
 
 # (suite, error_unit) -> the largest max_error a row may report, in that unit
@@ -45,6 +45,7 @@ MAX_ERROR = {
     ("realtime", "rel. cost"): tol.BENCH_REALTIME_COST_GAP_REL,  # the planner's cost over the full solve's
     ("realtime", "deg"): tol.SACCADE_LANDING_DEG,  # the full solve's landing
     ("realtime", "KKT"): KKT_TOL,  # a replan's KKT residual, held to the planner's own check
+    ("realtime", "deg (loop)"): tol.TRACK_SETTLED_DEG,  # the closed loop's error once landed
 }
 
 

@@ -66,7 +66,9 @@ __all__ = ["run", "SOLVERS", "Case", "ColdRecord", "ReplanRecord", "cold_cases",
            "replans", "cold_rows", "replan_rows", "INTERVALS", "LANDING_DEG", "COST_GAP_REL", "GOAL_20DEG_P95_S",
            "REPLAN_TIMES_S"]
 
-SOLVERS = ("planner", "ocp", "replan", "six")
+SOLVERS = ("planner", "ocp", "replan", "six", "loop")
+LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the issue's rate, noise and mismatch
+LOOP_NOISE_DEG, LOOP_MISMATCH, LOOP_DURATION_S = 0.05, 0.1, 1.5
 INTERVALS = 50  # the planner's default grid
 AMPLITUDES_DEG = (0.5, 2.0, 5.0, 10.0, 20.0, 30.0, 40.0)
 QUICK_AMPLITUDES_DEG = (5.0, 20.0)
@@ -421,6 +423,41 @@ def _plant(suite: Suite, params: PlantParams | None, cases: list[Case], eccentri
                            f"{1e3 * whole.p95_s:.1f} ms over {whole.n}, {newton} by Newton, {whole.found} checked")
 
 
+def loop_row(suite: Suite) -> BenchRow | None:
+    """The closed loop's row: a 20 deg step through :func:`eyecontrol.saccade.track.track` at ``LOOP_RATE_HZ`` with
+    the issue's noise and mismatch; per call, one control step.  ``found`` is 1 when it landed (within 0.1 deg and
+    staying there), ``max_error`` its largest error from the landing on.  The step latency's p99 against the period
+    goes in the notes."""
+    from ..saccade.double_step import gaze_target
+    from ..saccade.track import step_target, track
+
+    try:
+        planner = Planner(intervals=INTERVALS)
+        res = track(planner, step_target(gaze_target(REPLAN_AMPLITUDE_DEG, 0.0)), rate_hz=LOOP_RATE_HZ,
+                    noise_deg=LOOP_NOISE_DEG, mismatch=LOOP_MISMATCH, duration_s=LOOP_DURATION_S)
+    except EyeControlError as exc:
+        suite.notes.append(f"realtime: the closed loop failed: {exc}")
+        return None
+    lat = res.step_latency_s
+    med, p95, total = summarize(lat)
+    p99, worst = float(np.percentile(lat, 99)), float(np.max(lat))
+    planner_ms = "/".join(f"{1e3 * r['latency_s']:.0f}" for r in res.replans)
+    row = BenchRow(
+        suite.name, f"loop_{REPLAN_AMPLITUDE_DEG:g}deg_step", "loop",
+        f"track at {LOOP_RATE_HZ:g} Hz, noise {LOOP_NOISE_DEG:g} deg, mismatch {100 * LOOP_MISMATCH:g} %, "
+        f"{len(lat)} steps; step latency p50 {1e6 * med:.0f} / p95 {1e6 * p95:.0f} / p99 {1e6 * p99:.0f} / max "
+        f"{1e6 * worst:.0f} us against the period {1e6 * res.period_s:.0f} us, {res.overruns} overruns; the "
+        f"planner beside the loop {planner_ms} ms; landed at {res.landing_time_s:.3f} s",
+        1, med, p95, total, planner.build_time_s, int(res.landed),
+        res.max_error_after_landing_deg if res.landed else math.nan, "deg (loop)")
+    suite.rows.append(row)
+    met = "met" if p99 < res.period_s else "not met"
+    suite.notes.append(f"realtime: the closed loop's control step, p99 {1e6 * p99:.0f} us against its period "
+                       f"{1e6 * res.period_s:.0f} us (goal p99 < period: {met}); {res.overruns} of {len(lat)} steps "
+                       "overran")
+    return row
+
+
 def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     """Time the planner's cold plans and replans against the full solve; see the module docstring."""
     chosen = list(SOLVERS) if not solvers else [s for s in solvers if s in SOLVERS]
@@ -438,6 +475,8 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
         dirs = QUICK_SIX_DIRECTIONS_DEG if quick else SIX_DIRECTIONS_DEG
         _plant(suite, preset("upat"), [Case(REPLAN_AMPLITUDE_DEG, d) for d in dirs], [], cold=True, replan=True,
                prefix="six_", plant="UPAT six muscles", what="UPAT six muscles, ")
+    if "loop" in chosen:
+        loop_row(suite)
     suite.notes.append("realtime: every latency is one wall-clock call per case (after an untimed warm-up), so on a "
                        "shared machine a p95 over few cases also holds other processes' waits; compare the ratios "
                        "(wall and CPU) measured side by side")
