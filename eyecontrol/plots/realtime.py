@@ -15,7 +15,7 @@ def plot_double_step(result, path: str | None = None) -> "matplotlib.figure.Figu
     """The eye's path of a double-step trial (:class:`eyecontrol.saccade.double_step.DoubleStepResult`): both
     plans, the switch point, and the fresh saccade to the second target; the speed below."""
     fig, axes = plt.subplots(2, 1, figsize=(8.0, 6.4), sharex=True, layout="constrained")
-    first, second, fresh = result.first.saccade, result.second.saccade, result.fresh.saccade
+    first, fresh = result.first.saccade, result.fresh.saccade
     ax = axes[0]
     for k, (name, color) in enumerate([("$u_x$", "C0"), ("$u_y$", "C1")]):
         ax.plot(first.t * 1e3, np.degrees(first.rotation_vector[:, k]), color=color, ls="--", lw=1,

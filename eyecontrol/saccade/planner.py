@@ -124,25 +124,18 @@ class Plan:
     converged: bool = False
     status: str = ""
     states: np.ndarray | None = None
-    advance: Any = field(default=None, repr=False, compare=False)
-    advance_many: Any = field(default=None, repr=False, compare=False)
+    advance: Any = field(default=None, repr=False, compare=False)  # times (n,) -> states (n, nx), by the planner
 
     def state_at(self, t: float) -> np.ndarray:
         """The plant state (nx,) at time ``t`` [s] of this plan: from the node before ``t``, the OCP's own
-        integration step over the remainder (so exactly on the planned trajectory); the final state
-        (rest at the target) after its end."""
-        s = self.saccade
-        t = float(np.clip(t, 0.0, s.duration_s))
-        j = min(int(np.searchsorted(s.t, t, side="right")) - 1, len(s.t) - 2)
-        if self.advance is None or t <= s.t[j]:
-            return self.states[j].copy() if t <= s.t[j] else self.states[-1].copy()
-        return self.advance(j, t - float(s.t[j]))
+        integration step over the remainder (so on the planned trajectory); rest at the target after its end."""
+        return self.sample(np.array([float(t)]))[0][0]
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The states (n, nx) and drives (n, N) at ``times`` (n,) [s], as :meth:`state_at` and :meth:`drive_at`
         give them, in one batched call of the OCP's step (a reference for a control loop)."""
         times = np.clip(np.asarray(times, dtype=float).ravel(), 0.0, self.saccade.duration_s)
-        return self.advance_many(times), np.array([self.drive_at(t) for t in times])
+        return self.advance(times), np.array([self.drive_at(t) for t in times])
 
     def drive_at(self, t: float) -> np.ndarray:
         """The drives (N,) [N] commanded at time ``t`` [s] (the holding drive after the end)."""
@@ -454,7 +447,7 @@ class Planner:
                 ubx: np.ndarray) -> tuple[dict | None, int]:
         """Newton's method on the KKT conditions of the warm start's active set, corrected up to
         ``ACTIVE_SET_ROUNDS`` times; ``(None, iterations)`` when it finds no checked optimum."""
-        nw, ng, n = self.problem.nw, self.problem.ng, self._n
+        nw, n = self.problem.nw, self._n
         lbg, ubg = self.lbg, self.ubg
         g0 = np.array(self._g(w, self.p)).ravel()
         slack_x = np.minimum(w - lbx, ubx - w)
@@ -553,11 +546,10 @@ class Planner:
         plan = Plan(saccade=res, method=method, latency_s=latency, newton_iterations=newton_it,
                     ipopt_iterations=ipopt_it, kkt=kkt, converged=res.converged, status=status,
                     states=self.problem.unpack(sol["x"])[0])
-        plan.advance = lambda j, dt: self._advance(sol["x"], j, dt)
-        plan.advance_many = lambda times: self._advance_many(sol["x"], plan.saccade.t, times)
+        plan.advance = lambda times: self._advance(sol["x"], plan.saccade.t, times)
         return plan
 
-    def _advance_many(self, w: np.ndarray, t_nodes: np.ndarray, times: np.ndarray) -> np.ndarray:
+    def _advance(self, w: np.ndarray, t_nodes: np.ndarray, times: np.ndarray) -> np.ndarray:
         """The states (n, nx) at ``times`` of the plan ``w`` (node times ``t_nodes``), by the OCP's step."""
         pr = self.problem
         nx, S, nu = pr.nx, pr.n_steps, pr.nu
@@ -570,16 +562,4 @@ class Planner:
         x = np.array(pr.steps.step.map(n)(Xs[j].T, U[j // pr.substeps].T, Ts, (dt / Ts)[None, :])).T
         x = x * pr.state_scale
         x[:, :4] /= np.linalg.norm(x[:, :4], axis=1, keepdims=True)
-        return x
-
-    def _advance(self, w: np.ndarray, j: int, dt: float) -> np.ndarray:
-        """The state (nx,) ``dt`` [s] after node ``j`` of the plan ``w``, by the OCP's integration step."""
-        pr = self.problem
-        nx, S, K, nu = pr.nx, pr.n_steps, pr.intervals, pr.nu
-        scale = pr.state_scale
-        xs = w[nx * j:nx * (j + 1)]
-        u = w[nx * (S + 1) + nu * (j // pr.substeps):][:nu]
-        Ts = w[-1]
-        x = np.array(pr.steps.step(xs, u, Ts, dt / Ts)).ravel() * scale  # h = c Ts with c = dt / Ts
-        x[:4] /= np.linalg.norm(x[:4])
         return x
