@@ -85,6 +85,10 @@ PLANNER_IPOPT_TOL = 1e-10
 # complementarity, all at most this.  IPOPT's own 1e-6 solves pass it.
 KKT_TOL = 1e-5
 NEWTON_MAX_ITER = 8  # per active set; quadratic convergence needs 1-4 from a good start
+# Newton's iterations over all its active-set rounds: the replans it reaches take 5 (at 10 ms) and 7 (at
+# 20 ms), each round converging in 2-4; one at 30 ms converged round after round on active sets that
+# kept changing (14 iterations, then IPOPT all the same).
+NEWTON_BUDGET = 8
 NEWTON_TOL = 1e-9  # Newton's own stopping test on the active set's KKT residual (unscaled)
 # Each Newton step must cut the residual at least this much, or Newton stops for IPOPT: a warm start
 # within its reach converges quadratically (1e-2 -> 1e-5 -> 1e-10); one that is not crawls (the helper's
@@ -477,8 +481,8 @@ class Planner:
                 if res <= NEWTON_TOL:
                     ok = True
                     break
-                if it >= 1 and res > NEWTON_CONTRACTION * previous:  # not converging fast: out of Newton's reach
-                    return None, iterations
+                if (it >= 1 and res > NEWTON_CONTRACTION * previous) or iterations >= NEWTON_BUDGET:
+                    return None, iterations  # not converging fast, or not settling: out of Newton's reach
                 previous = res
                 Hv = np.array(self._hess(w, self.p, 1.0, lam).nonzeros())  # only when a step follows
                 iterations += 1
