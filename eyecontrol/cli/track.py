@@ -11,12 +11,11 @@ import numpy as np
 from ..errors import InvalidInput
 from ..saccade.double_step import gaze_target
 from ..saccade.planner import Planner
-from ..saccade.track import TargetPath, track, trace_target
+from ..saccade.track import TargetPath, ramp_target, step_target, track, trace_target
 from . import _signals
 from ._common import CliError, add_common, add_number, check_outputs, emit, format_table, plant_from_args, read_csv
 
 CSV_COLUMNS = ("t_s", "az_deg", "el_deg")
-RAMP_SAMPLE_S = 1e-3
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -53,22 +52,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 def target_path(args: argparse.Namespace) -> TargetPath:
     """The target the options name (checked before any work)."""
     if args.target == "step":
-        u = gaze_target(*args.to)
-        return TargetPath(np.array([0.0, args.step_at, args.step_at + 1e-9]), np.array([np.zeros(3), np.zeros(3), u]),
-                          "step")
+        return step_target(gaze_target(*args.to), args.step_at)
     if args.target == "ramp":
-        direction = np.array(args.ramp_direction, dtype=float)
-        if not np.linalg.norm(direction) > 0:
-            raise CliError("--ramp-direction must not be 0 0")
-        direction /= np.linalg.norm(direction)
         reach = args.velocity * max(args.duration - args.step_at, 0.0)
         if reach > 40.0:
             raise CliError(f"the ramp reaches {reach:.4g} deg from primary in --duration {args.duration:g} s; keep "
                            "--velocity x (--duration - --step-at) within 40 deg")
-        t = np.arange(0.0, args.duration + RAMP_SAMPLE_S, RAMP_SAMPLE_S)
-        s = args.velocity * np.clip(t - args.step_at, 0.0, None)
-        u = np.array([gaze_target(*(direction * x)) for x in s])
-        return TargetPath(t, u, "ramp")
+        try:
+            return ramp_target(np.array(args.ramp_direction), args.velocity, args.step_at, args.duration)
+        except InvalidInput as exc:
+            raise CliError(f"--ramp-direction: {exc}") from None
     if not os.path.isfile(args.target):
         raise CliError(f"--target must be step, ramp or a CSV file; {args.target!r} is none of them")
     data, lines = read_csv(args.target, CSV_COLUMNS, with_lines=True)

@@ -71,7 +71,7 @@ from .costs import get_cost
 from .ocp import (DEFECT_TOL, N_MAX, T_REF_S, _ipopt_options, build_problem, default_substeps,
                   end_holding_state)
 from .result import SaccadeResult
-from .solve import (LANDING_TOL_RAD, SUCCESS, _angle_between, _plant_cost, _result, free_duration_bounds,
+from .solve import (INTERRUPTED, LANDING_TOL_RAD, SUCCESS, _angle_between, _plant_cost, _result, free_duration_bounds,
                     guess_trajectory, reference_duration)
 
 __all__ = ["Planner", "Plan", "kkt_residual", "KKT_TOL", "PLANNER_IPOPT_TOL", "METHODS"]
@@ -355,6 +355,8 @@ class Planner:
                                f"component), got {u1.tolist()}")
         if warm is not None and not isinstance(warm, Plan):
             raise InvalidInput(f"warm must be a Plan or None, got {type(warm).__name__}")
+        if warm is not None and warm.saccade.w.size != self.problem.nw:
+            raise InvalidInput("the warm plan comes from another planner (its NLP has another size)")
         if warm is not None and not (math.isfinite(warm_time_s) and 0.0 <= warm_time_s <= warm.saccade.duration_s):
             raise InvalidInput(f"warm_time_s must lie on the warm plan, in [0, {warm.saccade.duration_s:.6g}] s, got "
                                f"{warm_time_s!r}")
@@ -402,7 +404,7 @@ class Planner:
             raise NotConverged(f"IPOPT raised an error: {exc}".splitlines()[0], status="error") from exc
         stats = self._ipopt.stats()
         status = str(stats.get("return_status", "unknown"))
-        if status in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
+        if status in INTERRUPTED:
             raise KeyboardInterrupt(f"the plan was interrupted (IPOPT status {status})")
         out = {k: np.array(sol[k]).ravel() for k in ("x", "lam_x", "lam_g")}
         out["f"], out["status"] = float(sol["f"]), status
@@ -413,8 +415,6 @@ class Planner:
         controls and bound multipliers of the interval that holds each new interval's midpoint."""
         pr = self.problem
         old = warm.saccade
-        if old.w.size != pr.nw:
-            raise InvalidInput("the warm plan comes from another planner (its NLP has another size)")
         K, M, S, nx, nu = pr.intervals, pr.substeps, pr.n_steps, pr.nx, pr.nu
         T_old = old.duration_s
         t_start = float(np.clip(t_start, 0.0, T_old))

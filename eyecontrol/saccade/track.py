@@ -101,15 +101,19 @@ def step_target(target: np.ndarray, at_s: float = 0.02) -> TargetPath:
     return TargetPath(np.array([0.0, at_s, at_s + 1e-9]), np.array([np.zeros(3), np.zeros(3), u]), "step")
 
 
-def ramp_target(direction: np.ndarray, speed_deg_s: float, onset_s: float = 0.02,
-                duration_s: float = 1.0) -> TargetPath:
-    """A ramp from primary along the unit Listing direction ``direction`` at ``speed_deg_s`` from ``onset_s``
-    until ``duration_s``."""
+def ramp_target(direction: np.ndarray, speed_deg_s: float, onset_s: float = 0.02, duration_s: float = 1.0,
+                sample_s: float = 1e-3) -> TargetPath:
+    """A ramp of the gaze from primary along ``direction`` (horizontal, vertical Fick angles, any length) at
+    ``speed_deg_s`` from ``onset_s`` to ``duration_s``, as Listing orientations sampled every ``sample_s``."""
+    from .double_step import gaze_target
+
     d = np.asarray(direction, dtype=float)
+    if d.shape != (2,) or not np.linalg.norm(d) > 0 or not np.all(np.isfinite(d)):
+        raise InvalidInput(f"a ramp's direction must be two finite gaze angles, not both 0, got {d.tolist()}")
     d = d / np.linalg.norm(d)
-    end = onset_s + max(duration_s - onset_s, 0.0)
-    return TargetPath(np.array([0.0, onset_s, end]),
-                      np.array([np.zeros(3), np.zeros(3), d * math.radians(speed_deg_s) * (end - onset_s)]), "ramp")
+    t = np.arange(0.0, duration_s + sample_s, sample_s)
+    s = speed_deg_s * np.clip(t - onset_s, 0.0, None)
+    return TargetPath(t, np.array([gaze_target(*(d * x)) for x in s]), "ramp")
 
 
 def trace_target(times: np.ndarray, rotation_vectors: np.ndarray) -> TargetPath:
