@@ -1,6 +1,7 @@
 """The double step and the closed loop: landing, continuity, safe drives, bad input and the CLI contract."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from eyecontrol.errors import InvalidInput
 from eyecontrol.saccade.double_step import double_step, gaze_target
 from eyecontrol.saccade.ocp import N_MAX
 from eyecontrol.saccade.planner import KKT_TOL, Planner
-from eyecontrol.saccade.track import SETTLED_DEG, step_target, track
+from eyecontrol.saccade.track import SETTLED_DEG, step_target, trace_target, track
 
 from tolerances import DEG, PLANNER_STATE_ATOL, SACCADE_LANDING_DEG, TRACK_SETTLED_DEG
 
@@ -68,6 +69,19 @@ def test_track_survives_a_sensor_dropout(planner):
     assert np.all(np.isnan(res.measured[blind]))
     assert np.all(res.drive[blind] == res.drive[np.flatnonzero(blind)[0] - 1])
     assert res.landed and res.max_error_after_landing_deg <= TRACK_SETTLED_DEG
+
+
+def test_track_unreachable_jump_falls_back(planner):
+    """A jump 50 deg away from where the eye rests is beyond one plan: the loop keeps its reference, warns once,
+    and never commands a NaN or a negative drive."""
+    path = trace_target(np.array([0.0, 0.02, 0.0201, 1.0, 1.0001, 1.5]),
+                        np.array([gaze_target(*g) for g in ((0, 0), (0, 0), (-25, 0), (-25, 0), (25, 0), (25, 0))]))
+    with pytest.warns(RuntimeWarning, match="the replan failed"):
+        res = track(planner, path, duration_s=1.3, noise_deg=0.0)
+    failed = [r for r in res.replans if r["status"].startswith("failed")]
+    assert len(failed) == 1 and "unreachable in one plan" in failed[0]["status"]
+    assert np.all(np.isfinite(res.drive)) and np.all(res.drive >= 0) and np.all(res.drive <= N_MAX)
+    assert abs(math.degrees(res.rotation_vector[-1, 1]) + 25.0) < 0.5  # still on the last reachable target
 
 
 @pytest.mark.parametrize("kw, match", [
