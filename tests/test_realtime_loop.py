@@ -116,7 +116,17 @@ def test_cli_double_step_and_track(capsys, tmp_path):
     assert plot.stat().st_size > 0
 
 
+def test_cli_saccade_planner_fast(capsys):
+    assert main(["saccade", "--amplitude", "10", "--direction", "30", "--intervals", "50", "--planner", "fast",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["planner"]["planner"] == "fast" and out["planner"]["kkt"]["residual"] <= KKT_TOL
+    assert out["converged"] and out["final_error_deg"] <= SACCADE_LANDING_DEG and out["amplitude_deg"] == 10
+
+
 @pytest.mark.parametrize("argv, match", [
+    (["saccade", "--amplitude", "10", "--planner", "fast", "--duration", "0.05"], "--duration: not with --planner"),
+    (["saccade", "--amplitude", "10", "--planner", "fast", "--cost", "min-jerk"], "--cost min-jerk: not with"),
     (["double-step", "--first", "50", "0", "--second", "0", "0", "--step-ms", "20"], "--first = 50 is outside"),
     (["double-step", "--first", "5", "0", "--second", "0", "0", "--step-ms", "nan"], "finite"),
     (["double-step", "--first", "5", "0", "--second", "0", "0", "--step-ms", "900"], "--step-ms = 900"),

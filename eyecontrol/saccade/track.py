@@ -67,7 +67,7 @@ OBSERVER_GAIN = 0.05  # orientation pulled towards the measurement per step: at 
 OBSERVER_VELOCITY_GAIN = 0.5  # angular velocity corrected by this times the innovation per period
 REPLAN_TARGET_DEG = 0.05  # the target moved by more than this since the plan's: replan
 SETTLED_DEG = 0.1  # the issue's landing tolerance
-MAX_PURSUIT_DEG_S = 100.0  # a target faster than this over 10 ms jumped: it is not extrapolated
+MAX_PURSUIT_DEG_S = 100.0  # a target faster than this jumped: it is not extrapolated, nor followed by feedback
 LATENCY_MARGIN = 1.25  # a plan is expected this much later than the planner's slowest so far
 # RK4 steps: the plant's fastest mode (inertia over viscosity) is ~0.3 ms, RK4 is stable up to 2.8 times that.
 # The simulated plant takes 0.25 ms (that mode integrated to 1e-3); the observer, inside the 2 ms step,
@@ -261,7 +261,11 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     """Run the closed loop (module docstring) for ``duration_s`` of simulated time.
 
     ``dropout_s = (start, end)`` [s] makes the sensor return NaN over that window (a blink, a lost
-    track): the loop drops those samples and runs on its model (``fallbacks``, ``warnings``).
+    track): the loop drops those samples; in flight its estimate runs on the model, at rest it holds
+    the estimate and the command (``fallbacks``, ``warnings``).  A replan that fails (a target beyond
+    the planner's reach from where the eye is) leaves the old reference, with a warning, until the
+    target moves again.  Steps that overran their period are counted (``overruns``); more than 1 % of
+    them adds a warning that the loop did not hold its rate.
 
     Raises
     ------
@@ -296,6 +300,10 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     plan_start = 0.0
     hold = N_cmd.copy()
     ref_u = ref_w = ref_N = np.zeros((0, 3))
+    plan_requested = 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        seg_speed = np.degrees(np.linalg.norm(np.diff(target.rotation_vectors, axis=0), axis=1) / np.diff(target.times))
+    jumps = target.times[1:][seg_speed > MAX_PURSUIT_DEG_S]  # when the target jumped rather than moved
     gain_pinv = _pinv(gain_fn(x_true))
     integral = np.zeros(3)
     latency_est = 0.0
@@ -313,7 +321,10 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
         if t - plan_start < plan.saccade.duration_s:
             i = min(int(round((t - plan_start) / dt)), len(ref_u) - 1)
             return ref_u[i], ref_w[i], ref_N[i]
-        return target.at(t), (target.at(t + dt) - target.at(t)) / dt, hold  # landed: on the target, as it moves
+        if np.any((jumps > plan_requested) & (jumps <= t)):  # it jumped since: hold the plan's, until a new plan
+            return plan.saccade.target_rotation_vector, np.zeros(3), hold
+        goal_t = target.at(t)
+        return goal_t, (target.at(t + dt) - goal_t) / dt, hold  # landed: on the target, as it moves
 
     for k in range(n_steps):
         t = k * dt
@@ -323,6 +334,7 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
             # in flight a late plan is entered at its own clock; from rest the eye is still where it started
             at_rest = plan is None or pending["start_s"] - plan_start >= plan.saccade.duration_s
             plan, plan_start = pending["plan"], (t if at_rest else pending["start_s"])
+            plan_requested = pending["requested_s"]
             # the reference at the loop's clock, sampled once (the planner's work, not the loop's)
             X_ref, ref_N = plan.sample(np.arange(0.0, plan.saccade.duration_s + dt, dt))
             ref_u = quat_to_rotvec(X_ref[:, :4])
@@ -333,7 +345,7 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
             pending = None
         if pending is None and math.degrees(np.linalg.norm(goal - planned_target)) > REPLAN_TARGET_DEG:
             pending = _replan(planner, reference, x_hat, t, goal, target, latency_est, dt, replans, log)
-            planned_target = goal.copy() if pending is not None else planned_target
+            planned_target = goal.copy()  # a failed replan is not retried until the target moves again
             if pending is not None:
                 latency_est = max(latency_est, pending["latency_s"])
         # --- one control step: measure, estimate, command (timed)
@@ -388,6 +400,10 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
     max_after = float(np.max(err[t_arr >= t_land])) if inside.size else math.nan
     landed = bool(inside.size) and max_after <= SETTLED_DEG  # and it never left it again
     lat_arr = np.array(rec["lat"])
+    overruns = int(np.sum(lat_arr > dt))
+    if overruns > 0.01 * len(lat_arr):
+        log.insert(0, f"the loop did not hold {rate:g} Hz: {overruns} of {len(lat_arr)} steps overran the period "
+                   f"{1e6 * dt:.0f} us (p99 {1e6 * np.percentile(lat_arr, 99):.0f} us); lower --rate")
     for msg in log[:5]:
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     return TrackResult(status="landed" if landed else "not_landed", converged=landed, solver="planner+pid",
@@ -395,7 +411,7 @@ def track(planner: Planner, target: TargetPath, *, rate_hz: float = 500.0, noise
                        solve_time_s=float(np.sum(lat_arr)), residual=math.radians(max_after) if landed else math.inf,
                        t=t_arr, target=tgt, rotation_vector=true, measured=np.array(rec["meas"]), error_deg=err,
                        drive=np.array(rec["drive"]), step_latency_s=lat_arr, period_s=dt, rate_hz=rate,
-                       noise_deg=noise_deg, mismatch=mis, overruns=int(np.sum(lat_arr > dt)), replans=replans,
+                       noise_deg=noise_deg, mismatch=mis, overruns=overruns, replans=replans,
                        landed=landed, landing_time_s=t_land, max_error_after_landing_deg=max_after,
                        fallbacks=fallbacks, warnings=log, muscles=tuple(model.params.muscles))
 
@@ -425,4 +441,5 @@ def _replan(planner: Planner, reference, x_hat: np.ndarray, t: float, goal: np.n
     record.update({"ready_s": max(ready, t + lead), "latency_s": plan.latency_s, "method": plan.method,
                    "status": "ok", "late_s": max(0.0, ready - (t + lead))})
     replans.append(record)
-    return {"plan": plan, "ready_s": max(ready, t + lead), "start_s": t + lead, "latency_s": plan.latency_s}
+    return {"plan": plan, "ready_s": max(ready, t + lead), "start_s": t + lead, "latency_s": plan.latency_s,
+            "requested_s": t}
