@@ -43,7 +43,7 @@ def _check(plan):
 
 @pytest.mark.parametrize("amplitude, direction, start", [(20, 90, (0, 0)), (10, 200, (45, 20))])
 def test_plan_is_the_full_solves_optimum(planner, amplitude, direction, start):
-    """Cold plans against solve_saccade on the same OCP (the same K and M): the issue's 0.1 % on the cost."""
+    """Cold plans against solve_saccade on the same OCP (the same K and M): the real-time goal's 0.1 % on the cost."""
     kw = {"from_alpha": start[0] * DEG, "from_theta": start[1] * DEG}
     u0, u1 = saccade_endpoints(amplitude * DEG, direction * DEG, **kw)
     plan = planner.plan(u0, u1)

@@ -48,7 +48,7 @@ def test_double_step_measured_latency(planner):
 
 
 def test_track_step_lands_with_noise_and_mismatch(planner):
-    """The issue's case: 500 Hz, 0.05 deg noise, 10 % mismatch, a 20 deg step: within 0.1 deg and staying."""
+    """The real-time goal's case: 500 Hz, 0.05 deg noise, 10 % mismatch, a 20 deg step: within 0.1 deg and staying."""
     res = track(planner, step_target(gaze_target(20, 0)), duration_s=1.5)
     assert res.landed and res.max_error_after_landing_deg <= TRACK_SETTLED_DEG
     assert SETTLED_DEG == TRACK_SETTLED_DEG

@@ -116,7 +116,7 @@ BENCH_SACCADE_MAX_ERROR = 0.01
 # -2e-5 to -1e-7), and is never dearer than this (the acceptance).  Its landing is held to
 # SACCADE_LANDING_DEG and its KKT residual to the planner's own KKT_TOL.
 BENCH_REALTIME_COST_GAP_REL = 1e-3
-# The planner's plans against solve_saccade on the same OCP: the acceptance, 0.1 % of the cost
+# The planner's plans against solve_saccade on the same OCP: the real-time goal's acceptance, 0.1 % of the cost
 # (and of the duration); observed 4e-6 (the full solve stops at IPOPT's 1e-6, the planner's at 1e-10).
 PLANNER_COST_REL = 1e-3
 # Newton from the planner's own IPOPT optimum: IPOPT (tol 1e-10) leaves its bounds relaxed by ~1e-8,
@@ -125,7 +125,7 @@ PLANNER_POLISH_REL = 1e-6
 # A plan's state at a node time against the node's state: one integration step over a remainder of
 # round-off size, on states of O(1) in the NLP's scale (observed 1e-8: the step's error on its node).
 PLANNER_STATE_ATOL = 1e-7
-# The closed loop (eyecontrol.saccade.track): the landing tolerance, 0.1 deg, after a 20 deg step
+# The closed loop (eyecontrol.saccade.track): the real-time goal's landing tolerance, 0.1 deg, after a 20 deg step
 # with 0.05 deg sensor noise and a 10 % plant mismatch.
 TRACK_SETTLED_DEG = 0.1
 

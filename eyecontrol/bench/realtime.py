@@ -13,7 +13,7 @@ Solvers (``--solver``) and their rows:
   ``cold_{A}deg`` (from primary, ``DIRECTIONS_DEG``), ``cold_eccentric`` (starts at
   ``ECCENTRICITY_DEG`` from primary in ``ECCENTRIC_STARTS_DEG``, targets of
   ``ECCENTRIC_AMPLITUDES_DEG`` that stay within 45 deg of primary) and ``cold_all`` (every case).
-  ``cold_20deg`` is the issue's case: its p95 is set against ``GOAL_20DEG_P95_S`` in the notes,
+  ``cold_20deg`` is the real-time goal's case: its p95 is set against ``GOAL_20DEG_P95_S`` in the notes,
   reported, never asserted.
 - ``replan``: for every 20 deg cold case, a replan from ``plan.state_at(t)``,
   ``t`` in ``REPLAN_TIMES_S``, towards the same target with ``warm=plan`` (Newton on the KKT
@@ -67,7 +67,7 @@ __all__ = ["run", "SOLVERS", "Case", "ColdRecord", "ReplanRecord", "cold_cases",
            "REPLAN_TIMES_S"]
 
 SOLVERS = ("planner", "ocp", "replan", "six", "loop")
-LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the issue's rate, noise and mismatch
+LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the real-time goal's rate, noise and mismatch
 LOOP_NOISE_DEG, LOOP_MISMATCH, LOOP_DURATION_S = 0.05, 0.1, 1.5
 INTERVALS = 50  # the planner's default grid
 AMPLITUDES_DEG = (0.5, 2.0, 5.0, 10.0, 20.0, 30.0, 40.0)
@@ -84,7 +84,7 @@ SIX_DIRECTIONS_DEG = (0.0, 90.0)
 QUICK_SIX_DIRECTIONS_DEG = (90.0,)
 LANDING_DEG = 0.01  # the project's landing tolerance (LANDING_TOL_RAD, the saccade suite's AGREE_DEG)
 COST_GAP_REL = 1e-3  # the planner's cost at most this far above the full solve's (which stops at tol 1e-6)
-GOAL_20DEG_P95_S = 0.005  # the issue's goal: a cold 20 deg plan within 5 ms, p95 (reported, never asserted)
+GOAL_20DEG_P95_S = 0.005  # The real-time goal: a cold 20 deg plan within 5 ms, p95 (reported, never asserted)
 
 
 @dataclass(frozen=True)
@@ -425,7 +425,7 @@ def _plant(suite: Suite, params: PlantParams | None, cases: list[Case], eccentri
 
 def loop_row(suite: Suite) -> BenchRow | None:
     """The closed loop's row: a 20 deg step through :func:`eyecontrol.saccade.track.track` at ``LOOP_RATE_HZ`` with
-    the issue's noise and mismatch; per call, one control step.  ``found`` is 1 when it landed (within 0.1 deg and
+    the real-time goal's noise and mismatch; per call, one control step.  ``found`` is 1 when it landed (within 0.1 deg and
     staying there), ``max_error`` its largest error from the landing on.  The step latency's p99 against the period
     goes in the notes."""
     from ..saccade.double_step import gaze_target

@@ -27,7 +27,7 @@ Two ways to an optimum
 
 Why not a few milliseconds
 --------------------------
-The issue's goal is a 20 deg plan in 5 ms; this planner does not reach it, and
+The real-time goal is a 20 deg plan in 5 ms; this planner does not reach it, and
 the bench (:mod:`eyecontrol.bench.realtime`) says by how much.  On the 2-core
 development machine, when it was quiet, one Newton iteration of this OCP (50
 intervals of two lifted steps, 1561 variables) cost 1.1 ms for the constraint

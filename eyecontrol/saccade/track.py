@@ -66,7 +66,7 @@ __all__ = ["TrackResult", "TargetPath", "track", "step_target", "ramp_target", "
 OBSERVER_GAIN = 0.05  # orientation pulled towards the measurement per step: at 500 Hz a 10 ms time constant
 OBSERVER_VELOCITY_GAIN = 0.5  # angular velocity corrected by this times the innovation per period
 REPLAN_TARGET_DEG = 0.05  # the target moved by more than this since the plan's: replan
-SETTLED_DEG = 0.1  # the issue's landing tolerance
+SETTLED_DEG = 0.1  # the real-time goal's landing tolerance
 MAX_PURSUIT_DEG_S = 100.0  # a target faster than this jumped: it is not extrapolated, nor followed by feedback
 LATENCY_MARGIN = 1.25  # a plan is expected this much later than the planner's slowest so far
 # RK4 steps: the plant's fastest mode (inertia over viscosity) is ~0.3 ms, RK4 is stable up to 2.8 times that.
