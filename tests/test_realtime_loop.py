@@ -41,6 +41,13 @@ def test_double_step_replans_in_flight(planner):
     assert res.total_time_s > res.fresh_time_s  # the detour costs time
 
 
+def test_double_step_checks_before_work(planner):
+    with pytest.raises(InvalidInput, match="Listing orientation"):
+        double_step(planner, gaze_target(10, 0), np.array([0.1, 0.0, 0.2]), 0.01)
+    with pytest.raises(InvalidInput, match="the step time"):
+        double_step(planner, gaze_target(10, 0), gaze_target(0, 5), -0.01)
+
+
 def test_double_step_measured_latency(planner):
     res = double_step(planner, gaze_target(10, 0), gaze_target(-5, 0), 0.01)
     assert res.replan_latency_s == res.measured_latency_s > 0

@@ -123,17 +123,18 @@ def double_step(planner: Planner, first: np.ndarray, second: np.ndarray, step_ti
     """
     T = check("step_time_ms", float(step_time_s) * 1e3, "the step time [ms]") * 1e-3
     imposed = None if latency_s is None else check("latency_ms", float(latency_s) * 1e3, "the latency [ms]") * 1e-3
-    u0 = np.zeros(3) if start is None else np.asarray(start, dtype=float)
+    first, second = planner.check_target(first), planner.check_target(second)  # before any work
+    u0 = np.zeros(3) if start is None else planner.check_target(start)
     plan1 = planner.plan(u0, first)
     probe = planner.plan(plan1.state_at(T), second)
     measured = probe.latency_s
     L = measured if imposed is None else imposed
     ts = T + L
-    plan2 = planner.plan(plan1.state_at(ts), second)
+    x_sw = plan1.state_at(ts)  # at rest on the first target if that saccade has landed
+    plan2 = planner.plan(x_sw, second)
     fresh = planner.plan(u0, second)
     s1, s2 = plan1.saccade, plan2.saccade
     keep = s1.t < ts
-    x_sw = plan1.state_at(ts)  # at rest on the first target if that saccade has landed
     t = np.concatenate([s1.t[keep], [ts], ts + s2.t[1:]])
     rv = np.concatenate([s1.rotation_vector[keep], [quat_to_rotvec(x_sw[:4])], s2.rotation_vector[1:]])
     speed = np.concatenate([s1.speed[keep], [np.linalg.norm(x_sw[4:7])], s2.speed[1:]])
@@ -148,4 +149,4 @@ def double_step(planner: Planner, first: np.ndarray, second: np.ndarray, step_ti
                             measured_latency_s=measured, switch_time_s=ts, landed_first=ts >= s1.duration_s,
                             total_time_s=total, fresh_time_s=fresh.saccade.duration_s,
                             extra_time_s=total - fresh.saccade.duration_s, final_error=final_error,
-                            first_target=np.asarray(first, dtype=float), second_target=np.asarray(second, dtype=float))
+                            first_target=first, second_target=second)

@@ -272,6 +272,20 @@ class Planner:
                                f"supported {MAX_ECCENTRICITY_DEG:g} deg ({RANGES['eccentricity'].why})")
         return u
 
+    def check_target(self, target: np.ndarray) -> np.ndarray:
+        """``target`` (3,) checked: a finite Listing rotation vector (third component 0) within 45 deg of primary.
+
+        Raises
+        ------
+        InvalidInput
+            It is not.
+        """
+        u = self._orientation("target", target)
+        if abs(u[2]) > 1e-12:
+            raise InvalidInput(f"the target must be a Listing orientation (rotation vector with zero third "
+                               f"component), got {u.tolist()}")
+        return u
+
     def check_state(self, state: np.ndarray) -> np.ndarray:
         """``state`` (nx,) checked: finite, a unit quaternion (normalised within 1e-6), an orientation within
         the joint range (45 deg from primary), active states in ``[0, N_MAX]``; returns it normalised.
@@ -349,10 +363,7 @@ class Planner:
         check_choice("method", method, METHODS)
         s = np.asarray(start, dtype=float).ravel()
         x0 = self.rest_state(s) if s.shape == (3,) else self.check_state(s)
-        u1 = self._orientation("target", target)
-        if abs(u1[2]) > 1e-12:
-            raise InvalidInput(f"the target must be a Listing orientation (rotation vector with zero third "
-                               f"component), got {u1.tolist()}")
+        u1 = self.check_target(target)
         if warm is not None and not isinstance(warm, Plan):
             raise InvalidInput(f"warm must be a Plan or None, got {type(warm).__name__}")
         if warm is not None and warm.saccade.w.size != self.problem.nw:
