@@ -116,6 +116,7 @@ def test_kkt_check_can_fail(planner, plan20):
     (np.zeros(3), np.array([0.0, 0.1, 0.05]), "Listing orientation"),
     (np.array([0.0, -25 * DEG, 0.0]), np.array([0.0, 25 * DEG, 0.0]), "unreachable in one plan"),
     (np.zeros(3), np.array([np.nan, 0.0, 0.0]), "3 finite numbers"),
+    (np.array([0.1, 0.0, 0.05]), np.zeros(3), "the rest orientation must be a Listing orientation"),
 ])
 def test_bad_input(planner, start, target, match):
     with pytest.raises(InvalidInput, match=match):

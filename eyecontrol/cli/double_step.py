@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 
 from ..saccade.double_step import double_step, gaze_target
+from ..plant import PLANT_MUSCLES
 from ..saccade.planner import Planner
 from . import _signals
+from .saccade import MUSCLE_HELP
 from ._common import add_common, add_number, check_outputs, emit, format_table, plant_from_args
 
 
@@ -27,8 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_number(p, "--latency-ms", limit="latency_ms", default=None,
                help="impose this planning latency [ms] (default: the planner's own, measured)")
     add_number(p, "--intervals", limit="intervals", integer=True, default=50, help="control intervals (default 50)")
-    p.add_argument("--muscle", default="linear", choices=("linear", "linear-se", "hill"),
-                   help="muscle model (default linear)")
+    p.add_argument("--muscle", default="linear", choices=PLANT_MUSCLES, help=MUSCLE_HELP)
     p.add_argument("--plot", metavar="PATH", help="write both plans, the switch point and the fresh saccade")
     add_common(p)
     p.set_defaults(func=run)

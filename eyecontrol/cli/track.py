@@ -10,9 +10,11 @@ import numpy as np
 
 from ..errors import InvalidInput
 from ..saccade.double_step import gaze_target
+from ..plant import PLANT_MUSCLES
 from ..saccade.planner import Planner
 from ..saccade.track import TargetPath, ramp_target, step_target, track, trace_target
 from . import _signals
+from .saccade import MUSCLE_HELP
 from ._common import CliError, add_common, add_number, check_outputs, emit, format_table, plant_from_args, read_csv
 
 CSV_COLUMNS = ("t_s", "az_deg", "el_deg")
@@ -43,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_number(p, "--duration", limit="track_duration", default=1.5, help="simulated time [s] (default 1.5)")
     add_number(p, "--seed", limit="max_iter", integer=True, default=1, help="the noise's seed (default 1)")
     add_number(p, "--intervals", limit="intervals", integer=True, default=50, help="the planner's intervals (default 50)")
-    p.add_argument("--muscle", default="linear", choices=("linear", "linear-se", "hill"), help="muscle model")
+    p.add_argument("--muscle", default="linear", choices=PLANT_MUSCLES, help=MUSCLE_HELP)
     p.add_argument("--plot", metavar="PATH", help="write target and eye, the error, and the latency histogram")
     add_common(p)
     p.set_defaults(func=run)

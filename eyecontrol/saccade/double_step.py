@@ -22,7 +22,7 @@ import numpy as np
 
 from ..geometry import listing_from_gaze, listing_rotvec, quat_to_rotvec
 from ..limits import check
-from ..results import SolveResult
+from ..results import SolveResult, to_jsonable
 from ..clinical.actions import gaze_vector
 from .planner import Plan, Planner
 
@@ -97,8 +97,6 @@ class DoubleStepResult(SolveResult):
                "final_error_deg": math.degrees(self.final_error), "kkt_residual": self.residual,
                "first_target_rotation_vector_deg": np.degrees(self.first_target),
                "second_target_rotation_vector_deg": np.degrees(self.second_target)}
-        from ..results import to_jsonable
-
         return to_jsonable(out)
 
 

@@ -259,7 +259,7 @@ class Planner:
     def rest_state(self, rotation_vector: np.ndarray) -> np.ndarray:
         """The state (nx,) at rest at the Listing orientation ``rotation_vector`` [rad], held by the least-effort
         drives (:func:`.ocp.end_holding_state`)."""
-        u = self._orientation("rotation_vector", rotation_vector)
+        u = self.check_target(rotation_vector, "the rest orientation")
         _, F = end_holding_state(self.plant, u)
         return self.plant.rest_state(rotvec_to_quat(u), F)
 
@@ -272,17 +272,18 @@ class Planner:
                                f"supported {MAX_ECCENTRICITY_DEG:g} deg ({RANGES['eccentricity'].why})")
         return u
 
-    def check_target(self, target: np.ndarray) -> np.ndarray:
-        """``target`` (3,) checked: a finite Listing rotation vector (third component 0) within 45 deg of primary.
+    def check_target(self, target: np.ndarray, name: str = "the target") -> np.ndarray:
+        """``target`` (3,) checked: a finite Listing rotation vector (third component 0) within 45 deg of primary
+        (a rest start too: its holding drives are those of a Listing orientation).
 
         Raises
         ------
         InvalidInput
             It is not.
         """
-        u = self._orientation("target", target)
+        u = self._orientation(name, target)
         if abs(u[2]) > 1e-12:
-            raise InvalidInput(f"the target must be a Listing orientation (rotation vector with zero third "
+            raise InvalidInput(f"{name} must be a Listing orientation (rotation vector with zero third "
                                f"component), got {u.tolist()}")
         return u
 
