@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from eyecontrol.bench import SUITES, BenchRow, Suite
@@ -23,7 +24,8 @@ import tolerances as tol
 pytestmark = pytest.mark.slow
 
 MAX_ERROR = {"rel. cost": tol.BENCH_REALTIME_COST_GAP_REL, "deg": tol.SACCADE_LANDING_DEG, "KKT": KKT_TOL,
-             "deg (loop)": tol.TRACK_SETTLED_DEG}
+             "deg (loop)": tol.TRACK_SETTLED_DEG, "rel. FD": tol.BENCH_REALTIME_FD_REL,
+             "rel. residual": tol.BENCH_REALTIME_LU_REL}
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +43,7 @@ def tiny():
 
 def test_registered():
     assert SUITES["realtime"] == "eyecontrol.bench.realtime"
-    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six", "loop"}
+    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six", "loop", "floor"}
 
 
 def test_quick_rows_are_correct(quick_suite):
@@ -74,6 +76,26 @@ def test_quick_covers_the_brief(quick_suite):
     loop = quick_suite.row("loop_20deg_step", "loop")
     assert loop.ok and loop.max_error <= tol.TRACK_SETTLED_DEG and "against the period 2000 us" in loop.settings
     assert any("closed loop's control step" in n and "goal p99 < period" in n for n in quick_suite.notes)
+
+
+def test_quick_has_the_floor(quick_suite):
+    """The floor rows (a plan's KKT check, the Jacobian, the Hessian, the KKT system's LU), each checked, and the
+    note that sets their sums against the goal."""
+    for case in ("floor_check", "floor_jacobian", "floor_hessian", "floor_kkt_lu"):
+        row = quick_suite.row(case, "floor")
+        assert row.ok and row.n >= 3 and "at the 20 deg optimum" in row.settings, case
+    assert quick_suite.row("floor_check", "floor").error_unit == "KKT"
+    (note,) = [n for n in quick_suite.notes if n.startswith("realtime: the floor")]
+    assert "against the 5 ms goal" in note and "one exact Newton step and the check" in note
+
+
+def test_floor_derivative_check_can_fail():
+    """The floor's central-difference check: a derivative off by 1 % fails it; the exact one passes."""
+    x, d = np.linspace(0.1, 1.0, 7), np.ones(7)
+    h = rt.FD_STEP
+    plus, minus = np.sin(x + h * d), np.sin(x - h * d)
+    assert rt._fd_error(np.cos(x) * d, plus, minus) <= tol.BENCH_REALTIME_FD_REL
+    assert rt._fd_error(1.01 * np.cos(x) * d, plus, minus) > 1e3 * tol.BENCH_REALTIME_FD_REL
 
 
 def test_cold_plan_is_the_optimum(tiny):

@@ -28,7 +28,7 @@ FILTER = {
     "saccade": ("ocp", "opti", "binocular", "six"),
     "pursuit": ("exact", "daqp"),
     "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
-    "realtime": ("planner", "replan", "six", "loop"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
+    "realtime": ("planner", "replan", "six", "loop", "floor"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
     "fit": ("screened",),  # the exhaustive reference doubles the time; benchmarks/fit.py runs both
 }
 
@@ -47,6 +47,8 @@ MAX_ERROR = {
     ("realtime", "deg"): tol.SACCADE_LANDING_DEG,  # the full solve's landing
     ("realtime", "KKT"): KKT_TOL,  # a replan's KKT residual, held to the planner's own check
     ("realtime", "deg (loop)"): tol.TRACK_SETTLED_DEG,  # the closed loop's error once landed
+    ("realtime", "rel. FD"): tol.BENCH_REALTIME_FD_REL,  # the floor's derivatives against central differences
+    ("realtime", "rel. residual"): tol.BENCH_REALTIME_LU_REL,  # the floor's LU solve
     ("fit", "size"): tol.BENCH_FIT_SIZE_ERROR,  # the best fault's size against the simulated one, 1 PD noise
 }
 

@@ -85,13 +85,35 @@ def test_state_at_is_on_the_plan(plan20):
     assert_allclose(X[-1], plan20.states[-1], atol=PLANNER_STATE_ATOL)  # rest at the target after the end
 
 
+def test_in_place_evaluation_is_the_nlps_functions(planner, plan20):
+    """Planner.evaluate and hessian_values (CasADi's buffers) give the NLP Functions' own values, to the bit,
+    and a later call does not overwrite an earlier answer."""
+    s = plan20.saccade
+    sv = planner.problem.solver
+    f, gf, g, _, Jv = planner.evaluate(s.w)
+    f_ref, gf_ref = sv.get_function("nlp_grad_f")(s.w, planner.p)
+    g_ref, J_ref = sv.get_function("nlp_jac_g")(s.w, planner.p)
+    H_ref = sv.get_function("nlp_hess_l")(s.w, planner.p, 1.0, s.lam_g)
+    assert f == float(f_ref)
+    np.testing.assert_array_equal(gf, np.array(gf_ref).ravel())
+    np.testing.assert_array_equal(g, np.array(g_ref).ravel())
+    np.testing.assert_array_equal(Jv, np.array(J_ref.nonzeros()))
+    Hv = planner.hessian_values(s.w, s.lam_g)
+    np.testing.assert_array_equal(Hv, np.array(H_ref.nonzeros()))
+    before = Jv.copy()
+    planner.evaluate(s.w + 1e-3)
+    planner.hessian_values(s.w + 1e-3, s.lam_g)
+    np.testing.assert_array_equal(Jv, before)
+    assert not np.array_equal(planner.hessian_values(s.w + 1e-3, s.lam_g), Hv)
+
+
 def test_kkt_check_can_fail(planner, plan20):
     """The independent check rejects a point that is not an optimum: a nudged control, a flipped multiplier."""
     s = plan20.saccade
-    lbx, ubx = planner._setup(plan20.states[0], s.target_rotation_vector)[4:6]
+    lbx, ubx = planner.bounds(plan20)
 
     def residual(w, lam_x, lam_g):
-        _, gf, g, J, _ = planner._eval(w)
+        _, gf, g, J, _ = planner.evaluate(w)
         return kkt_residual(gf, J, g, w, lam_x, lam_g, lbx, ubx, planner.lbg, planner.ubg)
 
     assert residual(s.w, s.lam_x, s.lam_g)["residual"] <= KKT_TOL

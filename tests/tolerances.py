@@ -116,6 +116,12 @@ BENCH_SACCADE_MAX_ERROR = 0.01
 # -2e-5 to -1e-7), and is never dearer than this (the acceptance).  Its landing is held to
 # SACCADE_LANDING_DEG and its KKT residual to the planner's own KKT_TOL.
 BENCH_REALTIME_COST_GAP_REL = 1e-3
+# Bench realtime's floor rows: the Jacobian and the Hessian against central differences (step 1e-6 in the scaled
+# variables: truncation ~1e-12, round-off ~1e-10 of the largest entry; observed 3e-11 and 1e-8, the Hessian's
+# through differences of a gradient that holds the Jacobian), and SuperLU's relative solve residual (observed 8e-16;
+# the KKT system's condition leaves room).
+BENCH_REALTIME_FD_REL = 1e-6
+BENCH_REALTIME_LU_REL = 1e-8
 # The planner's plans against solve_saccade on the same OCP: the real-time goal's acceptance, 0.1 % of the cost
 # (and of the duration); observed 4e-6 (the full solve stops at IPOPT's 1e-6, the planner's at 1e-10).
 PLANNER_COST_REL = 1e-3

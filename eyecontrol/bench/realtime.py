@@ -56,7 +56,7 @@ import numpy as np
 
 from ..errors import EyeControlError
 from ..params import PlantParams
-from ..saccade.planner import KKT_TOL, Plan, Planner
+from ..saccade.planner import KKT_TOL, Plan, Planner, kkt_residual
 from ..saccade.result import SaccadeResult
 from ..saccade.solve import saccade_endpoints, solve_saccade
 from . import core
@@ -66,7 +66,7 @@ __all__ = ["run", "SOLVERS", "Case", "ColdRecord", "ReplanRecord", "cold_cases",
            "replans", "cold_rows", "replan_rows", "INTERVALS", "LANDING_DEG", "COST_GAP_REL", "GOAL_20DEG_P95_S",
            "REPLAN_TIMES_S"]
 
-SOLVERS = ("planner", "ocp", "replan", "six", "loop")
+SOLVERS = ("planner", "ocp", "replan", "six", "loop", "floor")
 LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the real-time goal's rate, noise and mismatch
 LOOP_NOISE_DEG, LOOP_MISMATCH, LOOP_DURATION_S = 0.05, 0.1, 1.5
 INTERVALS = 50  # the planner's default grid
@@ -85,6 +85,12 @@ QUICK_SIX_DIRECTIONS_DEG = (90.0,)
 LANDING_DEG = 0.01  # the project's landing tolerance (LANDING_TOL_RAD, the saccade suite's AGREE_DEG)
 COST_GAP_REL = 1e-3  # the planner's cost at most this far above the full solve's (which stops at tol 1e-6)
 GOAL_20DEG_P95_S = 0.005  # The real-time goal: a cold 20 deg plan within 5 ms, p95 (reported, never asserted)
+FLOOR_BUDGET_S = 0.3  # timing budget of each floor row (at least 3 calls)
+FD_STEP = 1e-6  # central differences of the floor's derivative checks, in the scaled variables
+# The floor rows' acceptance: a KKT residual as the planner's own check; the derivatives against central
+# differences (truncation ~ step^2, round-off ~ 1e-16 / step: ~1e-10 relative); SuperLU's solve residual.
+FLOOR_LIMITS = {"KKT": KKT_TOL, "rel. FD": 1e-6, "rel. residual": 1e-8}
+FLOOR_REGULARISATION = 1e-10  # the KKT system's (2, 2) block, as the planner's Newton regularises it
 
 
 @dataclass(frozen=True)
@@ -458,6 +464,93 @@ def loop_row(suite: Suite) -> BenchRow | None:
     return row
 
 
+def _fd_error(exact: np.ndarray, plus: np.ndarray, minus: np.ndarray) -> float:
+    """``|exact - (plus - minus) / (2 FD_STEP)|_inf / max(|exact|_inf, 1)``: a derivative's value against its
+    central difference."""
+    fd = (plus - minus) / (2.0 * FD_STEP)
+    return float(np.max(np.abs(exact - fd)) / max(float(np.max(np.abs(exact))), 1.0))
+
+
+def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
+    """What any certified plan, and one Newton iteration, cost at least: the planner's own evaluations of
+    its NLP at the optimum ``plan``, each timed alone (``floor_*`` rows, solver ``floor``).
+
+    - ``floor_check``: the independent KKT check of one plan (:meth:`Planner.evaluate`: gradient,
+      constraints and their Jacobian; then :func:`kkt_residual`); found when the residual is at most
+      ``KKT_TOL``.
+    - ``floor_jacobian``, ``floor_hessian``: the constraint Jacobian and the Lagrangian Hessian, each held
+      against central differences along a fixed random direction (unit "rel. FD").
+    - ``floor_kkt_lu``: a sparse LU (SuperLU) of the full KKT system ``[[H, J^T], [J, -d I]]`` and one
+      solve, held to its relative residual.  This part a structure-exploiting (Riccati) solver could
+      cut; the evaluations it cannot.
+
+    A certified plan needs the check at least once, and an exact Newton iteration the Jacobian and the
+    Hessian: the notes set both against ``GOAL_20DEG_P95_S``.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spl
+
+    s = plan.saccade
+    w, lam_x, lam_g = s.w, s.lam_x, s.lam_g
+    lbx, ubx = planner.bounds(plan)
+    nw, ng = w.size, lam_g.size
+    hr, hc = (np.array(a) for a in planner._hess.sparsity_out(0).get_triplet())
+    off = hr != hc
+
+    def check() -> float:
+        _, gf, g, Jm, _ = planner.evaluate(w)
+        return kkt_residual(gf, Jm, g, w, lam_x, lam_g, lbx, ubx, planner.lbg, planner.ubg)["residual"]
+
+    def hessian(x: np.ndarray) -> sp.csc_matrix:
+        v = planner.hessian_values(x, lam_g)
+        return sp.csc_matrix((np.r_[v, v[off]], (np.r_[hr, hc[off]], np.r_[hc, hr[off]])), shape=(nw, nw))
+
+    def lagrangian_gradient(x: np.ndarray) -> np.ndarray:
+        _, gf, _, Jm, _ = planner.evaluate(x)
+        return gf + Jm.T @ lam_g
+
+    d = np.random.default_rng(0).standard_normal(nw)
+    _, gf0, g0, J0, _ = planner.evaluate(w)
+    jac_err = _fd_error(J0 @ d, planner.evaluate(w + FD_STEP * d)[2], planner.evaluate(w - FD_STEP * d)[2])
+    hess_err = _fd_error(hessian(w) @ d, lagrangian_gradient(w + FD_STEP * d), lagrangian_gradient(w - FD_STEP * d))
+    A = sp.bmat([[hessian(w), J0.T], [J0, -FLOOR_REGULARISATION * sp.eye(ng)]], format="csc")
+    b = np.r_[gf0, g0]
+    parts = {
+        "check": (check, lambda r: r, "KKT", "the independent KKT check of one plan: gradient, constraints, "
+                  "Jacobian (Planner.evaluate), kkt_residual"),
+        "jacobian": (lambda: planner.evaluate(w), lambda _: jac_err, "rel. FD",
+                     "the gradient, the constraints and their Jacobian (Planner.evaluate), against central "
+                     "differences"),
+        "hessian": (lambda: planner.hessian_values(w, lam_g), lambda _: hess_err, "rel. FD",
+                    "the Lagrangian Hessian (Planner.hessian_values), against central differences of the "
+                    "Lagrangian's gradient"),
+        "kkt_lu": (lambda: spl.splu(A).solve(b), lambda x: float(np.linalg.norm(A @ x - b) / np.linalg.norm(b)),
+                   "rel. residual", f"a sparse LU (SuperLU, COLAMD) of the {nw + ng}-row KKT system and one solve"),
+    }
+    rows = []
+    for name, (fn, error, unit, what) in parts.items():
+        wall, _, out = core.time_call_cpu(fn, budget_s=FLOOR_BUDGET_S)
+        err = float(error(out))
+        med, p95, total = summarize(wall)
+        ok = math.isfinite(err) and err <= FLOOR_LIMITS[unit]
+        row = BenchRow(suite.name, f"floor_{name}", "floor",
+                       f"{what}; at the 20 deg optimum, {s.intervals} intervals x {s.substeps} substeps, {nw} "
+                       "variables", len(wall), med, p95, total, 0.0, len(wall) if ok else 0, err, unit)
+        rows.append(row)
+        suite.rows.append(row)
+    by = {r.case: r.median_s for r in rows}
+    one_step = by["floor_check"] + by["floor_jacobian"]
+    newton = one_step + by["floor_hessian"]
+    goal = GOAL_20DEG_P95_S
+    suite.notes.append(
+        f"realtime: the floor at the 20 deg optimum (medians, against the {1e3 * goal:g} ms goal): the KKT check "
+        f"alone {1e3 * by['floor_check']:.2f} ms ({by['floor_check'] / goal:.2f}x); one step that needs only the "
+        f"Jacobian (Gauss-Newton, quasi-Newton), then the check, {1e3 * one_step:.2f} ms ({one_step / goal:.2f}x); "
+        f"one exact Newton step and the check {1e3 * newton:.2f} ms ({newton / goal:.2f}x), before any linear "
+        f"solve (SuperLU {1e3 * by['floor_kkt_lu']:.2f} ms)")
+    return rows
+
+
 def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     """Time the planner's cold plans and replans against the full solve; see the module docstring."""
     chosen = list(SOLVERS) if not solvers else [s for s in solvers if s in SOLVERS]
@@ -475,6 +568,14 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
         dirs = QUICK_SIX_DIRECTIONS_DEG if quick else SIX_DIRECTIONS_DEG
         _plant(suite, preset("upat"), [Case(REPLAN_AMPLITUDE_DEG, d) for d in dirs], [], cold=True, replan=True,
                prefix="six_", plant="UPAT six muscles", what="UPAT six muscles, ")
+    if "floor" in chosen:
+        planner = Planner(intervals=INTERVALS)
+        try:
+            plan = planner.plan(*Case(REPLAN_AMPLITUDE_DEG, 45.0).endpoints())
+        except EyeControlError as exc:
+            suite.notes.append(f"realtime: the floor's 20 deg plan failed: {exc}")
+        else:
+            floor_rows(suite, planner, plan)
     if "loop" in chosen:
         loop_row(suite)
     suite.notes.append("realtime: every latency is one wall-clock call per case (after an untimed warm-up), so on a "

@@ -102,6 +102,30 @@ LISTING_START_TOL = 1e-5
 SIGN_TOL = 1e-7  # a multiplier of the wrong sign below this (scaled) is round-off on a weakly active bound
 
 
+class _InPlace:
+    """A CasADi Function evaluated in place on numpy arrays (:meth:`casadi.Function.buffer`).
+
+    Its outputs are the nonzeros, in CasADi's order.  Calling the Function on numpy arguments
+    instead converts every DM output into numpy through Python lists: at the 20 deg optimum that
+    cost 2.3 ms for the constraint Jacobian's 17598 nonzeros (more than evaluating it, 1.9 ms).
+    """
+
+    def __init__(self, f: ca.Function) -> None:
+        self._buffer, self._run = f.buffer()
+        self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, *args: Any) -> list[np.ndarray]:
+        for a, v in zip(self._args, args):
+            a[:] = v
+        self._run()
+        return [r.copy() for r in self._res]
+
+
 @dataclass(kw_only=True)
 class Plan:
     """One plan of :class:`Planner`: the optimal saccade and how it was found.
@@ -233,6 +257,7 @@ class Planner:
                                 opts)
         self.lbg, self.ubg = self.problem.constraint_bounds()
         self._pattern()
+        self._grad_in, self._jac_in, self._hess_in = (_InPlace(f) for f in (self._grad, self._jac, self._hess))
         self.build_time_s = time.perf_counter() - t0
 
     # --- the KKT system's fixed pattern ---------------------------------------------------------------
@@ -247,13 +272,18 @@ class Planner:
         self._cols = np.r_[hc, hr[off], jc, nw + jr, np.arange(n)]
         self._n = n
 
-    def _eval(self, w: np.ndarray):
-        """Objective, its gradient, the constraints and their Jacobian (sparse, and its values in CasADi's order)."""
-        f, gf = self._grad(w, self.p)
-        g, J = self._jac(w, self.p)
-        Jv = np.array(J.nonzeros())
+    def evaluate(self, w: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, sp.csc_matrix, np.ndarray]:
+        """The NLP at ``w``: objective, its gradient, the constraints, their Jacobian (sparse) and the
+        Jacobian's values in CasADi's order (what the KKT check and Newton's method read)."""
+        f, gf = self._grad_in(w, self.p)
+        g, Jv = self._jac_in(w, self.p)
         Jm = sp.csc_matrix((Jv, (self._jr, self._jc)), shape=(self.problem.ng, self.problem.nw))
-        return float(f), np.array(gf).ravel(), np.array(g).ravel(), Jm, Jv
+        return float(f[0]), gf, g, Jm, Jv
+
+    def hessian_values(self, w: np.ndarray, lam_g: np.ndarray) -> np.ndarray:
+        """The upper triangle of the Lagrangian's Hessian at ``(w, lam_g)`` (objective weight 1), its nonzeros in
+        CasADi's order."""
+        return self._hess_in(w, self.p, 1.0, lam_g)[0]
 
     # --- the problem of one plan ------------------------------------------------------------------------
     def rest_state(self, rotation_vector: np.ndarray) -> np.ndarray:
@@ -334,6 +364,11 @@ class Planner:
         T_bounds = free_duration_bounds(A)
         lbx, ubx = self.problem.bounds(x0, x1, T_bounds, fix_torsion=False)
         return A, f1, x1, T_bounds, lbx, ubx
+
+    def bounds(self, plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+        """``(lbx, ubx)``, the variable bounds of ``plan``'s OCP (its start state and target), which
+        :func:`kkt_residual` checks it against."""
+        return self._setup(plan.states[0], plan.saccade.target_rotation_vector)[-2:]
 
     def plan(self, start: np.ndarray, target: np.ndarray, *, warm: Plan | None = None, warm_time_s: float = 0.0,
              method: str = "auto") -> Plan:
@@ -465,7 +500,7 @@ class Planner:
         ``ACTIVE_SET_ROUNDS`` times; ``(None, iterations)`` when it finds no checked optimum."""
         nw, n = self.problem.nw, self._n
         lbg, ubg = self.lbg, self.ubg
-        g0 = np.array(self._g(w, self.p)).ravel()
+        g0 = self.evaluate(w)[2]
         slack_x = np.minimum(w - lbx, ubx - w)
         slack_g = np.minimum(g0 - lbg, ubg - g0)
         fixed = (lbx == ubx) | (np.abs(lam_x) > np.maximum(slack_x, 0.0)) | (slack_x < 0)
@@ -484,7 +519,7 @@ class Planner:
             replaced = np.r_[fixed, ~active]
             ok, previous = False, math.inf
             for it in range(NEWTON_MAX_ITER):
-                f, gf, g, Jm, Jv = last = self._eval(w)
+                f, gf, g, Jm, Jv = last = self.evaluate(w)
                 r_stat = gf + Jm.T @ lam
                 r_g = g - bg
                 res = max(np.max(np.abs(r_stat[~fixed]), initial=0.0), np.max(np.abs(r_g[active]), initial=0.0))
@@ -496,7 +531,7 @@ class Planner:
                 if (it >= 1 and res > NEWTON_CONTRACTION * previous) or iterations >= NEWTON_BUDGET:
                     return None, iterations  # not converging fast, or not settling: out of Newton's reach
                 previous = res
-                Hv = np.array(self._hess(w, self.p, 1.0, lam).nonzeros())  # only when a step follows
+                Hv = self.hessian_values(w, lam)  # only when a step follows
                 iterations += 1
                 vals = np.r_[Hv, Hv[self._off], Jv, Jv, np.zeros(n)]
                 vals[replaced[self._rows]] = 0.0
@@ -534,7 +569,7 @@ class Planner:
         return None, iterations
 
     def _finish(self, sol, x0, u1, f1, A, lbx, ubx, method, newton_it, ipopt_it, t0) -> Plan:
-        f, gf, g, Jm, _ = sol.get("eval") or self._eval(sol["x"])  # Newton's last evaluation is at its answer
+        f, gf, g, Jm, _ = sol.get("eval") or self.evaluate(sol["x"])  # Newton's last evaluation is at its answer
         kkt = kkt_residual(gf, Jm, g, sol["x"], sol["lam_x"], sol["lam_g"], lbx, ubx, self.lbg, self.ubg)
         u0 = quat_to_rotvec(x0[:4])
         F0 = x0[7:7 + self.plant.nu]
