@@ -83,7 +83,7 @@ def test_quick_has_the_floor(quick_suite):
     note that sets their sums against the goal."""
     for case in ("floor_check", "floor_jacobian", "floor_hessian", "floor_kkt_lu"):
         row = quick_suite.row(case, "floor")
-        assert row.ok and row.n >= 3 and "at the 20 deg optimum" in row.settings, case
+        assert row.ok and row.n == 1 and "at the 20 deg optimum" in row.settings, case  # n: one evaluation a call
     assert quick_suite.row("floor_check", "floor").error_unit == "KKT"
     (note,) = [n for n in quick_suite.notes if n.startswith("realtime: the floor")]
     assert "against the 5 ms goal" in note and "one exact Newton step and the check" in note

@@ -23,6 +23,10 @@ Solvers (``--solver``) and their rows:
 - ``six``: the same for the six-muscle UPAT eye (``preset("upat")``), 20 deg in ``SIX_DIRECTIONS_DEG``
   (quick: one direction, as the ``saccade`` suite's ``six`` rows also run in quick mode); its
   planner's build (which may compile C code on a cold cache) is the rows' ``build_s``.
+- ``loop``: the closed loop's control step (:func:`loop_row`).
+- ``floor``: what any certified plan costs at least, the planner's own evaluations of its NLP at a
+  20 deg optimum (:func:`floor_rows`): rows ``floor_check``, ``floor_jacobian``, ``floor_hessian``
+  and ``floor_kkt_lu``, with their sums against ``GOAL_20DEG_P95_S`` in the notes.
 
 Every latency is one wall-clock call per case (``time.perf_counter`` around the call, after an
 untimed warm-up of each side); a row's ``n`` counts its cases and ``median_s``/``p95_s`` are per
@@ -63,8 +67,8 @@ from . import core
 from .core import BenchRow, Ratio, Suite, summarize
 
 __all__ = ["run", "SOLVERS", "Case", "ColdRecord", "ReplanRecord", "cold_cases", "eccentric_cases", "cold_plans",
-           "replans", "cold_rows", "replan_rows", "INTERVALS", "LANDING_DEG", "COST_GAP_REL", "GOAL_20DEG_P95_S",
-           "REPLAN_TIMES_S"]
+           "replans", "cold_rows", "replan_rows", "floor_rows", "loop_row", "INTERVALS", "LANDING_DEG", "COST_GAP_REL",
+           "GOAL_20DEG_P95_S", "REPLAN_TIMES_S"]
 
 SOLVERS = ("planner", "ocp", "replan", "six", "loop", "floor")
 LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the real-time goal's rate, noise and mismatch
@@ -473,7 +477,8 @@ def _fd_error(exact: np.ndarray, plus: np.ndarray, minus: np.ndarray) -> float:
 
 def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
     """What any certified plan, and one Newton iteration, cost at least: the planner's own evaluations of
-    its NLP at the optimum ``plan``, each timed alone (``floor_*`` rows, solver ``floor``).
+    its NLP at the optimum ``plan``, each timed alone over repeated calls (``floor_*`` rows, solver ``floor``;
+    ``n`` = 1: one evaluation a call, the calls counted in ``settings``).
 
     - ``floor_check``: the independent KKT check of one plan (:meth:`Planner.evaluate`: gradient,
       constraints and their Jacobian; then :func:`kkt_residual`); found when the residual is at most
@@ -535,7 +540,7 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
         ok = math.isfinite(err) and err <= FLOOR_LIMITS[unit]
         row = BenchRow(suite.name, f"floor_{name}", "floor",
                        f"{what}; at the 20 deg optimum, {s.intervals} intervals x {s.substeps} substeps, {nw} "
-                       "variables", len(wall), med, p95, total, 0.0, len(wall) if ok else 0, err, unit)
+                       f"variables; {len(wall)} calls", 1, med, p95, total, 0.0, int(ok), err, unit)
         rows.append(row)
         suite.rows.append(row)
     by = {r.case: r.median_s for r in rows}

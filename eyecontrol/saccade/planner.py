@@ -28,15 +28,21 @@ Two ways to an optimum
 Why not a few milliseconds
 --------------------------
 The real-time goal is a 20 deg plan in 5 ms; this planner does not reach it, and
-the bench (:mod:`eyecontrol.bench.realtime`) says by how much.  On the 2-core
-development machine, when it was quiet, one Newton iteration of this OCP (50
-intervals of two lifted steps, 1561 variables) cost 1.1 ms for the constraint
-Jacobian and 5.4 ms for the Lagrangian Hessian of the 100 compiled steps, about
-2 ms of CasADi's MX calls around them, and 10-14 ms for a sparse LU of its
-3110-row KKT system (SuperLU with any of its orderings, a banded LAPACK LU and
-CasADi's sparse QR take as long or longer).  So one iteration alone exceeds 5 ms,
-and IPOPT needs 15-20 of them from a cold start.  The ways round it that were
-tried fall short:
+the bench (:mod:`eyecontrol.bench.realtime`) says by how much, with a floor: its
+``floor_*`` rows time the planner's own evaluations of this OCP (50 intervals of
+two lifted steps, 1561 variables) at the 20 deg optimum.  On the 2-core
+development machine the KKT check that certifies a plan (gradient, constraints and
+Jacobian of the 100 compiled steps, :meth:`Planner.evaluate`) took 2.7-3.4 ms, and
+the Lagrangian Hessian 6-10 ms.  So a plan that takes a single step
+before its check already needs about 6 ms with a Jacobian-only step
+(Gauss-Newton, quasi-Newton) and 12 ms or more with an exact Newton step, before
+any linear algebra: SuperLU takes 10-22 ms on the 3110-row KKT system; its other
+orderings, a banded LAPACK LU after reverse Cuthill-McKee (bandwidth 61, 14-16 ms),
+CasADi's sparse QR and MUMPS (23-27 ms) were no faster, and CasADi's LDL (9 ms)
+stopped on zero pivots of the indefinite system.  IPOPT needs 15-20
+iterations from a cold start.  The evaluations are read in place
+(:class:`_InPlace`): converting CasADi's outputs to numpy had cost more than
+computing them.  The ways round it that were tried fall short:
 
 - warm IPOPT restarts from a neighbouring optimum took 7-25 iterations (IPOPT
   re-enters its barrier path: no better than cold);
