@@ -17,9 +17,9 @@ Two ways to an optimum
   earlier plan (``warm=``), resampled onto the new plan's time grid.  The active
   set is the earlier plan's (a bound or constraint is active when its multiplier
   exceeds its slack); the equality-constrained KKT system of that active set is
-  solved by Newton's method (a sparse LU of the full-size system, rows of fixed
-  variables and inactive constraints replaced by identities, so the pattern never
-  changes).  The answer is then checked: primal feasibility of the inactive
+  solved by Newton's method (the full-size system, the rows and columns of fixed
+  variables and inactive constraints replaced by identities, so that the pattern
+  never changes and its sparse LDL^T is analysed once, :mod:`.kkt`).  The answer is then checked: primal feasibility of the inactive
   bounds and constraints, the multipliers' signs of the active ones, and the
   stationarity of the Lagrangian.  A failed check, or a Newton step that does not
   cut the residual fourfold (``NEWTON_CONTRACTION``), hands over to IPOPT from the
@@ -66,7 +66,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spl
 
 from ..errors import InvalidInput, NotConverged
 from ..geometry import quat_to_rotvec, rotvec_to_quat
@@ -74,6 +73,7 @@ from ..limits import MAX_AMPLITUDE_DEG, MAX_ECCENTRICITY_DEG, RANGES, check_int
 from ..params import PlantParams
 from ..validation import check_choice, check_params
 from .costs import get_cost
+from .kkt import KKTSystem
 from .ocp import (DEFECT_TOL, N_MAX, T_REF_S, _ipopt_options, build_problem, default_substeps,
                   end_holding_state)
 from .result import SaccadeResult
@@ -271,12 +271,9 @@ class Planner:
         nw, ng = self.problem.nw, self.problem.ng
         jr, jc = (np.array(a, dtype=np.int64) for a in self._jac.sparsity_out(1).get_triplet())
         hr, hc = (np.array(a, dtype=np.int64) for a in self._hess.sparsity_out(0).get_triplet())
-        off = hr != hc
-        n = nw + ng
-        self._jr, self._jc, self._off = jr, jc, off
-        self._rows = np.r_[hr, hc[off], nw + jr, jc, np.arange(n)]
-        self._cols = np.r_[hc, hr[off], jc, nw + jr, np.arange(n)]
-        self._n = n
+        self._jr, self._jc = jr, jc
+        self._n = nw + ng
+        self._kkt = KKTSystem(nw, ng, (hr, hc), (jr, jc))
 
     def evaluate(self, w: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, sp.csc_matrix, np.ndarray]:
         """The NLP at ``w``: objective, its gradient, the constraints, their Jacobian (sparse) and the
@@ -539,17 +536,14 @@ class Planner:
                 previous = res
                 Hv = self.hessian_values(w, lam)  # only when a step follows
                 iterations += 1
-                vals = np.r_[Hv, Hv[self._off], Jv, Jv, np.zeros(n)]
-                vals[replaced[self._rows]] = 0.0
-                diag = vals[len(vals) - n:]
-                diag[replaced] = 1.0
+                diag = np.zeros(n)
                 diag[nw:][active] = -REGULARISATION
                 rhs = np.r_[-gf, -r_g]
-                rhs[:nw][fixed] = (bx - w)[fixed]
+                rhs[:nw][fixed] = 0.0  # w[fixed] is on its bound already
                 rhs[nw:][~active] = 0.0
                 rhs[nw:][active] = -r_g[active] - REGULARISATION * lam[active]
                 try:
-                    step = spl.splu(sp.csc_matrix((vals, (self._rows, self._cols)), shape=(n, n))).solve(rhs)
+                    step, _ = self._kkt.solve(Hv, Jv, diag, replaced, rhs)
                 except RuntimeError:  # a singular active set
                     return None, iterations
                 w = w + step[:nw]
