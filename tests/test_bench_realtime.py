@@ -79,14 +79,16 @@ def test_quick_covers_the_brief(quick_suite):
 
 
 def test_quick_has_the_floor(quick_suite):
-    """The floor rows (a plan's KKT check, the Jacobian, the Hessian, the KKT system's LU), each checked, and the
-    note that sets their sums against the goal."""
-    for case in ("floor_check", "floor_jacobian", "floor_hessian", "floor_kkt_lu"):
+    """The floor rows (a plan's KKT check, the Jacobian, the Hessian, the KKT system by SuperLU and by LDL^T), each
+    checked, their solvers' ratio, and the note that sets their sums against the goal."""
+    for case in ("floor_check", "floor_jacobian", "floor_hessian", "floor_kkt_superlu", "floor_kkt_ldl"):
         row = quick_suite.row(case, "floor")
         assert row.ok and row.n == 1 and "at the 20 deg optimum" in row.settings, case  # n: one evaluation a call
     assert quick_suite.row("floor_check", "floor").error_unit == "KKT"
     (note,) = [n for n in quick_suite.notes if n.startswith("realtime: the floor")]
     assert "against the 5 ms goal" in note and "one exact Newton step and the check" in note
+    (ratio,) = [q for q in quick_suite.ratios if q.name.startswith("SuperLU / the planner's LDL^T")]
+    assert math.isfinite(ratio.value)
 
 
 def test_floor_derivative_check_can_fail():

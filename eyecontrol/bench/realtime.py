@@ -26,7 +26,7 @@ Solvers (``--solver``) and their rows:
 - ``loop``: the closed loop's control step (:func:`loop_row`).
 - ``floor``: what any certified plan costs at least, the planner's own evaluations of its NLP at a
   20 deg optimum (:func:`floor_rows`): rows ``floor_check``, ``floor_jacobian``, ``floor_hessian``
-  and ``floor_kkt_lu``, with their sums against ``GOAL_20DEG_P95_S`` in the notes.
+  ``floor_kkt_superlu`` and ``floor_kkt_ldl``, with their sums against ``GOAL_20DEG_P95_S`` in the notes.
 
 Every latency is one wall-clock call per case (``time.perf_counter`` around the call, after an
 untimed warm-up of each side); a row's ``n`` counts its cases and ``median_s``/``p95_s`` are per
@@ -60,7 +60,8 @@ import numpy as np
 
 from ..errors import EyeControlError
 from ..params import PlantParams
-from ..saccade.planner import KKT_TOL, Plan, Planner, kkt_residual
+from ..saccade.kkt import KKTSystem
+from ..saccade.planner import KKT_TOL, REGULARISATION, Plan, Planner, kkt_residual
 from ..saccade.result import SaccadeResult
 from ..saccade.solve import saccade_endpoints, solve_saccade
 from . import core
@@ -94,7 +95,7 @@ FD_STEP = 1e-6  # central differences of the floor's derivative checks, in the s
 # The floor rows' acceptance: a KKT residual as the planner's own check; the derivatives against central
 # differences (truncation ~ step^2, round-off ~ 1e-16 / step: ~1e-10 relative); SuperLU's solve residual.
 FLOOR_LIMITS = {"KKT": KKT_TOL, "rel. FD": 1e-6, "rel. residual": 1e-8}
-FLOOR_REGULARISATION = 1e-10  # the KKT system's (2, 2) block, as the planner's Newton regularises it
+FLOOR_REGULARISATION = REGULARISATION  # the KKT system's (2, 2) block, as the planner's Newton regularises it
 
 
 @dataclass(frozen=True)
@@ -485,9 +486,10 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
       ``KKT_TOL``.
     - ``floor_jacobian``, ``floor_hessian``: the constraint Jacobian and the Lagrangian Hessian, each held
       against central differences along a fixed random direction (unit "rel. FD").
-    - ``floor_kkt_lu``: a sparse LU (SuperLU) of the full KKT system ``[[H, J^T], [J, -d I]]`` and one
-      solve, held to its relative residual.  This part a structure-exploiting (Riccati) solver could
-      cut; the evaluations it cannot.
+    - ``floor_kkt_superlu`` and ``floor_kkt_ldl``: one solve of the full KKT system
+      ``[[H, J^T], [J, -d I]]``, by a sparse LU (SuperLU) and by the planner's LDL^T on its fixed pattern
+      (:class:`~eyecontrol.saccade.kkt.KKTSystem`), each held to its relative residual, with their ratio.
+      The linear algebra could be cut further; the evaluations could not.
 
     A certified plan needs the check at least once, and an exact Newton iteration the Jacobian and the
     Hessian: the notes set both against ``GOAL_20DEG_P95_S``.
@@ -499,7 +501,7 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
     w, lam_x, lam_g = s.w, s.lam_x, s.lam_g
     lbx, ubx = planner.bounds(plan)
     nw, ng = w.size, lam_g.size
-    hr, hc = (np.array(a) for a in planner._hess.sparsity_out(0).get_triplet())
+    hr, hc = planner.hess_pattern
     off = hr != hc
 
     def check() -> float:
@@ -520,6 +522,13 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
     hess_err = _fd_error(hessian(w) @ d, lagrangian_gradient(w + FD_STEP * d), lagrangian_gradient(w - FD_STEP * d))
     A = sp.bmat([[hessian(w), J0.T], [J0, -FLOOR_REGULARISATION * sp.eye(ng)]], format="csc")
     b = np.r_[gf0, g0]
+    Hv, Jv = planner.hessian_values(w, lam_g), planner.evaluate(w)[4]
+    system = KKTSystem(nw, ng, planner.hess_pattern, planner.jac_pattern)
+    diag, none = np.r_[np.zeros(nw), np.full(ng, -FLOOR_REGULARISATION)], np.zeros(nw + ng, dtype=bool)
+
+    def residual(x: np.ndarray) -> float:
+        return float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
+
     parts = {
         "check": (check, lambda r: r, "KKT", "the independent KKT check of one plan: gradient, constraints, "
                   "Jacobian (Planner.evaluate), kkt_residual"),
@@ -529,8 +538,11 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
         "hessian": (lambda: planner.hessian_values(w, lam_g), lambda _: hess_err, "rel. FD",
                     "the Lagrangian Hessian (Planner.hessian_values), against central differences of the "
                     "Lagrangian's gradient"),
-        "kkt_lu": (lambda: spl.splu(A).solve(b), lambda x: float(np.linalg.norm(A @ x - b) / np.linalg.norm(b)),
-                   "rel. residual", f"a sparse LU (SuperLU, COLAMD) of the {nw + ng}-row KKT system and one solve"),
+        "kkt_superlu": (lambda: spl.splu(A).solve(b), residual, "rel. residual",
+                        f"a sparse LU (SuperLU, COLAMD) of the {nw + ng}-row KKT system and one solve"),
+        "kkt_ldl": (lambda: system.solve(Hv, Jv, diag, none, b)[0], residual, "rel. residual",
+                    f"the planner's LDL^T of the {nw + ng}-row KKT system (KKTSystem: QDLDL on the fixed pattern, "
+                    "refined) and one solve"),
     }
     rows = []
     for name, (fn, error, unit, what) in parts.items():
@@ -543,6 +555,7 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
                        f"variables; {len(wall)} calls", 1, med, p95, total, 0.0, int(ok), err, unit)
         rows.append(row)
         suite.rows.append(row)
+    suite.ratios.append(Ratio.between("SuperLU / the planner's LDL^T, the KKT system at 20 deg", rows[3], rows[4]))
     by = {r.case: r.median_s for r in rows}
     one_step = by["floor_check"] + by["floor_jacobian"]
     newton = one_step + by["floor_hessian"]
@@ -551,8 +564,9 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
         f"realtime: the floor at the 20 deg optimum (medians, against the {1e3 * goal:g} ms goal): the KKT check "
         f"alone {1e3 * by['floor_check']:.2f} ms ({by['floor_check'] / goal:.2f}x); one step that needs only the "
         f"Jacobian (Gauss-Newton, quasi-Newton), then the check, {1e3 * one_step:.2f} ms ({one_step / goal:.2f}x); "
-        f"one exact Newton step and the check {1e3 * newton:.2f} ms ({newton / goal:.2f}x), before any linear "
-        f"solve (SuperLU {1e3 * by['floor_kkt_lu']:.2f} ms)")
+        f"one exact Newton step and the check {1e3 * newton:.2f} ms ({newton / goal:.2f}x), before its linear "
+        f"solve (the planner's LDL^T {1e3 * by['floor_kkt_ldl']:.2f} ms, SuperLU {1e3 * by['floor_kkt_superlu']:.2f} "
+        "ms)")
     return rows
 
 

@@ -80,7 +80,7 @@ from .result import SaccadeResult
 from .solve import (INTERRUPTED, LANDING_TOL_RAD, SUCCESS, _angle_between, _plant_cost, _result, free_duration_bounds,
                     guess_trajectory, reference_duration)
 
-__all__ = ["Planner", "Plan", "kkt_residual", "KKT_TOL", "PLANNER_IPOPT_TOL", "METHODS"]
+__all__ = ["Planner", "Plan", "kkt_residual", "KKT_TOL", "PLANNER_IPOPT_TOL", "METHODS", "REGULARISATION"]
 
 METHODS = ("auto", "newton", "ipopt")
 # IPOPT's tolerance in the planner: 1e-10 (against solve_saccade's 1e-6).  At 1e-6 IPOPT leaves
@@ -273,6 +273,8 @@ class Planner:
         hr, hc = (np.array(a, dtype=np.int64) for a in self._hess.sparsity_out(0).get_triplet())
         self._jr, self._jc = jr, jc
         self._n = nw + ng
+        # the (rows, cols) of the Jacobian's and the upper Hessian's nonzeros, in CasADi's order
+        self.jac_pattern, self.hess_pattern = (jr, jc), (hr, hc)
         self._kkt = KKTSystem(nw, ng, (hr, hc), (jr, jc))
 
     def evaluate(self, w: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, sp.csc_matrix, np.ndarray]:
