@@ -8,6 +8,7 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from eyecontrol.errors import InvalidInput
 from eyecontrol.saccade import kkt
 from eyecontrol.saccade.kkt import SOLVE_TOL, KKTSystem
 
@@ -100,5 +101,5 @@ def test_singular_matrix_raises():
 
 
 def test_rejects_a_lower_triangle():
-    with pytest.raises(ValueError, match="upper triangle"):
+    with pytest.raises(InvalidInput, match="upper triangle"):
         KKTSystem(2, 0, (np.array([1]), np.array([0])), (np.array([], int), np.array([], int)))

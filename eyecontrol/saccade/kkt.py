@@ -18,7 +18,8 @@ of iterative refinement against the exact matrix bring that to 1e-13 (seen at
 the 20 deg optimum: 8.5e-6, 3.4e-9, 1.7e-11, 2.5e-13); the solve is held to
 ``SOLVE_TOL`` and hands over to SuperLU (partial pivoting) when it misses it or
 QDLDL meets a zero pivot.  On the 3110-row system of the planner's default OCP the
-refactorisation and three refinements took 2.8 ms where SuperLU took 15-22 ms.
+refactorisation and its refinements took 2.8-5.7 ms where SuperLU took 15-22 ms
+(side by side in the realtime bench's floor rows: 3.8 times faster).
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ import numpy as np
 import qdldl
 import scipy.sparse as sp
 import scipy.sparse.linalg as spl
+
+from ..errors import InvalidInput
 
 __all__ = ["KKTSystem", "SOLVE_TOL", "REFINEMENTS"]
 
@@ -42,7 +45,13 @@ class KKTSystem:
     Hessian's upper triangle (``hess_rc``: rows, cols) and its Jacobian (``jac_rc``), plus the diagonal.
 
     :meth:`solve` takes the values in CasADi's nonzero order, the diagonal (``nw + ng``) and the rows
-    to replace by identities, and returns the solution and which factorisation gave it.
+    to replace by identities, and returns the solution and which factorisation gave it.  It keeps its
+    factors between calls: one system per thread.
+
+    Raises
+    ------
+    InvalidInput
+        ``hess_rc`` has an entry below the diagonal.
     """
 
     def __init__(self, nw: int, ng: int, hess_rc: tuple[np.ndarray, np.ndarray],
@@ -50,7 +59,7 @@ class KKTSystem:
         hr, hc = (np.asarray(a, dtype=np.int64) for a in hess_rc)
         jr, jc = (np.asarray(a, dtype=np.int64) for a in jac_rc)
         if np.any(hr > hc):
-            raise ValueError("the Hessian's pattern must be its upper triangle")
+            raise InvalidInput("the Hessian's pattern must be its upper triangle")
         n = nw + ng
         self.nw, self.ng, self.n = nw, ng, n
         # upper triangle: H at (hr, hc), J^T at (jc, nw + jr), then the whole diagonal

@@ -19,8 +19,8 @@ Two ways to an optimum
   exceeds its slack); the equality-constrained KKT system of that active set is
   solved by Newton's method (the full-size system, the rows and columns of fixed
   variables and inactive constraints replaced by identities, so that the pattern
-  never changes and its sparse LDL^T is analysed once, :mod:`.kkt`).  The answer is then checked: primal feasibility of the inactive
-  bounds and constraints, the multipliers' signs of the active ones, and the
+  never changes and its sparse LDL^T is analysed once, :mod:`.kkt`).  The answer
+  is then checked: primal feasibility of the inactive bounds and constraints, the multipliers' signs of the active ones, and the
   stationarity of the Lagrangian.  A failed check, or a Newton step that does not
   cut the residual fourfold (``NEWTON_CONTRACTION``), hands over to IPOPT from the
   inverse-dynamics guess (``method`` records it).
@@ -32,15 +32,15 @@ the bench (:mod:`eyecontrol.bench.realtime`) says by how much, with a floor: its
 ``floor_*`` rows time the planner's own evaluations of this OCP (50 intervals of
 two lifted steps, 1561 variables) at the 20 deg optimum.  On the 2-core
 development machine the KKT check that certifies a plan (gradient, constraints and
-Jacobian of the 100 compiled steps, :meth:`Planner.evaluate`) took 2.7-3.4 ms, and
+Jacobian of the 100 compiled steps, :meth:`Planner.evaluate`) took 3.5-4.9 ms, and
 the Lagrangian Hessian 6-10 ms.  So a plan that takes a single step
-before its check already needs about 6 ms with a Jacobian-only step
-(Gauss-Newton, quasi-Newton) and 12 ms or more with an exact Newton step, before
-any linear algebra: SuperLU takes 10-22 ms on the 3110-row KKT system; its other
-orderings, a banded LAPACK LU after reverse Cuthill-McKee (bandwidth 61, 14-16 ms),
-CasADi's sparse QR and MUMPS (23-27 ms) were no faster, and CasADi's LDL (9 ms)
-stopped on zero pivots of the indefinite system.  IPOPT needs 15-20
-iterations from a cold start.  The evaluations are read in place
+before its check already needs 6-9 ms with a Jacobian-only step
+(Gauss-Newton, quasi-Newton) and 12-18 ms with an exact Newton step, before
+its linear solve: 3-6 ms for the 3110-row KKT system by the LDL^T of :mod:`.kkt`, which
+is 3.8 times faster than SuperLU (10-22 ms; its other orderings, a banded LAPACK LU
+after reverse Cuthill-McKee, bandwidth 61, 14-16 ms, and CasADi's sparse QR and
+MUMPS, 23-27 ms, were no faster; CasADi's LDL stopped on zero pivots).  IPOPT
+needs 15-20 iterations from a cold start.  The evaluations are read in place
 (:class:`_InPlace`): converting CasADi's outputs to numpy had cost more than
 computing them.  The ways round it that were tried fall short:
 
@@ -232,6 +232,8 @@ class Planner:
     weights : the effort cost's weights (for a plant other than the paper's, the default time weight
         is calibrated to it, as in :func:`.solve.solve_saccade`).
     compile_steps : run the step Functions as native code.
+
+    A planner keeps its evaluation buffers and its KKT factors between calls: use one per thread.
 
     Raises
     ------
