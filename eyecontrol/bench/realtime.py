@@ -25,7 +25,7 @@ Solvers (``--solver``) and their rows:
   planner's build (which may compile C code on a cold cache) is the rows' ``build_s``.
 - ``loop``: the closed loop's control step (:func:`loop_row`).
 - ``floor``: what any certified plan costs at least, the planner's own evaluations of its NLP at a
-  20 deg optimum (:func:`floor_rows`): rows ``floor_check``, ``floor_jacobian``, ``floor_hessian``
+  20 deg optimum (:func:`floor_rows`): rows ``floor_check``, ``floor_jacobian``, ``floor_hessian``,
   ``floor_kkt_superlu`` and ``floor_kkt_ldl``, with their sums against ``GOAL_20DEG_P95_S`` in the notes.
 
 Every latency is one wall-clock call per case (``time.perf_counter`` around the call, after an
@@ -93,9 +93,8 @@ GOAL_20DEG_P95_S = 0.005  # The real-time goal: a cold 20 deg plan within 5 ms, 
 FLOOR_BUDGET_S = 0.3  # timing budget of each floor row (at least 3 calls)
 FD_STEP = 1e-6  # central differences of the floor's derivative checks, in the scaled variables
 # The floor rows' acceptance: a KKT residual as the planner's own check; the derivatives against central
-# differences (truncation ~ step^2, round-off ~ 1e-16 / step: ~1e-10 relative); SuperLU's solve residual.
+# differences (truncation ~ step^2, round-off ~ 1e-16 / step: ~1e-10 relative); the KKT solves' residual.
 FLOOR_LIMITS = {"KKT": KKT_TOL, "rel. FD": 1e-6, "rel. residual": 1e-8}
-FLOOR_REGULARISATION = REGULARISATION  # the KKT system's (2, 2) block, as the planner's Newton regularises it
 
 
 @dataclass(frozen=True)
@@ -517,14 +516,14 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
         return gf + Jm.T @ lam_g
 
     d = np.random.default_rng(0).standard_normal(nw)
-    _, gf0, g0, J0, _ = planner.evaluate(w)
+    _, gf0, g0, J0, Jv = planner.evaluate(w)
     jac_err = _fd_error(J0 @ d, planner.evaluate(w + FD_STEP * d)[2], planner.evaluate(w - FD_STEP * d)[2])
     hess_err = _fd_error(hessian(w) @ d, lagrangian_gradient(w + FD_STEP * d), lagrangian_gradient(w - FD_STEP * d))
-    A = sp.bmat([[hessian(w), J0.T], [J0, -FLOOR_REGULARISATION * sp.eye(ng)]], format="csc")
-    b = np.r_[gf0, g0]
-    Hv, Jv = planner.hessian_values(w, lam_g), planner.evaluate(w)[4]
+    Hv, b = planner.hessian_values(w, lam_g), np.r_[gf0, g0]
     system = KKTSystem(nw, ng, planner.hess_pattern, planner.jac_pattern)
-    diag, none = np.r_[np.zeros(nw), np.full(ng, -FLOOR_REGULARISATION)], np.zeros(nw + ng, dtype=bool)
+    diag, none = np.r_[np.zeros(nw), np.full(ng, -REGULARISATION)], np.zeros(nw + ng, dtype=bool)
+    system.solve(Hv, Jv, diag, none, b)  # its analysis, untimed; and the matrix that both solves take
+    A = system.matrix()
 
     def residual(x: np.ndarray) -> float:
         return float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
