@@ -43,7 +43,7 @@ def tiny():
 
 def test_registered():
     assert SUITES["realtime"] == "eyecontrol.bench.realtime"
-    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six", "loop", "floor"}
+    assert set(rt.SOLVERS) == {"planner", "ocp", "replan", "six", "muscles", "loop", "floor"}
 
 
 def test_quick_rows_are_correct(quick_suite):
@@ -58,15 +58,17 @@ def test_quick_rows_are_correct(quick_suite):
 
 
 def test_quick_covers_the_brief(quick_suite):
-    """Cold rows side by side (the 20 deg row among them), replans at 10/20/30 ms, the six-muscle plant,
-    ratios in wall and CPU time, and the 20 deg p95 set against the goal in the notes."""
+    """Cold rows side by side (the 20 deg row among them), replans at 10/20/30 ms, the six-muscle plant, the
+    linear-se and Hill muscles, ratios in wall and CPU time, and the 20 deg p95 set against the goal in the notes."""
     cases = {(r.case, r.solver) for r in quick_suite.rows}
-    for case in ("cold_5deg", "cold_20deg", "cold_eccentric", "cold_all", "six_cold_20deg"):
+    for case in ("cold_5deg", "cold_20deg", "cold_eccentric", "cold_all", "six_cold_20deg", "se_cold_20deg",
+                 "hill_cold_20deg"):
         assert {(case, "planner"), (case, "ocp")} <= cases, case
     for case in ("replan_20deg_t10ms", "replan_20deg_t20ms", "replan_20deg_t30ms", "replan_20deg",
                  "six_replan_20deg"):
         assert (case, "replan") in cases, case
     assert quick_suite.row("cold_20deg", "planner").n == len(rt.QUICK_DIRECTIONS_DEG)
+    assert "time weight x3" in quick_suite.row("hill_cold_20deg", "planner").settings
     assert quick_suite.row("replan_20deg", "replan").n == len(rt.QUICK_DIRECTIONS_DEG) * len(rt.REPLAN_TIMES_S)
     names = [q.name for q in quick_suite.ratios]
     assert "solve_saccade / Planner.plan (cold), cold_20deg" in names

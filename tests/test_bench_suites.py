@@ -28,7 +28,7 @@ FILTER = {
     "saccade": ("ocp", "opti", "binocular", "six"),
     "pursuit": ("exact", "daqp"),
     "sweep": ("serial", "local"),  # the Dask engine has its own tests (tests/test_sweep.py)
-    "realtime": ("planner", "replan", "six", "loop", "floor"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
+    "realtime": ("planner", "replan", "six", "muscles", "loop", "floor"),  # the quick suite whole (tests/test_bench_realtime.py checks it closer)
     "fit": ("screened",),  # the exhaustive reference doubles the time; benchmarks/fit.py runs both
 }
 

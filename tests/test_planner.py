@@ -54,6 +54,39 @@ def test_plan_is_the_full_solves_optimum(planner, amplitude, direction, start):
     assert_allclose(plan.saccade.duration_s, full.duration_s, rtol=PLANNER_COST_REL)
 
 
+def test_series_element_muscles_plan_and_replan():
+    """"linear-se": the full solve's optimum, and a replan from a mid-flight state that carries the series
+    elements' shortening (x[11:15])."""
+    se = Planner(muscle="linear-se")
+    u0, u1 = saccade_endpoints(20 * DEG, 45 * DEG)
+    plan = se.plan(u0, u1)
+    full = solve_saccade(20 * DEG, 45 * DEG, intervals=se.problem.intervals, substeps=se.problem.substeps,
+                         muscle="linear-se")
+    _check(plan)
+    assert abs(plan.saccade.cost - full.cost) <= PLANNER_COST_REL * full.cost
+    x = plan.state_at(0.02)
+    assert x.size == 15 and np.linalg.norm(x[11:15]) > 0  # the series elements are stretched in flight
+    re = se.plan(x, u1, warm=plan, warm_time_s=0.02)
+    _check(re)
+    assert_allclose(re.saccade.quaternion[0], x[:4], atol=PLANNER_STATE_ATOL)
+
+
+def test_hill_muscles_say_when_the_duration_is_at_its_bound():
+    """The Hill model at the default weights: its 20 deg optimum reaches the free duration's bound, and the planner
+    says so (as the full solve does); at three times the time weight it is an optimum, the full solve's."""
+    u0, u1 = saccade_endpoints(20 * DEG, 45 * DEG)
+    with pytest.raises(NotConverged) as info:
+        Planner(muscle="hill").plan(u0, u1)
+    assert info.value.status == "Duration_At_Bound"
+    weights = {"time_weight": 3 * 0.24}  # the effort cost's default, 0.24, tripled (bench realtime's Hill rows)
+    hill = Planner(muscle="hill", weights=weights)
+    plan = hill.plan(u0, u1)
+    full = solve_saccade(20 * DEG, 45 * DEG, intervals=hill.problem.intervals, substeps=hill.problem.substeps,
+                         muscle="hill", weights=weights)
+    _check(plan)
+    assert abs(plan.saccade.cost - full.cost) <= PLANNER_COST_REL * full.cost
+
+
 def test_newton_from_its_own_optimum_stays_there(planner, plan20):
     """Replanning from the plan's own start along it: Newton finds the point already optimal (no IPOPT)."""
     re = planner.plan(plan20.state_at(0.0), plan20.saccade.target_rotation_vector, warm=plan20, warm_time_s=0.0)

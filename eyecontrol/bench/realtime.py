@@ -23,6 +23,9 @@ Solvers (``--solver``) and their rows:
 - ``six``: the same for the six-muscle UPAT eye (``preset("upat")``), 20 deg in ``SIX_DIRECTIONS_DEG``
   (quick: one direction, as the ``saccade`` suite's ``six`` rows also run in quick mode); its
   planner's build (which may compile C code on a cold cache) is the rows' ``build_s``.
+- ``muscles``: the same for the other muscle models of the four recti, ``"linear-se"`` (rows ``se_*``) and
+  ``"hill"`` (rows ``hill_*``, at ``HILL_TIME_FACTOR`` times the time weight, :func:`hill_weights`), 20 deg
+  in ``SIX_DIRECTIONS_DEG`` (quick: one direction, cold only).
 - ``loop``: the closed loop's control step (:func:`loop_row`).
 - ``floor``: what any certified plan costs at least, the planner's own evaluations of its NLP at a
   20 deg optimum (:func:`floor_rows`): rows ``floor_check``, ``floor_jacobian``, ``floor_hessian``,
@@ -60,6 +63,7 @@ import numpy as np
 
 from ..errors import EyeControlError
 from ..params import PlantParams
+from ..saccade.costs import get_cost
 from ..saccade.kkt import KKTSystem
 from ..saccade.planner import KKT_TOL, REGULARISATION, Plan, Planner, kkt_residual
 from ..saccade.result import SaccadeResult
@@ -68,10 +72,10 @@ from . import core
 from .core import BenchRow, Ratio, Suite, summarize
 
 __all__ = ["run", "SOLVERS", "Case", "ColdRecord", "ReplanRecord", "cold_cases", "eccentric_cases", "cold_plans",
-           "replans", "cold_rows", "replan_rows", "floor_rows", "loop_row", "INTERVALS", "LANDING_DEG", "COST_GAP_REL",
-           "GOAL_20DEG_P95_S", "REPLAN_TIMES_S"]
+           "replans", "cold_rows", "replan_rows", "floor_rows", "loop_row", "hill_weights", "INTERVALS", "LANDING_DEG",
+           "COST_GAP_REL", "GOAL_20DEG_P95_S", "REPLAN_TIMES_S", "HILL_TIME_FACTOR"]
 
-SOLVERS = ("planner", "ocp", "replan", "six", "loop", "floor")
+SOLVERS = ("planner", "ocp", "replan", "six", "muscles", "loop", "floor")
 LOOP_RATE_HZ = 500.0  # the closed loop (eyecontrol.saccade.track): the real-time goal's rate, noise and mismatch
 LOOP_NOISE_DEG, LOOP_MISMATCH, LOOP_DURATION_S = 0.05, 0.1, 1.5
 INTERVALS = 50  # the planner's default grid
@@ -90,6 +94,10 @@ QUICK_SIX_DIRECTIONS_DEG = (90.0,)
 LANDING_DEG = 0.01  # the project's landing tolerance (LANDING_TOL_RAD, the saccade suite's AGREE_DEG)
 COST_GAP_REL = 1e-3  # the planner's cost at most this far above the full solve's (which stops at tol 1e-6)
 GOAL_20DEG_P95_S = 0.005  # The real-time goal: a cold 20 deg plan within 5 ms, p95 (reported, never asserted)
+# The Hill model's rows (solver "muscles") triple the effort cost's time weight: at the default weights its 20 deg
+# optimum reaches the free duration's bound (97.5 ms, Duration_At_Bound) in the full solve as well; at three times
+# it lands in 73.5 ms, and in 54.6 ms at ten times.
+HILL_TIME_FACTOR = 3.0
 FLOOR_BUDGET_S = 0.3  # timing budget of each floor row (at least 3 calls)
 FD_STEP = 1e-6  # central differences of the floor's derivative checks, in the scaled variables
 # The floor rows' acceptance: a KKT residual as the planner's own check; the derivatives against central
@@ -235,16 +243,18 @@ def _timed(fn: Callable[[], Any]) -> tuple[float, float, Any, str]:
     return time.perf_counter() - t0, time.process_time() - c0, out, why
 
 
-def cold_plans(planner: Planner, cases: Sequence[Case], *, params: PlantParams | None = None) -> list[ColdRecord]:
+def cold_plans(planner: Planner, cases: Sequence[Case], *, params: PlantParams | None = None,
+               weights: dict[str, float] | None = None) -> list[ColdRecord]:
     """Each case planned cold by ``planner`` and solved by :func:`solve_saccade` (the same OCP: the planner's
-    intervals and substeps), the two alternated and the first of them alternating from case to case."""
+    intervals, substeps, muscle model and ``weights``), the two alternated and the first of them alternating from
+    case to case."""
     pr = planner.problem
     records = []
     for i, case in enumerate(cases):
         u0, u1 = case.endpoints()
         sides = {"plan": lambda: planner.plan(u0, u1),
                  "full": lambda: solve_saccade(**case.radians(), intervals=pr.intervals, substeps=pr.substeps,
-                                               params=params, muscle=planner.muscle)}
+                                               params=params, muscle=planner.muscle, weights=weights)}
         timed = {}
         for name in (("plan", "full") if i % 2 == 0 else ("full", "plan")):
             timed[name] = _timed(sides[name])
@@ -371,12 +381,12 @@ def replan_rows(suite: Suite, case: str, records: Sequence[ReplanRecord], *, bui
 
 # --- the suite ------------------------------------------------------------------------------------------------
 
-def _warm_up(planner: Planner, params: PlantParams | None) -> float:
+def _warm_up(planner: Planner, params: PlantParams | None, weights: dict[str, float] | None = None) -> float:
     """One untimed plan and full solve (the full solve's problem built or loaded); its build time [s]."""
     case = Case(REPLAN_AMPLITUDE_DEG, 45.0)
     planner.plan(*case.endpoints())
     full = solve_saccade(**case.radians(), intervals=planner.problem.intervals, substeps=planner.problem.substeps,
-                         params=params, muscle=planner.muscle)
+                         params=params, muscle=planner.muscle, weights=weights)
     return full.build_time_s
 
 
@@ -385,15 +395,17 @@ def _ratio_per_plan(suite: Suite, name: str, slow: BenchRow, fast: BenchRow) -> 
 
 
 def _plant(suite: Suite, params: PlantParams | None, cases: list[Case], eccentric: list[Case], *,
-           cold: bool, replan: bool, prefix: str = "", plant: str = "four recti", what: str = "") -> None:
-    """Build a planner for ``params``, then its cold rows and (for the 20 deg cases) replan rows."""
+           cold: bool, replan: bool, prefix: str = "", plant: str = "four recti", what: str = "",
+           muscle: str = "linear", weights: dict[str, float] | None = None) -> None:
+    """Build a planner for ``params`` and ``muscle`` (with the cost's ``weights``), then its cold rows and (for
+    the 20 deg cases) replan rows."""
     try:
-        planner = Planner(params=params, intervals=INTERVALS)
-        full_build = _warm_up(planner, params)
+        planner = Planner(params=params, muscle=muscle, intervals=INTERVALS, weights=weights)
+        full_build = _warm_up(planner, params, weights)
     except EyeControlError as exc:
         suite.notes.append(f"realtime: {plant}: the planner's build or warm-up failed: {exc}")
         return
-    records = cold_plans(planner, cases + eccentric, params=params)
+    records = cold_plans(planner, cases + eccentric, params=params, weights=weights)
     kw = {"planner_build_s": planner.build_time_s, "full_build_s": full_build, "what": what}
     by_amp = {}
     for r in records[:len(cases)]:
@@ -466,6 +478,13 @@ def loop_row(suite: Suite) -> BenchRow | None:
                        f"{1e6 * res.period_s:.0f} us (goal p99 < period: {met}); {res.overruns} of {len(lat)} steps "
                        "overran")
     return row
+
+
+def hill_weights() -> dict[str, float]:
+    """The effort cost's weights with the time weight times ``HILL_TIME_FACTOR`` (the Hill model's rows)."""
+    weights = dict(get_cost("effort").values)
+    weights["time_weight"] *= HILL_TIME_FACTOR
+    return weights
 
 
 def _fd_error(exact: np.ndarray, plus: np.ndarray, minus: np.ndarray) -> float:
@@ -594,6 +613,12 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
             suite.notes.append(f"realtime: the floor's 20 deg plan failed: {exc}")
         else:
             floor_rows(suite, planner, plan)
+    if "muscles" in chosen:
+        dirs = QUICK_SIX_DIRECTIONS_DEG if quick else SIX_DIRECTIONS_DEG
+        for muscle, prefix, weights in (("linear-se", "se_", None), ("hill", "hill_", hill_weights())):
+            what = f"{muscle} muscles{'' if weights is None else ', time weight x' + format(HILL_TIME_FACTOR, 'g')}, "
+            _plant(suite, None, [Case(REPLAN_AMPLITUDE_DEG, d) for d in dirs], [], cold=True, replan=not quick,
+                   prefix=prefix, plant=f"four recti, {muscle}", what=what, muscle=muscle, weights=weights)
     if "loop" in chosen:
         loop_row(suite)
     suite.notes.append("realtime: every latency is one wall-clock call per case (after an untimed warm-up), so on a "
