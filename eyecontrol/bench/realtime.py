@@ -512,37 +512,30 @@ def floor_rows(suite: Suite, planner: Planner, plan: Plan) -> list[BenchRow]:
     A certified plan needs the check at least once, and an exact Newton iteration the Jacobian and the
     Hessian: the notes set both against ``GOAL_20DEG_P95_S``.
     """
-    import scipy.sparse as sp
     import scipy.sparse.linalg as spl
 
     s = plan.saccade
     w, lam_x, lam_g = s.w, s.lam_x, s.lam_g
     lbx, ubx = planner.bounds(plan)
     nw, ng = w.size, lam_g.size
-    hr, hc = planner.hess_pattern
-    off = hr != hc
 
     def check() -> float:
         _, gf, g, Jm, _ = planner.evaluate(w)
         return kkt_residual(gf, Jm, g, w, lam_x, lam_g, lbx, ubx, planner.lbg, planner.ubg)["residual"]
 
-    def hessian(x: np.ndarray) -> sp.csc_matrix:
-        v = planner.hessian_values(x, lam_g)
-        return sp.csc_matrix((np.r_[v, v[off]], (np.r_[hr, hc[off]], np.r_[hc, hr[off]])), shape=(nw, nw))
-
     def lagrangian_gradient(x: np.ndarray) -> np.ndarray:
         _, gf, _, Jm, _ = planner.evaluate(x)
         return gf + Jm.T @ lam_g
 
-    d = np.random.default_rng(0).standard_normal(nw)
     _, gf0, g0, J0, Jv = planner.evaluate(w)
-    jac_err = _fd_error(J0 @ d, planner.evaluate(w + FD_STEP * d)[2], planner.evaluate(w - FD_STEP * d)[2])
-    hess_err = _fd_error(hessian(w) @ d, lagrangian_gradient(w + FD_STEP * d), lagrangian_gradient(w - FD_STEP * d))
     Hv, b = planner.hessian_values(w, lam_g), np.r_[gf0, g0]
     system = KKTSystem(nw, ng, planner.hess_pattern, planner.jac_pattern)
     diag, none = np.r_[np.zeros(nw), np.full(ng, -REGULARISATION)], np.zeros(nw + ng, dtype=bool)
     system.solve(Hv, Jv, diag, none, b)  # its analysis, untimed; and the matrix that both solves take
-    A = system.matrix()
+    A = system.matrix()  # its (1, 1) block is the whole Hessian (no shift on the primal diagonal)
+    d = np.random.default_rng(0).standard_normal(nw)
+    jac_err = _fd_error(J0 @ d, planner.evaluate(w + FD_STEP * d)[2], planner.evaluate(w - FD_STEP * d)[2])
+    hess_err = _fd_error(A[:nw, :nw] @ d, lagrangian_gradient(w + FD_STEP * d), lagrangian_gradient(w - FD_STEP * d))
 
     def residual(x: np.ndarray) -> float:
         return float(np.linalg.norm(A @ x - b) / np.linalg.norm(b))
@@ -616,7 +609,7 @@ def run(quick: bool = False, solvers: Sequence[str] | None = None) -> Suite:
     if "muscles" in chosen:
         dirs = QUICK_SIX_DIRECTIONS_DEG if quick else SIX_DIRECTIONS_DEG
         for muscle, prefix, weights in (("linear-se", "se_", None), ("hill", "hill_", hill_weights())):
-            what = f"{muscle} muscles{'' if weights is None else ', time weight x' + format(HILL_TIME_FACTOR, 'g')}, "
+            what = f"{muscle} muscles, " + ("" if weights is None else f"time weight x{HILL_TIME_FACTOR:g}, ")
             _plant(suite, None, [Case(REPLAN_AMPLITUDE_DEG, d) for d in dirs], [], cold=True, replan=not quick,
                    prefix=prefix, plant=f"four recti, {muscle}", what=what, muscle=muscle, weights=weights)
     if "loop" in chosen:

@@ -21,9 +21,10 @@ Two ways to an optimum
   variables and inactive constraints replaced by identities, so that the pattern
   never changes and its sparse LDL^T is analysed once, :mod:`.kkt`).  The answer
   is then checked: primal feasibility of the inactive bounds and constraints, the
-  multipliers' signs of the active ones, and the stationarity of the Lagrangian.  A failed check, or a Newton step that does not
-  cut the residual fourfold (``NEWTON_CONTRACTION``), hands over to IPOPT from the
-  inverse-dynamics guess (``method`` records it).
+  multipliers' signs of the active ones, and the stationarity of the Lagrangian.
+  A failed check, or a Newton step that does not cut the residual fourfold
+  (``NEWTON_CONTRACTION``), hands over to IPOPT from the inverse-dynamics guess
+  (``method`` records it).
 
 Why not a few milliseconds
 --------------------------
